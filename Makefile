@@ -1,0 +1,118 @@
+# NOTE (temporary, while several engineers share this working tree today):
+#  - commit only your own files, by path (never `git add -A`, `git add .`, `git commit -a`,
+#    `git stash`, `git reset`); other people's files are work in progress.
+#  - the session ends hard at 19:35 UTC: have your work committed and `make check` green by 19:05.
+#  - read /work/shared/DESIGN.md and STYLE.md; library never prints/exits (src/error.h, src/alloc.h).
+# kiri - plain GNU Makefile. `make`, `make test`, `make check`, `make bench`,
+# `make fuzz`, `make deps`, `make install PREFIX=...`, `make format`, `make clean`.
+
+CC      ?= cc
+BUILD   ?= build
+PREFIX  ?= /usr/local
+DEBUG   ?= 0
+SAN     ?= 0
+
+PKG_CONFIG ?= pkg-config
+NCURSES_PC := $(shell $(PKG_CONFIG) --exists ncursesw 2>/dev/null && echo ncursesw || echo ncurses)
+PKGS       := yaml-0.1 libxml-2.0
+PKG_CFLAGS := $(shell $(PKG_CONFIG) --cflags $(PKGS) 2>/dev/null)
+PKG_LIBS   := $(shell $(PKG_CONFIG) --libs $(PKGS) 2>/dev/null)
+# CHOLMOD ships no .pc file in Debian 12: headers in the suitesparse folder.
+CHOLMOD_CFLAGS := -I/usr/include/suitesparse
+CHOLMOD_LIBS   := -lcholmod -lsuitesparseconfig
+CMOCKA_LIBS    := $(shell $(PKG_CONFIG) --libs cmocka 2>/dev/null || echo -lcmocka)
+
+WARN    := -Wall -Wextra -Wshadow -Wstrict-prototypes -Wmissing-prototypes -Werror
+ifeq ($(DEBUG),1)
+OPT     := -O0 -g -DKIRI_DEBUG
+else
+OPT     ?= -O2
+endif
+ifeq ($(SAN),1)
+OPT     := -O1 -g -DKIRI_DEBUG
+SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
+endif
+
+CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
+CFLAGS   += -std=c11 $(WARN) $(OPT) $(SANFLAGS) -pthread -MMD -MP
+LDFLAGS  += $(SANFLAGS) -pthread
+LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -lm
+
+# The library is every src/*.c but the command-line front end (main.c, cli_*.c).
+CLI_SRC  := src/main.c $(wildcard src/cli_*.c)
+LIB_SRC  := $(filter-out $(CLI_SRC),$(wildcard src/*.c))
+LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/src/%.o)
+CLI_OBJ  := $(CLI_SRC:src/%.c=$(BUILD)/src/%.o)
+LIB      := $(BUILD)/libkiri.a
+BIN      := $(BUILD)/kiri
+
+# One cmocka binary per tests/test_<module>.c, linked with the shared fixtures.
+TEST_SRC := $(wildcard tests/test_*.c)
+TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
+FIX_SRC  := $(wildcard tests/fixtures*.c)
+FIX_OBJ  := $(FIX_SRC:tests/%.c=$(BUILD)/tests/%.o)
+
+.PHONY: all test check bench fuzz deps install format clean
+all: $(BIN)
+
+$(LIB): $(LIB_OBJ)
+	@mkdir -p $(@D)
+	rm -f $@
+	$(AR) rcs $@ $^
+
+$(BIN): $(CLI_OBJ) $(LIB)
+	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(LIB) $(LDLIBS)
+
+$(BUILD)/src/%.o: src/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
+
+$(BUILD)/tests/%.o: tests/%.c
+	@mkdir -p $(@D)
+	$(CC) $(CPPFLAGS) -Itests $(CFLAGS) -c -o $@ $<
+
+$(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(FIX_OBJ) $(LIB)
+	$(CC) $(LDFLAGS) -o $@ $< $(FIX_OBJ) $(LIB) $(LDLIBS) $(CMOCKA_LIBS)
+
+test: $(TEST_BIN) $(BIN)
+	@KIRI=$(BIN) sh tests/run.sh $(TEST_BIN)
+
+# The same tests under AddressSanitizer and UndefinedBehaviorSanitizer, built
+# into their own directory so sanitized and plain objects never mix.
+check:
+	$(MAKE) BUILD=build/check SAN=1 test
+
+bench: $(BIN)
+	sh tests/bench.sh $(BIN)
+
+FUZZ_SECONDS ?= 60
+FUZZ_SRC := $(wildcard tests/fuzz_*.c)
+FUZZ_BIN := $(FUZZ_SRC:tests/%.c=build/fuzz/%)
+build/fuzz/%: tests/%.c $(LIB_SRC)
+	@mkdir -p $(@D)
+	clang $(CPPFLAGS) -std=c11 -g -O1 -fsanitize=fuzzer,address,undefined -o $@ $< $(LIB_SRC) $(LDLIBS)
+fuzz: $(FUZZ_BIN)
+	sh tests/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_BIN)
+
+DEB_PKGS := libsuitesparse-dev libopenblas0-pthread libyaml-dev libncurses-dev libxml2-dev libcmocka-dev pkg-config
+deps:
+	@missing=""; for p in $(DEB_PKGS); do \
+	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
+	done; \
+	if [ -n "$$missing" ]; then \
+	  echo "installing:$$missing"; \
+	  SUDO=""; [ "$$(id -u)" -ne 0 ] && SUDO=sudo; \
+	  $$SUDO apt-get update && DEBIAN_FRONTEND=noninteractive $$SUDO apt-get install -y $$missing; \
+	else echo "deps: all present"; fi
+
+install: $(BIN)
+	install -d $(DESTDIR)$(PREFIX)/bin
+	install -m 755 $(BIN) $(DESTDIR)$(PREFIX)/bin/kiri
+
+format:
+	clang-format -i src/*.c src/*.h tests/*.c $(wildcard tests/*.h tui/*.c tui/*.h)
+
+clean:
+	rm -rf build
+
+-include $(wildcard $(BUILD)/src/*.d $(BUILD)/tests/*.d)

@@ -1,0 +1,19 @@
+/* cli.h - the kiri command line's subcommands, one cli_<name>.c each.
+ * Each takes argv after the subcommand name and returns the exit code:
+ * 0 success, 1 bad input, 2 usage. Only the front end prints. */
+#ifndef KIRI_CLI_H
+#define KIRI_CLI_H
+
+#include "error.h"
+
+enum { CLI_OK = 0, CLI_BAD_INPUT = 1, CLI_USAGE = 2 };
+
+int cli_gen(int argc, char **argv);
+int cli_info(int argc, char **argv);
+int cli_cut(int argc, char **argv);
+int cli_bench(int argc, char **argv);
+
+/* Print "kiri: <formatted error>" to stderr. */
+void cli_print_error(const kiri_error *err);
+
+#endif

@@ -1,0 +1,61 @@
+/* main.c - the `kiri` command: dispatch to a subcommand.
+ * Every subcommand lives in its own cli_<name>.c. */
+#include "cli.h"
+
+#include <stdio.h>
+#include <string.h>
+
+#define KIRI_VERSION "0.1.0"
+
+struct command {
+    const char *name;
+    int (*run)(int argc, char **argv);
+    const char *summary;
+};
+
+static const struct command commands[] = {
+    {"gen", cli_gen, "gen KIND ARGS... -o OUT.obj   generate a flat mesh (kiri gen --help)"},
+    {"info", cli_info, "info FILE.obj                 counts, bounding box and validity of a mesh"},
+    {"cut", cli_cut, "cut IN.obj PATTERN.svg... -o OUT.obj   cut a mesh along SVG patterns"},
+    {"bench", cli_bench, "bench --n N [--bending] ...   run one case of the solver benchmark"},
+};
+
+void cli_print_error(const kiri_error *err)
+{
+    char buf[1200];
+    kiri_error_format(err, buf, sizeof buf);
+    fprintf(stderr, "kiri: %s\n", buf);
+}
+
+static void usage(FILE *f)
+{
+    fprintf(f, "usage: kiri COMMAND [ARGS...]\n\n"
+               "kiri designs open tiling materials (kirigami): it generates flat sheets,\n"
+               "cuts them along SVG patterns and deforms them with a constraint solver.\n\n"
+               "commands:\n");
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        fprintf(f, "  kiri %s\n", commands[i].summary);
+    fprintf(f, "\n  kiri --help      this text\n  kiri --version   the version\n\n"
+               "exit codes: 0 success, 1 bad input, 2 usage error\n");
+}
+
+int main(int argc, char **argv)
+{
+    if (argc < 2) {
+        usage(stderr);
+        return CLI_USAGE;
+    }
+    if (!strcmp(argv[1], "--help") || !strcmp(argv[1], "-h") || !strcmp(argv[1], "help")) {
+        usage(stdout);
+        return CLI_OK;
+    }
+    if (!strcmp(argv[1], "--version") || !strcmp(argv[1], "-V")) {
+        printf("kiri %s\n", KIRI_VERSION);
+        return CLI_OK;
+    }
+    for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
+        if (!strcmp(argv[1], commands[i].name))
+            return commands[i].run(argc - 2, argv + 2);
+    fprintf(stderr, "kiri: unknown command '%s' (try kiri --help)\n", argv[1]);
+    return CLI_USAGE;
+}
