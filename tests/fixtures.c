@@ -1,0 +1,50 @@
+/* fixtures.c - tiny hand-built meshes shared by the tests.
+ * Built through mesh_build, so they exercise the same path as real input. */
+#include "fixtures.h"
+
+#include "alloc.h"
+
+int fixture_quad_grid(mesh *m, int nx, int ny)
+{
+    int rc = KIRI_ERR_NOMEM;
+    size_t nv = (size_t)(nx + 1) * (size_t)(ny + 1), nf = (size_t)nx * (size_t)ny;
+    double *x = kiri_malloc(3 * nv * sizeof *x);
+    size_t *start = kiri_malloc((nf + 1) * sizeof *start);
+    uint32_t *fv = kiri_malloc(4 * nf * sizeof *fv);
+    if (!x || !start || !fv)
+        goto out;
+    for (int j = 0; j <= ny; j++)
+        for (int i = 0; i <= nx; i++) {
+            size_t v = (size_t)j * (size_t)(nx + 1) + (size_t)i;
+            x[3 * v] = i;
+            x[3 * v + 1] = j;
+            x[3 * v + 2] = 0;
+        }
+    for (int j = 0; j < ny; j++)
+        for (int i = 0; i < nx; i++) {
+            size_t f = (size_t)j * (size_t)nx + (size_t)i;
+            uint32_t v0 = (uint32_t)(j * (nx + 1) + i);
+            start[f] = 4 * f;
+            fv[4 * f] = v0;
+            fv[4 * f + 1] = v0 + 1;
+            fv[4 * f + 2] = v0 + 1 + (uint32_t)(nx + 1);
+            fv[4 * f + 3] = v0 + (uint32_t)(nx + 1);
+        }
+    start[nf] = 4 * nf;
+    rc = mesh_build(m, nv, x, NULL, nf, start, fv, NULL);
+out:
+    kiri_free(x);
+    kiri_free(start);
+    kiri_free(fv);
+    return rc;
+}
+
+int fixture_hinged_fans(mesh *m)
+{
+    static const double x[] = {0, 0, 0,   1, 0, 0,   1, 1, 0, 0, 1, 0,   0.5, 0.5, 0,
+                               2, 1, 0,   2, 2, 0,   1, 2, 0, 1.5, 1.5, 0};
+    static const uint32_t fv[] = {0, 1, 4, 1, 2, 4, 2, 3, 4, 3, 0, 4,
+                                  2, 5, 8, 5, 6, 8, 6, 7, 8, 7, 2, 8};
+    static const size_t start[] = {0, 3, 6, 9, 12, 15, 18, 21, 24};
+    return mesh_build(m, 9, x, NULL, 8, start, fv, NULL);
+}

@@ -1,0 +1,19 @@
+/* fixtures.h - tiny hand-built meshes shared by the tests (pmp-library style).
+ * Each builder fills an empty mesh (mesh_init) and returns a kiri_status. */
+#ifndef KIRI_TEST_FIXTURES_H
+#define KIRI_TEST_FIXTURES_H
+
+#include "mesh.h"
+
+/* nx x ny unit quads over [0,nx] x [0,ny], z = 0, counter-clockwise.
+ * Vertex (i,j) is j*(nx+1)+i, face (i,j) is j*nx+i. */
+int fixture_quad_grid(mesh *m, int nx, int ny);
+
+/* Two unit squares touching at one corner, a hinge: square A over
+ * [0,1]^2, square B over [1,2]^2, each split into 4 triangles around its
+ * centre. Vertices: 0..3 A's corners (0,0) (1,0) (1,1) (0,1), 4 A's centre,
+ * 5..7 B's corners (2,1) (2,2) (1,2), 8 B's centre; vertex 2 is the hinge.
+ * 9 vertices, 16 edges, 8 faces, 1 boundary loop, 1 component. */
+int fixture_hinged_fans(mesh *m);
+
+#endif
