@@ -445,7 +445,7 @@ static int do_path(ctx *c, xmlNode *n)
     size_t off = 0;
     char msg[200];
     st = svgp_parse_d(&c->b, d, &off, msg, sizeof msg);
-    if (st == KIRI_ERR_PARSE)
+    if (st == KIRI_ERR_PARSE || st == KIRI_ERR_NUMERIC || st == KIRI_ERR_RANGE)
         kiri_error_set(c->err, st, c->name, node_line(n), (long)off + 1,
                        "bad path data at offset %zu in d: %s", off, msg);
     else if (st)
@@ -928,12 +928,12 @@ int svg_parse_path_data(const char *d, double tol, svg_doc **out, kiri_error *er
         goto out;
     }
     st = svgp_parse_d(&b, d, &off, msg, sizeof msg);
-    if (st == KIRI_ERR_PARSE) {
+    if (st == KIRI_ERR_PARSE || st == KIRI_ERR_NUMERIC || st == KIRI_ERR_RANGE) {
         kiri_error_set(err, st, NULL, 0, (long)off + 1, "bad path data at offset %zu in d: %s", off, msg);
         goto out;
     }
     if (st) {
-        kiri_error_set(err, st, NULL, 0, 0, "%s", st == KIRI_ERR_NOMEM ? "out of memory" : "too many points");
+        kiri_error_set(err, st, NULL, 0, 0, "out of memory");
         goto out;
     }
     doc = kiri_calloc(1, sizeof *doc);

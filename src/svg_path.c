@@ -501,12 +501,19 @@ static int pflag(pparse *p, int *f)
     return KIRI_OK;
 }
 
+/* A builder status: NUMERIC (the transform overflowed) and RANGE keep their
+ * status but get a message and offset like a parse error. */
 static int pcheck(pparse *p, size_t at, int st)
 {
-    if (st == KIRI_ERR_NUMERIC)
-        return pfail(p, at, "coordinate out of range");
-    if (st == KIRI_ERR_RANGE)
-        return pfail(p, at, "more than %zu points: tolerance too fine", p->b->max_points);
+    if (st == KIRI_ERR_NUMERIC) {
+        pfail(p, at, "coordinate out of range after transform");
+        return st;
+    }
+    if (st == KIRI_ERR_RANGE) {
+        pfail(p, at, "more than %zu points: the flattening tolerance is too fine",
+              p->b->max_points);
+        return st;
+    }
     if (st)
         *p->off = at;
     return st;
@@ -697,10 +704,10 @@ out:
 
 static const struct {
     const char *name;
-    int nmin, nmax, nalt; /* counts allowed: nmin, nmax, and nalt (or 0) */
+    int nmin, nmax, nalt; /* counts allowed: nmin..nmax, and nalt (-1: none) */
 } xf_kinds[] = {
-    {"matrix", 6, 6, 0}, {"translate", 1, 2, 0}, {"scale", 1, 2, 0},
-    {"rotate", 1, 1, 3}, {"skewX", 1, 1, 0},     {"skewY", 1, 1, 0},
+    {"matrix", 6, 6, -1}, {"translate", 1, 2, -1}, {"scale", 1, 2, -1},
+    {"rotate", 1, 1, 3},  {"skewX", 1, 1, -1},     {"skewY", 1, 1, -1},
 };
 
 int svgp_parse_transform(const char *s, double m[6], size_t *off, char *msg, size_t msgsize)

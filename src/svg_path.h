@@ -57,8 +57,9 @@ int svgp_number(const char *s, size_t *pos, double *v);
 void svgp_skip_comma_wsp(const char *s, size_t *pos);
 void svgp_skip_wsp(const char *s, size_t *pos);
 
-/* Parse path data into b. On error returns KIRI_ERR_PARSE (bad data, *off and
- * msg set), or a builder status (with *off at the offending command). */
+/* Parse path data into b. On error returns KIRI_ERR_PARSE (bad data), or
+ * KIRI_ERR_NUMERIC / KIRI_ERR_RANGE from the builder, each with *off and msg
+ * set, or KIRI_ERR_NOMEM. */
 int svgp_parse_d(svgb *b, const char *d, size_t *off, char *msg, size_t msgsize);
 /* Parse a transform list into m. KIRI_ERR_PARSE with *off and msg on error. */
 int svgp_parse_transform(const char *s, double m[6], size_t *off, char *msg, size_t msgsize);
