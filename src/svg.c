@@ -9,6 +9,7 @@
 #include <string.h>
 
 #include <libxml/parser.h>
+#include <libxml/parserInternals.h>
 #include <libxml/tree.h>
 
 #include "alloc.h"
@@ -136,6 +137,7 @@ typedef struct ctx {
     size_t nshapes, cap;
     size_t nelem;
     double ref_w, ref_h; /* what percentages of lengths refer to */
+    xmlParserCtxtPtr pc;
 } ctx;
 
 static char *dup_str(const char *s)
@@ -152,7 +154,16 @@ static char *get_attr(xmlNode *n, const char *name)
     return (char *)xmlGetNoNsProp(n, (const xmlChar *)name);
 }
 
-static long node_line(xmlNode *n) { return xmlGetLineNo(n); }
+/* The line where element n starts: the parser ran with record_info, which
+ * keeps each element's first line (libxml2's own node line is the line where
+ * the start tag ends, far off for a path whose attributes span lines). */
+static long node_line(const ctx *c, xmlNode *n)
+{
+    const xmlParserNodeInfo *info = c->pc ? xmlParserFindNodeInfo(c->pc, n) : NULL;
+    if (info && info->begin_line > 0)
+        return (long)info->begin_line;
+    return xmlGetLineNo(n);
+}
 
 /* Append the builder's finished polylines as shapes of element n. */
 static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode)
@@ -177,7 +188,7 @@ static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode)
         }
         s->mode = mode;
         s->closed = polys[i].closed;
-        s->line = node_line(n);
+        s->line = node_line(c, n);
         s->tag = tag;
         s->elem = c->nelem;
         s->npts = polys[i].n;
@@ -188,7 +199,7 @@ static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode)
     c->nelem++;
 out:
     if (st)
-        kiri_error_set(c->err, st, c->name, node_line(n), 0, "out of memory");
+        kiri_error_set(c->err, st, c->name, node_line(c, n), 0, "out of memory");
     for (size_t k = 0; k < np; k++)
         kiri_free(polys[k].pts);
     kiri_free(polys);
@@ -312,7 +323,7 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
         char msg[200];
         st = svgp_parse_transform(tr, m, &off, msg, sizeof msg);
         if (st) {
-            kiri_error_set(c->err, st, c->name, node_line(n), (long)off + 1,
+            kiri_error_set(c->err, st, c->name, node_line(c, n), (long)off + 1,
                            "bad transform at offset %zu: %s", off, msg);
             goto out;
         }
@@ -327,7 +338,7 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
         while (len > 0 && is_space(dk[i + len - 1]))
             len--;
         if (len >= sizeof v || (memcpy(v, dk + i, len), v[len] = '\0', svg_mode_from_name(v, &me->mode))) {
-            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(n), 0,
+            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
                                 "unknown data-kiri value '%.40s' (expected cut, clamp, fold, fix, "
                                 "handle or ignore)",
                                 dk);
@@ -411,7 +422,7 @@ static int attr_length(ctx *c, xmlNode *n, const char *name, double ref, double 
     double v;
     len_kind k = parse_length(a, &v);
     if (k == LEN_BAD) {
-        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(n), 0,
+        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
                             "bad length in %s=\"%.40s\"", name, a);
         goto out;
     }
@@ -427,13 +438,13 @@ out:
 static int builder_error(ctx *c, xmlNode *n, int st)
 {
     if (st == KIRI_ERR_RANGE)
-        return kiri_error_set(c->err, st, c->name, node_line(n), 0,
+        return kiri_error_set(c->err, st, c->name, node_line(c, n), 0,
                               "more than %zu points: the flattening tolerance is too fine",
                               c->b.max_points);
     if (st == KIRI_ERR_NUMERIC)
-        return kiri_error_set(c->err, st, c->name, node_line(n), 0,
+        return kiri_error_set(c->err, st, c->name, node_line(c, n), 0,
                               "coordinate out of range after transform");
-    return kiri_error_set(c->err, st, c->name, node_line(n), 0, "out of memory");
+    return kiri_error_set(c->err, st, c->name, node_line(c, n), 0, "out of memory");
 }
 
 static int do_path(ctx *c, xmlNode *n)
@@ -446,7 +457,7 @@ static int do_path(ctx *c, xmlNode *n)
     char msg[200];
     st = svgp_parse_d(&c->b, d, &off, msg, sizeof msg);
     if (st == KIRI_ERR_PARSE || st == KIRI_ERR_NUMERIC || st == KIRI_ERR_RANGE)
-        kiri_error_set(c->err, st, c->name, node_line(n), (long)off + 1,
+        kiri_error_set(c->err, st, c->name, node_line(c, n), (long)off + 1,
                        "bad path data at offset %zu in d: %s", off, msg);
     else if (st)
         builder_error(c, n, st);
@@ -469,7 +480,7 @@ static int do_points(ctx *c, xmlNode *n, int closed)
         size_t at = i;
         int r = svgp_number(a, &i, &v[count & 1]);
         if (r != 1) {
-            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(n), (long)at + 1,
+            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), (long)at + 1,
                                 "bad points at offset %zu: %s", at,
                                 r < 0 ? "number out of range" : "expected a number");
             goto out;
@@ -485,7 +496,7 @@ static int do_points(ctx *c, xmlNode *n, int closed)
         }
     }
     if (count & 1) {
-        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(n), 0,
+        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
                             "odd number of coordinates (%zu) in points", count);
         goto out;
     }
@@ -666,7 +677,7 @@ static int read_viewport(ctx *c, xmlNode *root, svg_doc *doc)
             svgp_skip_comma_wsp(vb, &i);
         }
         if (k < 4 || vb[i] || !(v[2] > 0) || !(v[3] > 0)) {
-            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(root), 0,
+            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, root), 0,
                                 "bad viewBox \"%.60s\": expected x y width height, width and "
                                 "height > 0",
                                 vb);
@@ -796,17 +807,26 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
         st = kiri_error_set(err, KIRI_ERR_RANGE, name, 0, 0, "file too large (%zu bytes)", len);
         goto out;
     }
+    if (len == 0) {
+        st = kiri_error_set(err, KIRI_ERR_PARSE, name, 0, 0, "Document is empty");
+        goto out;
+    }
     xmlInitParser();
-    pc = xmlNewParserCtxt();
+    pc = xmlCreateMemoryParserCtxt(buf, (int)len);
     if (!pc) {
         st = kiri_error_set(err, KIRI_ERR_NOMEM, name, 0, 0, "out of memory");
         goto out;
     }
-    /* errors reach only our handler: libxml2 prints nothing */
+    /* No network, no DTD loading, no entity substitution (no NOENT), and
+     * errors reach only our handler: libxml2 prints nothing. */
+    xmlCtxtUseOptions(pc, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
     pc->_private = &cap;
     pc->sax->serror = on_xml_error;
-    xd = xmlCtxtReadMemory(pc, buf ? buf : "", (int)len, name, NULL,
-                           XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+    pc->record_info = 1;
+    c.pc = pc;
+    xmlParseDocument(pc);
+    xd = pc->myDoc;
+    pc->myDoc = NULL;
     if (!cap.have && (!xd || !pc->wellFormed))
         capture_error(&cap, xmlCtxtGetLastError(pc));
     if (!xd || !pc->wellFormed) {
@@ -816,7 +836,7 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
     }
     xmlNode *root = xmlDocGetRootElement(xd);
     if (!root || !is_svg_element(root) || strcmp((const char *)root->name, "svg")) {
-        st = kiri_error_set(err, KIRI_ERR_PARSE, name, root ? node_line(root) : 0, 0,
+        st = kiri_error_set(err, KIRI_ERR_PARSE, name, root ? node_line(&c, root) : 0, 0,
                             "the root element is <%s>, not <svg>",
                             root ? (const char *)root->name : "(none)");
         goto out;
@@ -860,8 +880,10 @@ out:
     ctx_free(&c);
     if (xd)
         xmlFreeDoc(xd);
-    if (pc)
+    if (pc) {
+        xmlClearNodeInfoSeq(&pc->node_seq); /* not freed by xmlFreeParserCtxt */
         xmlFreeParserCtxt(pc);
+    }
     return st;
 }
 
