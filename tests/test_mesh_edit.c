@@ -187,6 +187,11 @@ static void cut_checked(mesh *m, const uint32_t *edges, size_t n, mesh_cut_resul
         assert_memory_equal(m->rest + 2 * v, m->rest + 2 * (size_t)o, 2 * sizeof(double));
     }
     for (size_t i = 0; i < res->n_cut; i++) {
+        /* every vertex a cut touched has been opened: one fan each */
+        for (uint32_t k = 0; k < 2; k++) {
+            assert_int_equal(mesh_vertex_fans(m, m->he_to[2 * res->cut[i] + k]), 1);
+            assert_int_equal(mesh_vertex_fans(m, m->he_to[2 * res->twin[i] + k]), 1);
+        }
         assert_true(mesh_edge_is_boundary(m, res->cut[i]));
         assert_true(mesh_edge_is_boundary(m, res->twin[i]));
         assert_true(m->eflags[res->cut[i]] & MESH_EF_CUT);
@@ -230,9 +235,12 @@ static void test_split_edge(void **state)
     uint32_t e = find_edge(&m, 1, 4); /* the interior edge x = 1 */
     uint32_t a = m.he_to[2 * e + 1], b = m.he_to[2 * e];
     m.vflags[1] = m.vflags[4] = MESH_VF_FIXED;
+    m.eflags[e] = MESH_EF_CREASE;
     uint32_t w = 0, e2 = 0;
     assert_int_equal(mesh_split_edge(&m, e, 0.25, &w, &e2, NULL), KIRI_OK);
     expect_counts(&m, 7, 8, 2, 1, 1);
+    assert_int_equal(m.eflags[e], MESH_EF_CREASE); /* both halves stay a crease */
+    assert_int_equal(m.eflags[e2], MESH_EF_CREASE);
     assert_int_equal(w, 6);
     assert_int_equal(e2, 7);
     assert_int_equal(m.he_to[2 * e], w);
@@ -289,8 +297,11 @@ static void test_split_face(void **state)
     assert_int_equal(mesh_split_face(&m, 0, 2, 2, NULL, NULL, &err), KIRI_ERR_INVALID);
     assert_same(&m, &s);
 
+    m.fflags[0] = 1u << 4;
     assert_int_equal(mesh_split_face(&m, 0, 0, 3, &e, &f, NULL), KIRI_OK);
     expect_counts(&m, 4, 5, 2, 1, 1);
+    assert_int_equal(m.fflags[f], 1u << 4);
+    assert_int_equal(m.eflags[e], 0);
     assert_int_equal(e, 4);
     assert_int_equal(f, 1);
     assert_int_equal(m.he_to[2 * e], 3);
@@ -461,12 +472,15 @@ static void test_cut_crossings(void **state)
     n += grid_path(&m, 4, v, 3, edges + n);
     mesh_cut_result res;
     mesh_cut_result_init(&res);
+    m.vflags[gv(4, 2, 2)] = MESH_VF_FIXED | MESH_VF_SELECTED;
     cut_checked(&m, edges, n, &res);
     expect_counts(&m, 28, 44, 16, 2, 1);
     assert_euler(&m);
     assert_int_equal(res.n_new, 3);
-    for (size_t w = res.first_new; w < m.nv; w++)
+    for (size_t w = res.first_new; w < m.nv; w++) {
         assert_int_equal(res.origin[w], gv(4, 2, 2));
+        assert_int_equal(m.vflags[w], MESH_VF_FIXED | MESH_VF_SELECTED); /* selections carry */
+    }
     uncut(&m, &res);
     expect_counts(&m, 25, 40, 16, 1, 1);
     mesh_cut_result_free(&res);
@@ -753,6 +767,90 @@ static void test_glue_strips(void **state)
     assert_int_equal(mesh_glue(&m, c0, cn, 3, &err), KIRI_OK);
     expect_counts(&m, 18, 42, 24, 2, 1);
     assert_euler(&m);
+    mesh_free(&m);
+}
+
+/* Closing the lips of a slit at a vertex that also carries another fan would
+ * leave a closed fan that no boundary reaches: refused. */
+static void test_merge_edges_refuses_closed_fan(void **state)
+{
+    (void)state;
+    mesh a, b, m, s;
+    grid(&a, 3, 3);
+    grid(&b, 1, 1);
+    const mesh *in[2] = {&a, &b};
+    mesh_init(&m);
+    assert_int_equal(mesh_combine(in, 2, &m, NULL, NULL), KIRI_OK);
+    uint32_t e = find_edge(&m, 5, 6), e2 = 0;
+    assert_int_equal(mesh_cut_edge(&m, e, &e2, NULL), KIRI_OK);
+    assert_int_equal(mesh_merge_vertices(&m, 5, 16, NULL), KIRI_OK);
+    assert_valid(&m);
+    assert_int_equal(mesh_vertex_fans(&m, 5), 2);
+    copy_of(&s, &m);
+    kiri_error err = {0};
+    assert_int_equal(mesh_merge_edges(&m, 2 * e + 1, 2 * e2, NULL, &err), KIRI_ERR_TOPOLOGY);
+    assert_non_null(strstr(err.message, "close a fan"));
+    assert_same(&m, &s);
+    /* wrong pairs */
+    assert_int_equal(mesh_merge_edges(&m, 2 * e, 2 * e2, NULL, &err), KIRI_ERR_INVALID);
+    assert_non_null(strstr(err.message, "not a boundary halfedge"));
+    assert_int_equal(mesh_merge_edges(&m, 2 * e + 1, 2 * e + 1, NULL, &err), KIRI_ERR_INVALID);
+    assert_same(&m, &s);
+    /* without the extra fan the slit closes */
+    mesh_free(&m);
+    mesh_free(&s);
+    grid(&m, 3, 3);
+    assert_int_equal(mesh_cut_edge(&m, e, &e2, NULL), KIRI_OK);
+    assert_int_equal(mesh_merge_edges(&m, 2 * e + 1, 2 * e2, NULL, NULL), KIRI_OK);
+    expect_counts(&m, 16, 24, 9, 1, 1);
+    assert_false(mesh_vertex_is_boundary(&m, 5));
+    mesh_free(&a);
+    mesh_free(&b);
+    mesh_free(&m);
+}
+
+/* Of the copies of v, the one joined to u by an edge. */
+static uint32_t copy_next_to(const mesh *m, const mesh_cut_result *r, uint32_t v, uint32_t u)
+{
+    for (size_t w = 0; w < m->nv; w++)
+        if (r->origin[w] == v && find_edge(m, (uint32_t)w, u) != MESH_NONE)
+            return (uint32_t)w;
+    fail_msg("no copy of %u next to %u", v, u);
+    return MESH_NONE;
+}
+
+/* Glue one mesh's own boundary: zip a cut to the border shut from its tip. */
+static void test_glue_zip(void **state)
+{
+    (void)state;
+    mesh m;
+    grid(&m, 4, 4);
+    const int p[] = {0, 2, 1, 2, 2, 2};
+    uint32_t edges[2];
+    grid_path(&m, 4, p, 3, edges);
+    mesh_cut_result res;
+    mesh_cut_result_init(&res);
+    cut_checked(&m, edges, 2, &res);
+    expect_counts(&m, 27, 42, 16, 1, 1);
+    uint32_t tip = gv(4, 2, 2), mid = gv(4, 1, 2), end = gv(4, 0, 2);
+    uint32_t pa[3], pb[3];
+    pa[0] = pb[0] = tip;
+    pa[1] = mid;
+    pb[1] = MESH_NONE;
+    for (size_t w = res.first_new; w < m.nv; w++)
+        if (res.origin[w] == mid)
+            pb[1] = (uint32_t)w; /* the one copy of mid */
+    assert_int_not_equal(pb[1], MESH_NONE);
+    pa[2] = copy_next_to(&m, &res, end, pa[1]);
+    pb[2] = copy_next_to(&m, &res, end, pb[1]);
+    kiri_error err = {0};
+    if (mesh_glue(&m, pa, pb, 3, &err))
+        fail_msg("glue: %s", err.message);
+    expect_counts(&m, 25, 40, 16, 1, 1);
+    assert_false(mesh_vertex_is_boundary(&m, tip));
+    assert_false(mesh_vertex_is_boundary(&m, mid));
+    assert_int_equal(mesh_vertex_fans(&m, pa[2]), 1);
+    mesh_cut_result_free(&res);
     mesh_free(&m);
 }
 
@@ -1162,6 +1260,8 @@ int main(void)
         cmocka_unit_test(test_merge_vertices),
         cmocka_unit_test(test_combine),
         cmocka_unit_test(test_glue_strips),
+        cmocka_unit_test(test_glue_zip),
+        cmocka_unit_test(test_merge_edges_refuses_closed_fan),
         cmocka_unit_test(test_invalid_indices),
         cmocka_unit_test(test_failure_injection),
         cmocka_unit_test(test_random_cuts),
