@@ -8,9 +8,11 @@
 
 #include <stddef.h>
 
-/* No generator makes more faces than this; bigger requests (and any
- * parameter above MESH_GEN_MAX_PARAM) fail with KIRI_ERR_RANGE. */
-#define MESH_GEN_MAX_FACES 100000000L
+/* No generator makes more faces than this (building takes some 300-600
+ * bytes of peak memory per face, so the limit stays within a workstation's
+ * memory); bigger requests, and any parameter above MESH_GEN_MAX_PARAM,
+ * fail with KIRI_ERR_RANGE before anything is allocated. */
+#define MESH_GEN_MAX_FACES 20000000L
 #define MESH_GEN_MAX_PARAM 1000000000L
 
 /* Every generator fills an empty mesh `out` (left empty on error) and
