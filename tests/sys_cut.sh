@@ -1,0 +1,180 @@
+#!/bin/sh
+# sys_cut.sh - system test of `kiri cut`: the report's keys agree with `kiri info`
+# on the output, patterns cut as expected, bad input exits 1 and writes nothing.
+KIRI=${KIRI:-build/kiri}
+case $KIRI in /*) ;; *) KIRI=$PWD/$KIRI ;; esac
+root=$PWD
+pat=$root/patterns
+tmp=$(mktemp -d "${TMPDIR:-/tmp}/kiri_sys_cut.XXXXXX") || exit 1
+trap 'rm -rf "$tmp"' EXIT INT TERM
+cd "$tmp" || exit 1
+
+checks=0
+failed=0
+what=""
+
+try() { what=$1; }
+fail() {
+    failed=$((failed + 1))
+    printf 'sys_cut.sh: FAILED: %s: %s\n' "$what" "$1"
+}
+assert_eq() { # got want [detail]
+    checks=$((checks + 1))
+    [ "$1" = "$2" ] || fail "expected '$2', got '$1'${3:+ ($3)}"
+}
+assert_has() { # text needle
+    checks=$((checks + 1))
+    case $1 in *"$2"*) ;; *) fail "'$1' does not contain '$2'" ;; esac
+}
+# the value of "key: value" in file $2
+key() { sed -n "s/^$1: //p" "$2"; }
+run() {
+    "$KIRI" "$@" >out.txt 2>err.txt
+    rc=$?
+}
+
+# ---- the central slit on a 10 x 10 grid -------------------------------------
+try "gen + cut central-slit"
+run gen quad 10 10 -o g.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+run cut g.obj "$pat/central-slit.svg" -o c.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+for k in crossings edges_cut cut_length components valid vertices faces creases fixed handles snapped; do
+    assert_has "$(cat out.txt)" "$k: "
+done
+# the slit runs along y = 5 from x = 3 to x = 7: 4 edges, no new vertex
+assert_eq "$(key crossings out.txt)" 0
+assert_eq "$(key edges_cut out.txt)" 4
+assert_eq "$(key cut_length out.txt)" 4
+assert_eq "$(key components out.txt)" 1
+assert_eq "$(key valid out.txt)" yes
+cp out.txt cut.txt
+
+try "kiri info agrees with kiri cut"
+run info c.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+for k in vertices edges faces components boundary_loops; do
+    assert_eq "$(key $k out.txt)" "$(key $k cut.txt)" "$k"
+done
+assert_eq "$(key valid out.txt)" yes
+assert_eq "$(key boundary_loops out.txt)" 2
+assert_eq "$(key vertices out.txt)" 124 # 121 + the 3 interior slit vertices doubled
+assert_eq "$(key rest_from out.txt)" vt
+
+try "a cut through the faces of a triangle mesh, two patterns at once"
+run gen trisquare 20 -o t.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+cat >diag.svg <<'EOF'
+<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
+  <path d="M13 27 L88 61" stroke="red" fill="none"/>
+  <path d="M10 90 Q50 10 90 90" stroke="blue" fill="none"/>
+  <rect x="-1" y="-1" width="4" height="102" stroke="green" fill="none"/>
+</svg>
+EOF
+run cut t.obj diag.svg "$pat/lateral-slit.svg" -o t2.obj --snap 0.02 --tolerance 0.1
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key components out.txt)" 1
+assert_eq "$(key valid out.txt)" yes
+# the left column (21 vertices), (0,10) split in two where the lateral slit leaves the border
+assert_eq "$(key fixed out.txt)" 22
+c=$(key crossings out.txt)
+[ "$c" -gt 10 ] || fail "expected more than 10 crossings, got $c"
+cr=$(key creases out.txt)
+[ "$cr" -gt 10 ] || fail "expected more than 10 creases, got $cr"
+cp out.txt cut.txt
+run info t2.obj
+assert_eq "$(key vertices out.txt)" "$(key vertices cut.txt)"
+assert_eq "$(key components out.txt)" 1
+
+try "the rest plane from x and y when the OBJ has no vt"
+grep -v '^vt' g.obj | sed 's#/[0-9]*##g' >novt.obj
+run cut novt.obj "$pat/central-slit.svg" -o n.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key edges_cut out.txt)" 4
+
+# ---- bad input: exit 1, nothing written --------------------------------------
+try "a bad SVG leaves an existing output untouched"
+printf 'keep me\n' >c.obj
+printf '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">\n<path d="M0 0 L5 5 X 3"/>\n</svg>\n' >bad.svg
+run cut g.obj bad.svg -o c.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: bad.svg:2:"
+assert_eq "$(cat c.obj)" "keep me"
+assert_eq "$(cat out.txt)" ""
+
+try "not well-formed XML"
+printf '<svg>\n<path d="M0 0 L1 1"\n' >broken.svg
+run cut g.obj broken.svg -o new.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: broken.svg:"
+[ -e new.obj ] && fail "new.obj was written"
+
+try "an open fix shape"
+cat >openfix.svg <<'EOF'
+<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10">
+<path d="M0 5 H10" stroke="red"/>
+<path id="anchor" d="M1 1 L2 1 L2 2" data-kiri="fix"/>
+</svg>
+EOF
+run cut g.obj openfix.svg -o new.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: openfix.svg:3: fix shape path 'anchor' is not closed"
+[ -e new.obj ] && fail "new.obj was written"
+
+try "a clamp curve jumping between pieces"
+cat >jump.svg <<'EOF'
+<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
+<path id="j" d="M0 0 L100 100" data-kiri="clamp"/>
+</svg>
+EOF
+cat >two.obj <<'EOF'
+v 0 0 0
+v 1 0 0
+v 1 1 0
+v 0 1 0
+v 3 0 0
+v 4 0 0
+v 4 1 0
+v 3 1 0
+f 1 2 3 4
+f 5 6 7 8
+EOF
+run cut two.obj jump.svg -o new.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: jump.svg:2: clamp path 'j': leg 1:"
+[ -e new.obj ] && fail "new.obj was written"
+
+try "a pattern off the sheet"
+printf '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><path d="M200 200 L300 300"/></svg>\n' >off.svg
+run cut g.obj off.svg -o new.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "misses the sheet"
+[ -e new.obj ] && fail "new.obj was written"
+
+try "a missing mesh"
+run cut nothere.obj "$pat/central-slit.svg" -o new.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: "
+
+# ---- usage: exit 2 ------------------------------------------------------------
+try "usage errors"
+run cut g.obj "$pat/central-slit.svg"
+assert_eq "$rc" 2
+run cut g.obj -o x.obj
+assert_eq "$rc" 2
+run cut g.obj "$pat/central-slit.svg" -o x.obj --snap -1
+assert_eq "$rc" 2
+run cut g.obj "$pat/central-slit.svg" -o x.obj --tolerance 0
+assert_eq "$rc" 2
+run cut g.obj "$pat/central-slit.svg" -o x.obj --frobnicate
+assert_eq "$rc" 2
+run cut --help
+assert_eq "$rc" 0
+assert_has "$(cat out.txt)" "usage: kiri cut"
+[ -e x.obj ] && fail "x.obj was written"
+
+if [ $failed -ne 0 ]; then
+    echo "sys_cut.sh: $failed of $checks checks failed"
+    exit 1
+fi
+echo "sys_cut.sh: $checks checks passed"
