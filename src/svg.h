@@ -57,8 +57,9 @@ typedef struct svg_options {
     size_t ncolors;
     double color_distance;
     svg_mode unmatched_mode;
-    /* A document that would flatten to more points than this is refused
-     * (KIRI_ERR_RANGE): guards against a tolerance far too fine. */
+    /* A document that would flatten to more points than this (or take more
+     * than 4x as many curve subdivision steps) is refused (KIRI_ERR_RANGE):
+     * guards against a tolerance far too fine for the drawing. */
     size_t max_points;
 } svg_options;
 
@@ -92,7 +93,10 @@ typedef struct svg_shape {
  * there are none). The physical size is known (has_size) when width and
  * height are absolute lengths (px = 1/96 in, pt, pc, mm, cm, in, unitless =
  * px), or one of them is and the viewBox gives the aspect; percentages and
- * em/ex leave it unknown. Nested <svg> elements are read as plain groups. */
+ * em/ex leave it unknown. Nested <svg> elements are read as plain groups
+ * (their x, y and viewBox are ignored), as are <a> and <switch>; a transform
+ * on the root <svg> is ignored (points stay in viewBox units). CSS <style>
+ * sheets are not read: only style attributes and presentation attributes. */
 typedef struct svg_doc {
     double vb_x, vb_y, vb_w, vb_h;
     int has_viewbox;
@@ -106,9 +110,13 @@ typedef struct svg_doc {
  * NULL). opt NULL means svg_options_default(). On success *out is a new
  * document; on error *out is NULL and err says what and where:
  *  - not well-formed XML: KIRI_ERR_PARSE, file, line and libxml2's message;
- *  - bad path data: KIRI_ERR_PARSE, the element's line, column = 1-based
- *    position in the d attribute, message "bad path data at offset N in d:
- *    ..." with N the 0-based byte offset (so column = N + 1);
+ *  - bad path data: KIRI_ERR_PARSE, the line where the element starts,
+ *    column = 1-based position in the d attribute, message "bad path data at
+ *    offset N in d: ..." with N the 0-based byte offset (so column = N + 1)
+ *    into the attribute value as XML delivers it (after attribute-value
+ *    normalisation: a newline or tab counts as one space, character and
+ *    entity references are expanded); a coordinate that overflows only after
+ *    the element's transform gives KIRI_ERR_NUMERIC, same message form;
  *  - bad points / transform / length / viewBox / data-kiri: KIRI_ERR_PARSE with
  *    the element's line and a message naming the attribute;
  *  - too many points: KIRI_ERR_RANGE; out of memory: KIRI_ERR_NOMEM.

@@ -283,6 +283,10 @@ static double dist_point_segment(double px, double py, double ax, double ay, dou
  * chord's points are within tol of the curve. */
 static int cubic_rec(svgb *b, const double p[8], int depth)
 {
+    /* Pieces whose ends round to the same point emit nothing: bound the work
+     * too, not only the points (huge coordinates, tiny tolerance). */
+    if (++b->steps > 4 * b->max_points + 1024)
+        return KIRI_ERR_RANGE;
     if (depth >= CUBIC_MAX_DEPTH ||
         (dist_point_segment(p[2], p[3], p[0], p[1], p[6], p[7]) <= b->tol &&
          dist_point_segment(p[4], p[5], p[0], p[1], p[6], p[7]) <= b->tol))

@@ -19,6 +19,7 @@ typedef struct svgb {
     double tol;
     size_t max_points;
     size_t total_points; /* over the whole document */
+    size_t steps;        /* cubic bisection steps over the whole document */
     svgb_poly *polys;
     size_t npolys, cappolys;
     double *cur; /* the subpath in progress */
