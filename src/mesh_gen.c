@@ -126,22 +126,24 @@ static int gen_quad_layout(gen_buf *b, long w, long h, kiri_error *err)
     return KIRI_OK;
 }
 
-static int gen_check_wh(const char *gen, long w, long h, unsigned long long per_cell,
-                        kiri_error *err)
+/* W, H >= 1, and a*W*H + b*H faces within the limit. */
+static int gen_check_wh(const char *gen, long w, long h, unsigned long long a,
+                        unsigned long long b, kiri_error *err)
 {
     int rc = gen_check_param(gen, "W", w, 1, err);
     if (!rc)
         rc = gen_check_param(gen, "H", h, 1, err);
-    if (!rc)
-        rc = gen_check_faces(gen, "W x H", per_cell * (unsigned long long)w * (unsigned long long)h,
-                             err);
+    if (!rc) {
+        unsigned long long W = (unsigned long long)w, H = (unsigned long long)h;
+        rc = gen_check_faces(gen, "W x H", a * W * H + b * H, err);
+    }
     return rc;
 }
 
 int mesh_gen_quad(mesh *out, long w, long h, kiri_error *err)
 {
     gen_buf b;
-    int rc = gen_check_wh("quad", w, h, 1, err);
+    int rc = gen_check_wh("quad", w, h, 1, 0, err);
     if (rc)
         return rc;
     rc = gen_quad_layout(&b, w, h, err);
@@ -298,7 +300,7 @@ int mesh_gen_trisquare(mesh *out, long n, kiri_error *err)
 int mesh_gen_trirect(mesh *out, long w, long h, kiri_error *err)
 {
     gen_buf b;
-    int rc = gen_check_wh("trirect", w, h, 3, err);
+    int rc = gen_check_wh("trirect", w, h, 2, 1, err);
     if (rc)
         return rc;
     size_t W = (size_t)w, H = (size_t)h;
@@ -508,7 +510,7 @@ int mesh_gen_hinged_quad(mesh *out, long w, long h, kiri_error *err)
 {
     gen_buf base, hb;
     unsigned char *plus = NULL;
-    int rc = gen_check_wh("hinged-quad", w, h, 1, err);
+    int rc = gen_check_wh("hinged-quad", w, h, 1, 0, err);
     if (rc)
         return rc;
     rc = gen_quad_layout(&base, w, h, err);

@@ -395,6 +395,8 @@ static int obj_push_f(obj_reader *r, char **tok, size_t n)
         snprintf(num, sizeof num, "%zu", corners);
         return obj_err(r, KIRI_ERR_PARSE, "a face needs at least 3 vertices (got %s)", num);
     }
+    if (r->nf >= (size_t)MESH_NONE - 1 || r->nc + corners >= (size_t)MESH_NONE)
+        return obj_err(r, KIRI_ERR_RANGE, "too many faces", NULL);
     size_t need = r->nc + corners;
     if (kiri_grow((void **)&r->raw, &r->cap_raw, need, sizeof *r->raw) ||
         kiri_grow((void **)&r->rawt, &r->cap_rawt, need, sizeof *r->rawt) ||

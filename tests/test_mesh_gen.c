@@ -447,7 +447,8 @@ static void test_bad_params(void **state)
     expect_range(mesh_gen_trisquare(&m, 10000, &err), &m, &err, "limit");
     expect_range(mesh_gen_trirect(&m, -5, 1, &err), &m, &err, "trirect: W must be at least 1");
     expect_range(mesh_gen_trirect(&m, 1, 0, &err), &m, &err, "trirect: H must be at least 1");
-    expect_range(mesh_gen_trirect(&m, 10000, 10000, &err), &m, &err, "limit");
+    expect_range(mesh_gen_trirect(&m, 10000, 10000, &err), &m, &err,
+                 "trirect: W x H gives 200010000 faces, more than the limit of 20000000");
     expect_range(mesh_gen_tube(&m, 2, 5, &err), &m, &err, "tube: N must be at least 3 (got 2)");
     expect_range(mesh_gen_tube(&m, 5, 0, &err), &m, &err, "tube: M must be at least 1");
     expect_range(mesh_gen_tube(&m, LONG_MIN, 0, &err), &m, &err, "tube: N");
