@@ -1093,7 +1093,7 @@ static uint32_t random_vertex(const mesh *m)
 static void random_walk(const mesh *m, elist *l)
 {
     uint32_t v = random_vertex(m);
-    uint32_t steps = 1 + rnd(10);
+    uint32_t steps = 1 + rnd(rnd(4) ? 8 : 30);
     for (uint32_t s = 0; s < steps; s++) {
         uint32_t hs[64], k = 0;
         MESH_FOR_VERTEX_OUT(m, v, h)
@@ -1178,9 +1178,9 @@ static void test_random_cuts(void **state)
         {"hinged-hex", 1, 0, 1},  {"hinged-hex", 3, 0, 1},
     };
     static elist l;
-    size_t total_cuts = 0, total_split = 0;
+    size_t total_cuts = 0, total_split = 0, total_pieces = 0, total_edges = 0;
     for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
-        for (int seq = 0; seq < 4; seq++) {
+        for (int seq = 0; seq < 6; seq++) {
             mesh m;
             gen(&m, cases[c].name, cases[c].p0, cases[c].p1);
             if (cases[c].hinged)
@@ -1193,7 +1193,7 @@ static void test_random_cuts(void **state)
             corners_record(&m, &cr);
             mesh_cut_result res;
             mesh_cut_result_init(&res);
-            for (int step = 0; step < 5; step++) {
+            for (int step = 0; step < 6; step++) {
                 l.n = 0;
                 int kind = (int)rnd(4);
                 if (kind == 0 || kind == 3)
@@ -1210,6 +1210,7 @@ static void test_random_cuts(void **state)
                 cut_checked(&m, l.a, l.n, &res);
                 total_cuts++;
                 total_split += res.n_new;
+                total_edges += res.n_cut;
                 assert_int_equal(mesh_n_faces(&m), nf);
                 assert_float_equal(mesh_total_area(&m), area, 1e-9 * area);
                 corners_check(&m, &cr);
@@ -1220,7 +1221,8 @@ static void test_random_cuts(void **state)
                         if (!mesh_vertex_deleted(&m, (uint32_t)w))
                             assert_true(mesh_vertex_fans(&m, (uint32_t)w) <= 1);
                 }
-                if (step < 2) {
+                total_pieces += mesh_count_components(&m) - bc;
+                {
                     /* merge after cut restores the counts */
                     mesh back;
                     copy_of(&back, &m);
@@ -1239,8 +1241,11 @@ static void test_random_cuts(void **state)
             mesh_free(&m);
         }
     }
-    assert_true(total_cuts >= 250);
-    assert_true(total_split > 100); /* the sets did open vertices */
+    print_message("%zu cuts of %zu edges opened %zu vertices; %zu pieces fell off\n", total_cuts,
+                  total_edges, total_split, total_pieces);
+    assert_true(total_cuts >= 500);
+    assert_true(total_split > 500); /* the sets did open vertices */
+    assert_true(total_pieces > 20); /* and cut pieces out */
 }
 
 int main(void)
