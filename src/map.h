@@ -76,7 +76,9 @@ int map_read_svg(const mesh *m, const char *path, const svg_options *base,
  *     ones, so curves crossing each other (or themselves) meet at a shared
  *     vertex. A curve that starts or ends inside a face begins or ends at its
  *     first or last crossing or vertex: the piece inside that face is
- *     dropped. A polyline corner inside a face is replaced by the straight
+ *     dropped; an open end within the snap distance of an edge is moved
+ *     onto it (so a cut drawn to the border reaches it). Every other
+ *     inserted vertex lies on the curve. A polyline corner inside a face is replaced by the straight
  *     chord between the face's entry and exit. Curves may leave the sheet
  *     and come back; nothing is inserted outside it. Faces are assumed convex
  *     in the rest plane.

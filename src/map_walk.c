@@ -96,9 +96,13 @@ static int cmp_u(const void *pa, const void *pb)
 
 /* Collect the hits of segment p-q: vertices within snap of it, proper edge
  * crossings farther than snap from both ends of the edge, and the segment's
- * own ends when they lie within snap of an edge's interior. */
-static int segment_hits(map_walk *w, const double p[2], const double q[2], hitvec *vh,
-                        hitvec *eh)
+ * own ends when they lie on an edge's interior: within end_tol[0] (for p) or
+ * end_tol[1] (for q) of it. The open ends of a polyline get the snap
+ * distance (a cut drawn to end on the border reaches it), the corners
+ * between segments only rounding room, so that inserted vertices stay on
+ * the curve. */
+static int segment_hits(map_walk *w, const double p[2], const double q[2],
+                        const double end_tol[2], hitvec *vh, hitvec *eh)
 {
     mesh *m = w->m;
     double snap = w->snap;
@@ -146,7 +150,8 @@ static int segment_hits(map_walk *w, const double p[2], const double q[2], hitve
             for (int end = 0; end < 2; end++) {
                 const double *c = end ? q : p;
                 double t;
-                if (map_seg_dist(c, a, b, &t) <= snap && t * el > snap && (1 - t) * el > snap &&
+                if (map_seg_dist(c, a, b, &t) <= end_tol[end] && t * el > snap &&
+                    (1 - t) * el > snap &&
                     hit_push(eh, (hit){(double)end, t, MESH_NONE, e}))
                     return -1;
             }
@@ -333,7 +338,9 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
         if (!(seglen > 0))
             continue;
         vh.n = eh.n = 0;
-        if (segment_hits(w, p, q, &vh, &eh)) {
+        double end_tol[2] = {!closed && k == 0 ? w->snap : w->eps,
+                             !closed && k + 2 == np ? w->snap : w->eps};
+        if (segment_hits(w, p, q, end_tol, &vh, &eh)) {
             rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
             goto out;
         }

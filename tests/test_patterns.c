@@ -1,0 +1,202 @@
+/* test_patterns.c - every pattern in patterns/ applied to the meshes its comment
+ * names: a valid mesh, the promised shape and component counts, cut lengths. */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "map.h"
+#include "mesh.h"
+#include "mesh_gen.h"
+#include "svg.h"
+
+#include <dirent.h>
+#include <math.h>
+#include <stdio.h>
+#include <string.h>
+
+/* Run from the top of the tree (make test does). */
+#define PATTERN_DIR "patterns"
+
+typedef struct pcase {
+    const char *file;   /* in patterns/ */
+    const char *gen;    /* generator */
+    long p[2];
+    size_t np;
+    size_t shapes;      /* as the file's comment says */
+    size_t components;  /* after cutting */
+    long loops;         /* boundary loops after cutting, -1: not checked */
+    long edges_cut;     /* -1: not checked */
+    int on_grid;        /* every cut runs along existing edges: no crossing */
+} pcase;
+
+static const pcase cases[] = {
+    /* one slit along y = 10 from x = 6 to 14: 8 edges, a hole */
+    {"central-slit.svg", "quad", {20, 20}, 2, 1, 1, 2, 8, 1},
+    /* from the left border along y = 10 to x = 12: 12 edges, no hole */
+    {"lateral-slit.svg", "quad", {20, 20}, 2, 1, 1, 1, 12, 1},
+    {"square-garland.svg", "quad", {20, 20}, 2, 8, 1, 9, 160, 1},
+    {"pinwheel.svg", "quad", {20, 20}, 2, 4, 1, 1, 32, 1},
+    {"pinwheel.svg", "trisquare", {20, 0}, 1, 4, 1, 1, -1, 0},
+    /* 20 + 9 interior slits make holes, the outer slits of even columns reach the edges */
+    {"net-garland.svg", "quad", {40, 20}, 2, 47, 1, 30, 304, 1},
+    /* a hole round each of the 9 x 9 interior corners */
+    {"rotating-squares.svg", "quad", {40, 40}, 2, 99, 1, 82, 540, 1},
+    {"christmas-tree.svg", "trisquare", {40, 0}, 1, 1, 1, 2, -1, 0},
+    {"christmas-tree.svg", "quad", {40, 40}, 2, 1, 1, 2, -1, 0},
+    {"basket.svg", "trisquare", {40, 0}, 1, 16, 1, 17, -1, 0},
+    {"basket.svg", "quad", {40, 40}, 2, 16, 1, 17, -1, 0},
+    {"lantern.svg", "quad", {24, 12}, 2, 11, 1, 12, -1, 0},
+    {"lantern.svg", "tube", {24, 12}, 2, 11, 1, 12, -1, 0},
+};
+#define NCASES (sizeof cases / sizeof cases[0])
+
+/* Length of the cut shapes of doc placed by t, in the rest plane. */
+static double cut_shape_length(const svg_doc *doc, const double t[6])
+{
+    double s = 0;
+    for (size_t k = 0; k < doc->nshapes; k++) {
+        const svg_shape *sh = &doc->shapes[k];
+        if (sh->mode != SVG_MODE_CUT && sh->mode != SVG_MODE_CLAMP)
+            continue;
+        size_t nseg = sh->closed ? sh->npts : sh->npts - 1;
+        for (size_t i = 0; i < nseg; i++) {
+            const double *a = &sh->pts[2 * i], *b = &sh->pts[2 * ((i + 1) % sh->npts)];
+            double dx = b[0] - a[0], dy = b[1] - a[1];
+            s += hypot(t[0] * dx + t[2] * dy, t[1] * dx + t[3] * dy);
+        }
+    }
+    return s;
+}
+
+static void run_case(const pcase *c)
+{
+    char path[256];
+    snprintf(path, sizeof path, "%s/%s", PATTERN_DIR, c->file);
+    mesh m;
+    mesh_init(&m);
+    kiri_error err = {0};
+    if (mesh_gen_by_name(c->gen, c->p, c->np, &m, &err))
+        fail_msg("%s: %s", c->gen, err.message);
+    svg_doc *doc = NULL;
+    map_options o = map_options_default();
+    if (map_read_svg(&m, path, NULL, &o, &doc, &err))
+        fail_msg("%s:%ld: %s", err.file, err.line, err.message);
+    if (doc->nshapes != c->shapes)
+        fail_msg("%s: %zu shapes, the comment says %zu", c->file, doc->nshapes, c->shapes);
+    double t[6];
+    assert_int_equal(map_fit(&m, doc, &o, t, NULL), KIRI_OK);
+    double want_len = cut_shape_length(doc, t);
+    size_t nv0 = mesh_n_vertices(&m);
+
+    const svg_doc *docs[1] = {doc};
+    const char *names[1] = {path};
+    map_result r;
+    map_result_init(&r);
+    if (map_apply(&m, docs, names, 1, &o, &r, &err))
+        fail_msg("%s:%ld: %s", err.file, err.line, err.message);
+    kiri_error verr = {0};
+    if (mesh_validate(&m, &verr))
+        fail_msg("%s on %s: invalid: %s", c->file, c->gen, verr.message);
+    size_t loops = mesh_count_boundary_loops(&m);
+    print_message("%-22s %-9s crossings %5zu snapped %4zu cut %5zu length %8.3f of %8.3f "
+                  "components %zu loops %zu gaps %zu missed %zu\n",
+                  c->file, c->gen, r.crossings, r.snapped, r.edges_cut, r.cut_length, want_len,
+                  r.components, loops, r.gaps, r.missed);
+    if (r.components != c->components)
+        fail_msg("%s on %s: %zu components, the comment promises %zu", c->file, c->gen,
+                 r.components, c->components);
+    assert_int_equal(r.components, mesh_count_components(&m));
+    if (c->loops >= 0 && loops != (size_t)c->loops)
+        fail_msg("%s on %s: %zu boundary loops, expected %ld", c->file, c->gen, loops, c->loops);
+    if (c->edges_cut >= 0)
+        assert_int_equal(r.edges_cut, (size_t)c->edges_cut);
+    assert_int_equal(r.gaps, 0);
+    assert_int_equal(r.missed, 0);
+    assert_true(r.edges_cut > 0);
+    if (c->on_grid) {
+        assert_int_equal(r.crossings, 0);
+        assert_true(fabs(r.cut_length - want_len) < 1e-9 * want_len);
+    } else {
+        /* chords of the flattened curves, less the pieces inside the end faces */
+        assert_true(fabs(r.cut_length - want_len) < 0.06 * want_len);
+    }
+    /* every inserted vertex lies on a placed, flattened cut shape (the
+     * others from nv0 on are the cut's copies of original vertices) */
+    for (uint32_t v = (uint32_t)nv0; v < m.nv; v++) {
+        const double *q = &m.rest[2 * v];
+        uint32_t near = mesh_nearest_rest_vertex(&m, q);
+        if (near < nv0 && m.rest[2 * near] == q[0] && m.rest[2 * near + 1] == q[1])
+            continue;
+        double best = INFINITY, end = INFINITY;
+        for (size_t k = 0; k < doc->nshapes; k++) {
+            const svg_shape *sh = &doc->shapes[k];
+            for (size_t i = 0; i < sh->npts && !sh->closed; i += sh->npts - 1) {
+                const double *a0 = &sh->pts[2 * i];
+                double d = hypot(t[0] * a0[0] + t[2] * a0[1] + t[4] - q[0],
+                                 t[1] * a0[0] + t[3] * a0[1] + t[5] - q[1]);
+                end = d < end ? d : end;
+            }
+            size_t nseg = sh->closed ? sh->npts : sh->npts - 1;
+            for (size_t i = 0; i < nseg; i++) {
+                const double *a0 = &sh->pts[2 * i], *b0 = &sh->pts[2 * ((i + 1) % sh->npts)];
+                double a[2] = {t[0] * a0[0] + t[2] * a0[1] + t[4], t[1] * a0[0] + t[3] * a0[1] + t[5]};
+                double b[2] = {t[0] * b0[0] + t[2] * b0[1] + t[4], t[1] * b0[0] + t[3] * b0[1] + t[5]};
+                double dx = b[0] - a[0], dy = b[1] - a[1], l2 = dx * dx + dy * dy;
+                double u = l2 > 0 ? ((q[0] - a[0]) * dx + (q[1] - a[1]) * dy) / l2 : 0;
+                u = u < 0 ? 0 : u > 1 ? 1 : u;
+                double d = hypot(q[0] - a[0] - u * dx, q[1] - a[1] - u * dy);
+                best = d < best ? d : best;
+            }
+        }
+        /* an open end within snap of an edge is moved onto it (map.h) */
+        double snap = o.snap * mesh_mean_edge_rest_length(&m);
+        if (!(best < 1e-9) && !(end <= snap + 1e-9 && best <= snap + 1e-9))
+            fail_msg("%s on %s: inserted vertex %u (%g, %g) lies %g off the pattern", c->file,
+                     c->gen, v, q[0], q[1], best);
+    }
+    map_result_free(&r);
+    svg_doc_free(&doc);
+    mesh_free(&m);
+}
+
+static void test_each_case(void **state)
+{
+    (void)state;
+    for (size_t i = 0; i < NCASES; i++)
+        run_case(&cases[i]);
+}
+
+/* Every file in patterns/ has a case. */
+static void test_every_pattern_covered(void **state)
+{
+    (void)state;
+    DIR *d = opendir(PATTERN_DIR);
+    if (!d)
+        fail_msg("cannot open %s/ (run from the top of the tree)", PATTERN_DIR);
+    size_t n = 0;
+    struct dirent *de;
+    while ((de = readdir(d))) {
+        size_t len = strlen(de->d_name);
+        if (len < 5 || strcmp(de->d_name + len - 4, ".svg"))
+            continue;
+        n++;
+        int found = 0;
+        for (size_t i = 0; i < NCASES; i++)
+            found |= !strcmp(cases[i].file, de->d_name);
+        if (!found)
+            fail_msg("patterns/%s has no case in test_patterns.c", de->d_name);
+    }
+    closedir(d);
+    assert_true(n >= 9);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_every_pattern_covered),
+        cmocka_unit_test(test_each_case),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
