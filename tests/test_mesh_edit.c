@@ -718,6 +718,10 @@ static void test_glue_strips(void **state)
     mesh a, b, m, s;
     gen(&a, "quad", 2, 3); /* 12 vertices, 17 edges, 6 faces */
     gen(&b, "quad", 2, 3);
+    for (size_t v = 0; v < b.nv; v++) { /* b to the right of a */
+        b.x[3 * v] += 2;
+        b.rest[2 * v] += 2;
+    }
     const mesh *in[2] = {&a, &b};
     mesh_offsets off[2];
     mesh_init(&m);
@@ -744,6 +748,7 @@ static void test_glue_strips(void **state)
     expect_counts(&m, 20, 31, 12, 1, 1); /* the same counts as quad 4 3 */
     assert_euler(&m);
     assert_float_equal(mesh_total_area(&m), area, 1e-12);
+    assert_float_equal(mesh_total_rest_area(&m), 24.0, 1e-12);
     for (int j = 0; j < 4; j++) {
         assert_false(mesh_vertex_deleted(&m, pa[j]));
         assert_true(mesh_vertex_deleted(&m, pb[j]));
@@ -768,6 +773,74 @@ static void test_glue_strips(void **state)
     expect_counts(&m, 18, 42, 24, 2, 1);
     assert_euler(&m);
     mesh_free(&m);
+}
+
+/* The vertices whose rest x is x0, by rest y (a straight side of a sheet). */
+static size_t side(const mesh *m, double x0, uint32_t *out, size_t cap)
+{
+    size_t n = 0;
+    for (uint32_t v = 0; v < m->nv; v++)
+        if (fabs(m->rest[2 * v] - x0) < 1e-12) {
+            assert_true(n < cap);
+            size_t k = n++;
+            while (k > 0 && m->rest[2 * out[k - 1] + 1] > m->rest[2 * v + 1]) {
+                out[k] = out[k - 1];
+                k--;
+            }
+            out[k] = v;
+        }
+    return n;
+}
+
+/* Two generated strips side by side, glued along the shared side, then cut
+ * apart again along the seam. */
+static void test_glue_generated(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *name;
+        long p0, p1;
+        double w;
+    } cases[] = {{"quad", 3, 4, 3}, {"trisquare", 4, 0, 4}, {"trirect", 3, 5, 3}};
+    for (size_t c = 0; c < sizeof cases / sizeof cases[0]; c++) {
+        mesh a, b, m;
+        gen(&a, cases[c].name, cases[c].p0, cases[c].p1);
+        copy_of(&b, &a); /* b sits to the right of a */
+        for (size_t v = 0; v < b.nv; v++) {
+            b.x[3 * v] += cases[c].w;
+            b.rest[2 * v] += cases[c].w;
+        }
+        const mesh *in[2] = {&a, &b};
+        mesh_offsets off[2];
+        mesh_init(&m);
+        assert_int_equal(mesh_combine(in, 2, &m, off, NULL), KIRI_OK);
+        uint32_t pa[32], pb[32];
+        size_t na = side(&a, cases[c].w, pa, 32), nb = side(&a, 0.0, pb, 32);
+        assert_int_equal(na, nb);
+        for (size_t i = 0; i < nb; i++)
+            pb[i] += (uint32_t)off[1].v0;
+        const size_t v0 = mesh_n_vertices(&a), e0 = mesh_n_edges(&a), f0 = mesh_n_faces(&a);
+        kiri_error err = {0};
+        if (mesh_glue(&m, pa, pb, na, &err))
+            fail_msg("%s: glue: %s", cases[c].name, err.message);
+        expect_counts(&m, 2 * v0 - na, 2 * e0 - (na - 1), 2 * f0, 1, 1);
+        assert_euler(&m);
+        assert_float_equal(mesh_total_area(&m), 2 * mesh_total_area(&a), 1e-9);
+        assert_float_equal(mesh_total_rest_area(&m), 2 * mesh_total_rest_area(&a), 1e-9);
+        uint32_t seam[32];
+        for (size_t i = 0; i + 1 < na; i++) {
+            seam[i] = find_edge(&m, pa[i], pa[i + 1]);
+            assert_false(mesh_edge_is_boundary(&m, seam[i]));
+        }
+        mesh_cut_result res;
+        mesh_cut_result_init(&res);
+        cut_checked(&m, seam, na - 1, &res);
+        expect_counts(&m, 2 * v0, 2 * e0, 2 * f0, 2, 2);
+        mesh_cut_result_free(&res);
+        mesh_free(&m);
+        mesh_free(&a);
+        mesh_free(&b);
+    }
 }
 
 /* Closing the lips of a slit at a vertex that also carries another fan would
@@ -1266,6 +1339,7 @@ int main(void)
         cmocka_unit_test(test_combine),
         cmocka_unit_test(test_glue_strips),
         cmocka_unit_test(test_glue_zip),
+        cmocka_unit_test(test_glue_generated),
         cmocka_unit_test(test_merge_edges_refuses_closed_fan),
         cmocka_unit_test(test_invalid_indices),
         cmocka_unit_test(test_failure_injection),
