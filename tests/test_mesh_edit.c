@@ -748,7 +748,7 @@ static void test_glue_strips(void **state)
     expect_counts(&m, 20, 31, 12, 1, 1); /* the same counts as quad 4 3 */
     assert_euler(&m);
     assert_float_equal(mesh_total_area(&m), area, 1e-12);
-    assert_float_equal(mesh_total_rest_area(&m), 24.0, 1e-12);
+    assert_float_equal(mesh_total_rest_area(&m), 12.0, 1e-12);
     for (int j = 0; j < 4; j++) {
         assert_false(mesh_vertex_deleted(&m, pa[j]));
         assert_true(mesh_vertex_deleted(&m, pb[j]));
