@@ -35,8 +35,13 @@
  *   halfedge 2e'   runs w -> b   (same face as 2e, follows 2e in it),
  *   halfedge 2e'+1 runs b -> w   (the face of 2e+1),
  *   halfedge 2e+1  runs w -> a   (the face of 2e+1, follows 2e'+1 in it).
- * Both faces gain the corner w; a boundary side stays a boundary side.
- * e' copies the flags of e. KIRI_ERR_RANGE when t is not in [0, 1]. */
+ * Both faces gain the corner w; a boundary side stays a boundary side;
+ * fhe of both faces is unchanged. e' copies the flags of e (a crease stays
+ * a crease on both halves). t = 0 or 1 is accepted and puts w on top of an
+ * end (callers that snap, like map, should use the end vertex instead).
+ * KIRI_ERR_RANGE when t is not in [0, 1] (NaN included).
+ * Walking a segment across faces: split_edge at each crossing, then
+ * split_face(f, w_in, w_out) in the face between two consecutive ones. */
 int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *new_e,
                     kiri_error *err);
 
@@ -47,7 +52,9 @@ int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *ne
  *                  b, ..., a (f's old order from b round to a);
  *   halfedge 2e'+1 runs b -> a and lies in the new face g = *new_f, which
  *                  takes the corners a, ..., b.
- * g copies f's flags; e' gets no flags. */
+ * fhe[f] becomes 2e' and fhe[g] 2e'+1. g copies f's flags; e' gets none.
+ * KIRI_ERR_INVALID when a or b is not a corner of f, a == b, or they are
+ * adjacent (an edge already joins them along f). */
 int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e,
                     uint32_t *new_f, kiri_error *err);
 
