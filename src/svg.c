@@ -337,7 +337,13 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
         len = strlen(dk + i);
         while (len > 0 && is_space(dk[i + len - 1]))
             len--;
-        if (len >= sizeof v || (memcpy(v, dk + i, len), v[len] = '\0', svg_mode_from_name(v, &me->mode))) {
+        int known = 0;
+        if (len < sizeof v) {
+            memcpy(v, dk + i, len);
+            v[len] = '\0';
+            known = !svg_mode_from_name(v, &me->mode);
+        }
+        if (!known) {
             st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
                                 "unknown data-kiri value '%.40s' (expected cut, clamp, fold, fix, "
                                 "handle or ignore)",
@@ -419,6 +425,14 @@ static int attr_length(ctx *c, xmlNode *n, const char *name, double ref, double 
     *out = def;
     if (!a)
         goto out;
+    size_t i = 0;
+    svgp_skip_wsp(a, &i);
+    if (!strncmp(a + i, "auto", 4)) { /* SVG 2 rx/ry: as if missing */
+        i += 4;
+        svgp_skip_wsp(a, &i);
+        if (!a[i])
+            goto out;
+    }
     double v;
     len_kind k = parse_length(a, &v);
     if (k == LEN_BAD) {

@@ -518,9 +518,14 @@ static void test_rounded_rect(void **state)
 {
     (void)state;
     svg_doc *d = parse_ok(SVG("<rect x=\"0\" y=\"0\" width=\"20\" height=\"10\" rx=\"4\"/>"
-                              "<rect width=\"20\" height=\"10\" rx=\"30\" ry=\"2\"/>"),
+                              "<rect width=\"20\" height=\"10\" rx=\"30\" ry=\"2\"/>"
+                              "<rect width=\"20\" height=\"10\" rx=\"auto\" ry=\"4\"/>"),
                           NULL);
-    assert_int_equal(d->nshapes, 2);
+    assert_int_equal(d->nshapes, 3);
+    /* rx auto takes ry: the same outline as the first */
+    assert_int_equal(d->shapes[2].npts, d->shapes[0].npts);
+    for (size_t k = 0; k < 2 * d->shapes[0].npts; k++)
+        assert_true(fabs(d->shapes[2].pts[k] - d->shapes[0].pts[k]) < 1e-12);
     const svg_shape *s = &d->shapes[0];
     assert_true(s->closed);
     assert_pt(s, 0, 4, 0);
