@@ -34,13 +34,11 @@ int map_walk_sync(map_walk *w)
 {
     mesh *m = w->m;
     size_t ne = mesh_edge_slots(m);
-    if (ne > w->cap_tags) {
-        uint8_t *t = kiri_realloc_array(w->tags, ne, 1);
-        if (!t)
+    if (ne > w->cap_tags) { /* geometric growth: edges come one split at a time */
+        size_t old = w->cap_tags;
+        if (kiri_grow((void **)&w->tags, &w->cap_tags, ne, 1))
             return -1;
-        memset(t + w->cap_tags, 0, ne - w->cap_tags);
-        w->tags = t;
-        w->cap_tags = ne;
+        memset(w->tags + old, 0, w->cap_tags - old);
     }
     if (map_stamp_reserve(&w->vs, m->nv) || map_stamp_reserve(&w->es, ne) ||
         map_stamp_reserve(&w->fs, m->nf))
@@ -165,7 +163,8 @@ static int segment_hits(map_walk *w, const double p[2], const double q[2],
 static int split_hits(map_walk *w, hitvec *eh, hitvec *vh, kiri_error *err)
 {
     mesh *m = w->m;
-    qsort(eh->a, eh->n, sizeof *eh->a, cmp_edge_hits);
+    if (eh->n > 1)
+        qsort(eh->a, eh->n, sizeof *eh->a, cmp_edge_hits);
     size_t i = 0;
     while (i < eh->n) {
         uint32_t e = eh->a[i].e, cur = e;
@@ -346,7 +345,8 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
         }
         if ((rc = split_hits(w, &eh, &vh, err)))
             goto out;
-        qsort(vh.a, vh.n, sizeof *vh.a, cmp_u);
+        if (vh.n > 1)
+            qsort(vh.a, vh.n, sizeof *vh.a, cmp_u);
         size_t i = 0;
         while (i < vh.n) {
             group g = {{0}, 0, cum[k] + vh.a[i].u * seglen};
