@@ -143,7 +143,7 @@ echo precious >keep.obj
 (
     trap '' XFSZ
     ulimit -f 1
-    exec "$KIRI" gen quad 100 100 -o keep.obj
+    exec "$KIRI" gen quad 30 30 -o keep.obj
 ) >out.txt 2>err.txt
 rc=$?
 assert_eq "$rc" 1

@@ -523,11 +523,11 @@ static void test_read_out_of_memory(void **state)
 }
 
 /* Inputs that once broke the reader (or that a fuzzer likes) still give an
- * answer: replay tests/obj_corpus/ when it exists. */
+ * answer: replay tests/regress/obj/ when it exists. */
 static void test_replay_corpus(void **state)
 {
     (void)state;
-    DIR *d = opendir("tests/obj_corpus");
+    DIR *d = opendir("tests/regress/obj");
     if (!d)
         skip();
     struct dirent *e;
@@ -536,7 +536,7 @@ static void test_replay_corpus(void **state)
         if (e->d_name[0] == '.')
             continue;
         char p[512];
-        snprintf(p, sizeof p, "tests/obj_corpus/%s", e->d_name);
+        snprintf(p, sizeof p, "tests/regress/obj/%s", e->d_name);
         mesh m;
         kiri_error err;
         mesh_init(&m);
