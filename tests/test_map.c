@@ -144,9 +144,17 @@ static double dist_to_doc(const tdoc *d, const double p[2])
  * has both ends and its midpoint on the pattern. */
 static void assert_on_pattern(const mesh *m, const tdoc *d, size_t nv0, double tol)
 {
-    for (uint32_t v = (uint32_t)nv0; v < m->nv; v++)
-        if (!mesh_vertex_deleted(m, v))
-            assert_true(dist_to_doc(d, &m->rest[2 * v]) < tol);
+    for (uint32_t v = (uint32_t)nv0; v < m->nv; v++) {
+        if (mesh_vertex_deleted(m, v))
+            continue;
+        const double *q = &m->rest[2 * v];
+        /* the cut's copies of original vertices sit where those are */
+        uint32_t near = mesh_nearest_rest_vertex(m, q);
+        if (near < nv0 && m->rest[2 * near] == q[0] && m->rest[2 * near + 1] == q[1])
+            continue;
+        if (!(dist_to_doc(d, q) < tol))
+            fail_msg("inserted vertex %u (%g %g) off the pattern", v, q[0], q[1]);
+    }
     for (uint32_t e = 0; e < mesh_edge_slots(m); e++) {
         if (mesh_edge_deleted(m, e) || !(m->eflags[e] & MESH_EF_CUT))
             continue;
@@ -482,6 +490,62 @@ static void test_walk_across_existing_cut(void **state)
     apply_ok(&m, &d, &o, &r);
     assert_int_equal(r.gaps, 0);
     assert_int_equal(r.components, 2);
+    map_result_free(&r);
+    mesh_free(&m);
+}
+
+/* A hinged sheet: neighbouring squares' edges coincide but are separate
+ * boundary edges. A line across a row of squares crosses each pair of
+ * coincident edges at one point (two inserted vertices) and splits every
+ * square it crosses; the rows above and below then hang on separate hinges. */
+static void test_walk_hinged_sheet(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_hinged_quad(&m, 4, 4, NULL), KIRI_OK);
+    size_t nv0 = m.nv;
+    tdoc d;
+    td_init(&d);
+    td_seg(&d, SVG_MODE_CUT, -1, 1.5, 5, 1.5);
+    map_options o = ident();
+    map_result r;
+    map_result_init(&r);
+    apply_ok(&m, &d, &o, &r);
+    assert_int_equal(r.crossings, 8); /* 2 at the borders + 2 x 3 between squares */
+    assert_int_equal(r.face_splits, 4);
+    assert_int_equal(r.edges_cut, 4);
+    assert_int_equal(r.gaps, 0);
+    assert_int_equal(r.components, 2);
+    assert_int_equal(mesh_n_faces(&m), 20);
+    assert_on_pattern(&m, &d, nv0, 1e-9);
+    map_result_free(&r);
+    mesh_free(&m);
+}
+
+/* Triangles at 60 degrees (hex): a slanted slit through faces and a fold
+ * along a row of edges. */
+static void test_walk_hex(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_hex(&m, 5, NULL), KIRI_OK);
+    size_t nv0 = m.nv;
+    tdoc d;
+    td_init(&d);
+    td_seg(&d, SVG_MODE_CUT, -2.5, -1.4433756729740643, 1.5, 2.0207259421636903);
+    td_seg(&d, SVG_MODE_FOLD, -4, 0, 4, 0); /* along the row of edges through the centre */
+    map_options o = ident();
+    map_result r;
+    map_result_init(&r);
+    apply_ok(&m, &d, &o, &r);
+    assert_int_equal(r.components, 1);
+    assert_int_equal(r.gaps, 0);
+    assert_int_equal(mesh_count_boundary_loops(&m), 2);
+    /* the fold: 8 unit edges from -4 to 4, less the one the cut crosses (split) */
+    assert_true(r.creases >= 8 && r.creases <= 9);
+    assert_on_pattern(&m, &d, nv0, 1e-9);
     map_result_free(&r);
     mesh_free(&m);
 }
@@ -918,6 +982,8 @@ int main(void)
         cmocka_unit_test(test_walk_closed_loop),
         cmocka_unit_test(test_walk_snap),
         cmocka_unit_test(test_walk_across_existing_cut),
+        cmocka_unit_test(test_walk_hinged_sheet),
+        cmocka_unit_test(test_walk_hex),
         cmocka_unit_test(test_fold_creases),
         cmocka_unit_test(test_fix_handle_selection),
         cmocka_unit_test(test_clamp_staircase),

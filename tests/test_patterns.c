@@ -70,6 +70,33 @@ static double cut_shape_length(const svg_doc *doc, const double t[6])
     return s;
 }
 
+/* Rotating squares on quad 40 40: the sheet is 10 x 10 squares of 4 x 4
+ * cells, and each pair of neighbouring squares must stay joined by exactly
+ * one uncut edge (the hinge ligament): 2 * 10 * 9 = 180 such edges. */
+static void check_rotating_squares(const mesh *m)
+{
+    size_t shared = 0;
+    for (uint32_t e = 0; e < mesh_edge_slots(m); e++) {
+        if (mesh_edge_deleted(m, e) || mesh_edge_is_boundary(m, e))
+            continue;
+        long sq[2];
+        for (int k = 0; k < 2; k++) {
+            uint32_t f = m->he_face[2 * e + k];
+            double cx = 0, cy = 0;
+            size_t n = 0;
+            MESH_FOR_FACE_HE(m, f, h)
+            {
+                cx += m->rest[2 * m->he_to[h]];
+                cy += m->rest[2 * m->he_to[h] + 1];
+                n++;
+            }
+            sq[k] = (long)floor(cx / (double)n / 4.0) * 10 + (long)floor(cy / (double)n / 4.0);
+        }
+        shared += sq[0] != sq[1];
+    }
+    assert_int_equal(shared, 180);
+}
+
 static void run_case(const pcase *c)
 {
     char path[256];
@@ -114,6 +141,8 @@ static void run_case(const pcase *c)
         assert_int_equal(r.edges_cut, (size_t)c->edges_cut);
     assert_int_equal(r.gaps, 0);
     assert_int_equal(r.missed, 0);
+    if (!strcmp(c->file, "rotating-squares.svg"))
+        check_rotating_squares(&m);
     assert_true(r.edges_cut > 0);
     if (c->on_grid) {
         assert_int_equal(r.crossings, 0);
