@@ -658,6 +658,26 @@ static void test_merge_vertices(void **state)
     assert_same(&m, &s);
     mesh_free(&s);
 
+    /* two vertices of one loop: the loop splits in two at the pinch */
+    mesh strip;
+    grid(&strip, 3, 1);
+    assert_int_equal(mesh_merge_vertices(&strip, 0, 3, NULL), KIRI_OK);
+    expect_counts(&strip, 7, 10, 3, 2, 1);
+    assert_int_equal(mesh_vertex_fans(&strip, 0), 2);
+    mesh_free(&strip);
+
+    /* a hinge taken apart by split_vertex, and stitched back */
+    mesh_init(&strip);
+    assert_int_equal(fixture_hinged_fans(&strip), KIRI_OK);
+    uint32_t parts[2];
+    size_t np = 0;
+    assert_int_equal(mesh_split_vertex(&strip, 2, parts, 2, &np, NULL), KIRI_OK);
+    assert_int_equal(np, 2);
+    expect_counts(&strip, 10, 16, 8, 2, 2);
+    assert_int_equal(mesh_merge_vertices(&strip, parts[0], parts[1], NULL), KIRI_OK);
+    expect_counts(&strip, 9, 16, 8, 1, 1);
+    mesh_free(&strip);
+
     /* an interior vertex cannot be stitched */
     mesh g;
     grid(&g, 2, 2);
