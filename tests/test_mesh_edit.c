@@ -713,6 +713,19 @@ static void test_combine(void **state)
     kiri_error err = {0};
     assert_int_equal(mesh_combine(in, 1, &m, NULL, &err), KIRI_ERR_INVALID);
     assert_non_null(strstr(err.message, "must be empty"));
+
+    /* deleted slots travel along, so the offsets stay exact */
+    uint32_t hinge[2] = {2, (uint32_t)off[1].v0 + 0};
+    assert_int_equal(mesh_merge_vertices(&m, hinge[0], hinge[1], NULL), KIRI_OK);
+    mesh m2;
+    const mesh *in2[2] = {&m, &a};
+    mesh_init(&m2);
+    assert_int_equal(mesh_combine(in2, 2, &m2, off, NULL), KIRI_OK);
+    expect_counts(&m, 20, 30, 12, 2, 2); /* two loops joined at the new hinge */
+    expect_counts(&m2, 20 + 6, 30 + 7, 12 + 2, 2 + 1, 2 + 1);
+    assert_int_equal(off[1].v0, 21);
+    assert_true(mesh_vertex_deleted(&m2, hinge[1]));
+    mesh_free(&m2);
     mesh_free(&m);
     assert_int_equal(mesh_combine(in, 0, &m, NULL, NULL), KIRI_OK);
     assert_int_equal(mesh_n_vertices(&m), 0);
