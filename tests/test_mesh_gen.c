@@ -183,6 +183,29 @@ static void test_hex(void **state)
             assert_int_equal(nb, (size_t)(6 * r));
             for (uint32_t v = 0; v < 1 + 3 * (uint32_t)r * ((uint32_t)r - 1); v++)
                 assert_false(mesh_vertex_is_boundary(&m, v));
+            /* ring k holds vertices 1+3k(k-1) .. 3k(k+1), k from the centre
+             * (hexagonal distance), in counter-clockwise order */
+            for (long k = 1; k <= r; k++) {
+                size_t a = (size_t)(1 + 3 * k * (k - 1)), n = (size_t)(6 * k);
+                for (size_t i = 0; i < n; i++) {
+                    const double *p = &m.x[3 * (a + i)], *q = &m.x[3 * (a + (i + 1) % n)];
+                    assert_true(p[0] * q[1] - p[1] * q[0] > 0);
+                    double d = hypot(p[0], p[1]);
+                    assert_true(d <= (double)k + TOL && d >= (double)k * sqrt(3.0) / 2 - TOL);
+                }
+            }
+            /* faces ring by ring: ring k's 6(2k-1) faces touch ring k */
+            size_t f = 0;
+            for (long k = 1; k <= r; k++)
+                for (long i = 0; i < 6 * (2 * k - 1); i++, f++) {
+                    uint32_t vlo = (uint32_t)(1 + 3 * (k - 1) * (k - 2)) * (k > 1);
+                    uint32_t vhi = (uint32_t)(3 * k * (k + 1));
+                    MESH_FOR_FACE_HE(&m, f, hh)
+                    {
+                        uint32_t v = m.he_to[hh];
+                        assert_true(v >= vlo && v <= vhi);
+                    }
+                }
         }
         mesh_free(&m);
     }
@@ -229,6 +252,12 @@ static void test_trirect(void **state)
         double lo[3], hi[3];
         mesh_bbox(&m, lo, hi);
         assert_true(lo[0] == 0 && lo[1] == 0 && hi[0] == (double)w && hi[1] == (double)h);
+        /* documented layout: row 0 is x = 0..W, row 1 starts 0, 1/2, 3/2 */
+        size_t r1 = (size_t)w + 1;
+        assert_true(m.x[3 * w] == (double)w && m.x[3 * w + 1] == 0);
+        assert_true(m.x[3 * r1] == 0 && m.x[3 * r1 + 1] == 1);
+        assert_true(m.x[3 * (r1 + 1)] == 0.5 && m.x[3 * (r1 + 1) + 1] == 1);
+        assert_true(m.x[3 * (r1 + (size_t)w + 1)] == (double)w);
         /* full triangles are isosceles (base 1, height 1): area 1/2; the
          * two end triangles of each row are right halves: area 1/4 */
         size_t full = 0, half = 0;
