@@ -8,9 +8,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-/* Largest element count we index with uint32_t (MESH_NONE is reserved). */
-#define MESH_MAX_INDEX ((size_t)UINT32_MAX - 1)
-
 void mesh_init(mesh *m) { memset(m, 0, sizeof *m); }
 
 void mesh_free(mesh *m)
@@ -163,8 +160,17 @@ void mesh_delete_face(mesh *m, uint32_t f)
 
 int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_error *err)
 {
-    int rc = KIRI_OK;
-    uint32_t *b_in = NULL, *b_out = NULL;
+    uint32_t *scratch = kiri_malloc((n ? 2 * n : 1) * sizeof *scratch);
+    if (!scratch)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory relinking vertex %u", v);
+    int rc = mesh_relink_vertex_scratch(m, v, out, n, scratch, err);
+    kiri_free(scratch);
+    return rc;
+}
+
+int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t n,
+                               uint32_t *scratch, kiri_error *err)
+{
     if (n == 0) {
         m->vhe[v] = MESH_NONE;
         return KIRI_OK;
@@ -198,12 +204,7 @@ int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_
         m->vhe[v] = out[0];
         return KIRI_OK;
     }
-    b_in = kiri_malloc(k * sizeof *b_in);
-    b_out = kiri_malloc(k * sizeof *b_out);
-    if (!b_in || !b_out) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory relinking vertex %u", v);
-        goto out;
-    }
+    uint32_t *b_in = scratch, *b_out = scratch + n;
     size_t j = 0, total = 0;
     for (size_t i = 0; i < n; i++) {
         uint32_t ib = out[i] ^ 1u;
@@ -214,13 +215,11 @@ int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_
         size_t steps = 1;
         while (m->he_face[h] != MESH_NONE) {
             uint32_t p = m->he_prev[h];
-            if (p == MESH_NONE || ++steps > n) {
-                rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                    "vertex %u: fan starting at halfedge %u does not end on the "
-                                    "boundary",
-                                    v, out[i]);
-                goto out;
-            }
+            if (p == MESH_NONE || ++steps > n)
+                return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
+                                      "vertex %u: fan starting at halfedge %u does not end on the "
+                                      "boundary",
+                                      v, out[i]);
             h = p ^ 1u;
         }
         b_in[j] = ib;
@@ -228,11 +227,9 @@ int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_
         j++;
         total += steps;
     }
-    if (total != n) {
-        rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                            "vertex %u: fans cover %zu of its %zu halfedges", v, total, n);
-        goto out;
-    }
+    if (total != n)
+        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
+                              "vertex %u: fans cover %zu of its %zu halfedges", v, total, n);
     /* Chain the fans into one cycle: after fan j's last (boundary) halfedge
      * comes fan j+1, entered through its incoming boundary halfedge. */
     for (j = 0; j < k; j++) {
@@ -241,10 +238,7 @@ int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_
         m->he_prev[ob] = ib;
     }
     m->vhe[v] = b_out[0];
-out:
-    kiri_free(b_in);
-    kiri_free(b_out);
-    return rc;
+    return KIRI_OK;
 }
 
 /* ---- building from a face list ------------------------------------------- */
@@ -934,7 +928,7 @@ int mesh_validate(const mesh *m, kiri_error *err)
 {
     int rc = KIRI_OK;
     size_t ne = m->nh / 2;
-    uint32_t *outdeg = NULL;
+    uint32_t *outdeg = NULL, *stamp = NULL;
     unsigned char *seen = NULL;
 
     if (m->nh % 2)
@@ -963,7 +957,8 @@ int mesh_validate(const mesh *m, kiri_error *err)
 
     outdeg = kiri_calloc(m->nv ? m->nv : 1, sizeof *outdeg);
     seen = kiri_calloc(m->nh ? m->nh : 1, 1);
-    if (!outdeg || !seen) {
+    stamp = kiri_calloc(m->nv ? m->nv : 1, sizeof *stamp);
+    if (!outdeg || !seen || !stamp) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory validating a mesh");
         goto out;
     }
@@ -1029,6 +1024,9 @@ int mesh_validate(const mesh *m, kiri_error *err)
             if (seen[h])
                 BAD("face loops: face %zu's loop revisits halfedge %u without closing", f, h);
             seen[h] = 1;
+            if (stamp[m->he_to[h]] == f + 1)
+                BAD("face loops: face %zu visits vertex %u twice", f, m->he_to[h]);
+            stamp[m->he_to[h]] = (uint32_t)(f + 1);
             h = m->he_next[h];
             n++;
         } while (h != h0 && n <= m->nh);
@@ -1078,5 +1076,6 @@ int mesh_validate(const mesh *m, kiri_error *err)
 out:
     kiri_free(outdeg);
     kiri_free(seen);
+    kiri_free(stamp);
     return rc;
 }

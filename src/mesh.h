@@ -9,6 +9,8 @@
 #include <stdint.h>
 
 #define MESH_NONE UINT32_MAX
+/* Largest element count a mesh indexes (MESH_NONE stays reserved). */
+#define MESH_MAX_INDEX ((size_t)UINT32_MAX - 1)
 
 /* Flag bits. MESH_DELETED marks an element removed until mesh_compact. */
 enum {
@@ -173,5 +175,9 @@ int mesh_validate(const mesh *m, kiri_error *err);
  * call it after changing the faces around v. Returns KIRI_OK, or
  * KIRI_ERR_TOPOLOGY when the halfedges at v are inconsistent. */
 int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_error *err);
+/* The same with caller scratch of 2 * n entries, so that it never allocates
+ * (edits reserve everything before their first change). */
+int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t n,
+                               uint32_t *scratch, kiri_error *err);
 
 #endif

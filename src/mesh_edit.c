@@ -4,10 +4,10 @@
 
 #include "alloc.h"
 
+#include <assert.h>
 #include <stdlib.h>
 #include <string.h>
 
-#define EDIT_MAX_INDEX ((size_t)UINT32_MAX - 1)
 
 /* ---- small helpers ------------------------------------------------------- */
 
@@ -68,32 +68,14 @@ static uint32_t fan_end(const mesh *m, uint32_t s)
     return h;
 }
 
-/* Link the fans at v into one cycle: the job of mesh_relink_vertex, but with
- * caller scratch (bin, bout: n entries each) so that it cannot run out of
- * memory in the middle of an edit. out lists every outgoing halfedge of v;
- * the face loops must be right. Fan j's outgoing boundary halfedge is
- * followed by fan j+1's incoming one. */
-static void link_fans(mesh *m, uint32_t v, const uint32_t *out, size_t n, uint32_t *bin,
-                      uint32_t *bout)
+/* Link the fans at v into one cycle with caller scratch (bin: 2n entries)
+ * so that it cannot run out of memory in the middle of an edit. The edits
+ * only call it on halfedges they made consistent, so it cannot fail. */
+static void link_fans(mesh *m, uint32_t v, const uint32_t *out, size_t n, uint32_t *bin)
 {
-    size_t k = 0;
-    for (size_t i = 0; i < n; i++) {
-        if (!is_bnd(m, mesh_opp(out[i])))
-            continue;
-        bin[k] = mesh_opp(out[i]);
-        bout[k] = fan_end(m, out[i]);
-        k++;
-    }
-    if (k == 0) {
-        m->vhe[v] = n ? out[0] : MESH_NONE;
-        return;
-    }
-    for (size_t j = 0; j < k; j++) {
-        uint32_t ib = bin[(j + 1) % k], ob = bout[j];
-        m->he_next[ib] = ob;
-        m->he_prev[ob] = ib;
-    }
-    m->vhe[v] = bout[0];
+    int rc = mesh_relink_vertex_scratch(m, v, out, n, bin, NULL);
+    assert(rc == KIRI_OK);
+    (void)rc;
 }
 
 /* Give every fan at v its own vertex and link each fan's boundary. out lists
@@ -297,8 +279,8 @@ int mesh_cut_edge(mesh *m, uint32_t e, uint32_t *new_e, kiri_error *err)
     cut_loops(m, e, g0);
     oa.a[oa.n++] = g0;     /* a -> b, boundary */
     ob.a[ob.n++] = g0 + 1; /* b -> a, in the face of old 2e+1 */
-    link_fans(m, a, oa.a, oa.n, sc.a, sc.a + oa.n);
-    link_fans(m, b, ob.a, ob.n, sc.a, sc.a + ob.n);
+    link_fans(m, a, oa.a, oa.n, sc.a);
+    link_fans(m, b, ob.a, ob.n, sc.a);
     if (new_e)
         *new_e = g0 >> 1;
 out:
@@ -401,7 +383,7 @@ int mesh_merge_vertices(mesh *m, uint32_t a, uint32_t b, kiri_error *err)
     }
     for (size_t i = na; i < o.n; i++)
         m->he_to[mesh_opp(o.a[i])] = a;
-    link_fans(m, a, o.a, o.n, sc.a, sc.a + o.n);
+    link_fans(m, a, o.a, o.n, sc.a);
     m->vhe[b] = MESH_NONE;
     mesh_delete_vertex(m, b);
 out:
@@ -480,8 +462,8 @@ int mesh_merge_edges(mesh *m, uint32_t ha, uint32_t hb, uint32_t *kept, kiri_err
         if (ow.a[i] != hb)
             ow.a[j++] = ow.a[i];
     ow.n = j;
-    link_fans(m, u, ou.a, ou.n, sc.a, sc.a + ou.n);
-    link_fans(m, w, ow.a, ow.n, sc.a, sc.a + ow.n);
+    link_fans(m, u, ou.a, ou.n, sc.a);
+    link_fans(m, w, ow.a, ow.n, sc.a);
     if (kept)
         *kept = ha >> 1;
 out:
@@ -509,8 +491,8 @@ int mesh_combine(const mesh *const *meshes, size_t n, mesh *out, mesh_offsets *o
         if (!s)
             return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "combine: mesh %zu is NULL",
                                   i);
-        if (s->nv > EDIT_MAX_INDEX - tv || s->nh / 2 > EDIT_MAX_INDEX / 2 - te ||
-            s->nf > EDIT_MAX_INDEX - tf)
+        if (s->nv > MESH_MAX_INDEX - tv || s->nh / 2 > MESH_MAX_INDEX / 2 - te ||
+            s->nf > MESH_MAX_INDEX - tf)
             return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
                                   "combine: the combined mesh would be too large");
         tv += s->nv;
@@ -717,7 +699,7 @@ int mesh_cut_along(mesh *m, const uint32_t *edges, size_t n, mesh_cut_result *re
         if (!is_bnd(m, h) && !is_bnd(m, h + 1))
             cut[k++] = cut[i];
     }
-    if (ne0 + k > EDIT_MAX_INDEX / 2)
+    if (ne0 + k > MESH_MAX_INDEX / 2)
         goto nomem;
 
     /* The touched vertices, and for each its outgoing halfedges as they will
@@ -747,7 +729,7 @@ int mesh_cut_along(mesh *m, const uint32_t *edges, size_t n, mesh_cut_result *re
         nnew += bout + ncut - 1; /* ncut >= 1: at least one fan afterwards */
     }
     start[nt] = total;
-    if (nv0 + nnew > EDIT_MAX_INDEX)
+    if (nv0 + nnew > MESH_MAX_INDEX)
         goto nomem;
     list = kiri_malloc((total ? total : 1) * sizeof *list);
     if (!list)
