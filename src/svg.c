@@ -941,7 +941,8 @@ out:
     return st;
 }
 
-int svg_parse_path_data(const char *d, double tol, svg_doc **out, kiri_error *err)
+int svg_parse_path_data(const char *d, double tol, size_t max_points, svg_doc **out,
+                        kiri_error *err)
 {
     int st = KIRI_OK;
     svg_options opt = svg_options_default();
@@ -950,7 +951,7 @@ int svg_parse_path_data(const char *d, double tol, svg_doc **out, kiri_error *er
     svgb_poly *polys = NULL;
     svgb b;
     char msg[200];
-    svgb_init(&b, tol, opt.max_points);
+    svgb_init(&b, tol, max_points ? max_points : opt.max_points);
     if (out)
         *out = NULL;
     kiri_error_clear(err);

@@ -130,11 +130,13 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
 /* Read the file and parse it as svg_parse_memory does (name = path). */
 int svg_parse_file(const char *path, const svg_options *opt, svg_doc **out, kiri_error *err);
 
-/* Flatten one path's d attribute alone (identity transform, tolerance tol).
+/* Flatten one path's d attribute alone (identity transform, tolerance tol,
+ * at most max_points points; 0 means the svg_options_default() limit).
  * The result's shapes are mode CUT, line 0, elem 0; its viewBox is the
  * bounding box (has_viewbox 0). An empty d gives a document with no shapes.
  * Errors as svg_parse_memory, with no file and line 0. */
-int svg_parse_path_data(const char *d, double tol, svg_doc **out, kiri_error *err);
+int svg_parse_path_data(const char *d, double tol, size_t max_points, svg_doc **out,
+                        kiri_error *err);
 
 /* Parse a transform list into m = {a b c d e f} (x' = a x + c y + e,
  * y' = b x + d y + f). An empty string gives the identity. */

@@ -38,7 +38,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
     kiri_error e;
     int rc;
     svg_options o = svg_options_default();
-    o.max_points = 1 << 16; /* keep each input fast */
+    o.max_points = 1 << 14; /* keep each input fast */
     if (size == 0 || (data[0] & 1) == 0) {
         rc = svg_parse_memory((const char *)data, size, "fuzz.svg", &o, &d, &e);
     } else {
@@ -47,7 +47,7 @@ int LLVMFuzzerTestOneInput(const uint8_t *data, size_t size)
             return 0;
         memcpy(s, data + 1, size - 1);
         s[size - 1] = '\0';
-        rc = svg_parse_path_data(s, 0.05, &d, &e);
+        rc = svg_parse_path_data(s, 0.05, 1 << 14, &d, &e);
         free(s);
     }
     if (rc == KIRI_OK) {

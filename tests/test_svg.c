@@ -36,7 +36,7 @@ static svg_doc *path_ok(const char *dstr, double tol)
 {
     svg_doc *d = NULL;
     kiri_error e;
-    int st = svg_parse_path_data(dstr, tol, &d, &e);
+    int st = svg_parse_path_data(dstr, tol, 0, &d, &e);
     if (st)
         fail_msg("unexpected error %d: %s", st, e.message);
     assert_non_null(d);
@@ -57,7 +57,7 @@ static void path_err(const char *dstr, long column, const char *message)
 {
     svg_doc *d = (svg_doc *)(uintptr_t)1;
     kiri_error e;
-    int st = svg_parse_path_data(dstr, 0.1, &d, &e);
+    int st = svg_parse_path_data(dstr, 0.1, 0, &d, &e);
     assert_int_equal(st, KIRI_ERR_PARSE);
     assert_null(d);
     assert_int_equal(e.column, column);
@@ -427,7 +427,12 @@ static void test_bad_documents(void **state)
     assert_null(d);
     o.tolerance = 0;
     assert_int_equal(svg_parse_memory(big, strlen(big), "t.svg", &o, &d, &e), KIRI_ERR_RANGE);
-    assert_int_equal(svg_parse_path_data("M0 0 L1 1", -1, &d, &e), KIRI_ERR_RANGE);
+    assert_int_equal(svg_parse_path_data("M0 0 L1 1", -1, 0, &d, &e), KIRI_ERR_RANGE);
+    assert_int_equal(svg_parse_path_data("M0 0 L1 1 A50 50 0 0 1 100 0", 1e-9, 100, &d, &e), KIRI_ERR_RANGE);
+    assert_null(d);
+    assert_int_equal(e.column, 11);
+    assert_string_equal(e.message, "bad path data at offset 10 in d: more than 100 points: the "
+                                   "flattening tolerance is too fine");
     /* missing file */
     assert_int_equal(svg_parse_file("/nonexistent/x.svg", NULL, &d, &e), KIRI_ERR_IO);
     assert_string_equal(e.file, "/nonexistent/x.svg");
@@ -961,7 +966,7 @@ static void test_alloc_failures(void **state)
         svg_doc *d = NULL;
         kiri_error e;
         kiri_alloc_fail_after(n);
-        int st = svg_parse_path_data("M0 0 Q5 5 10 0 T20 0 M1 1 L2 2", 0.01, &d, &e);
+        int st = svg_parse_path_data("M0 0 Q5 5 10 0 T20 0 M1 1 L2 2", 0.01, 0, &d, &e);
         kiri_alloc_fail_after(-1);
         if (st == KIRI_OK) {
             assert_int_equal(d->nshapes, 2);
@@ -1024,7 +1029,7 @@ static int replay(const unsigned char *data, size_t size)
     svg_doc *d = NULL;
     kiri_error e;
     svg_options o = svg_options_default();
-    o.max_points = 1 << 16;
+    o.max_points = 1 << 14;
     if (size == 0 || (data[0] & 1) == 0) {
         svg_parse_memory((const char *)data, size, "fuzz.svg", &o, &d, &e);
     } else {
@@ -1032,7 +1037,7 @@ static int replay(const unsigned char *data, size_t size)
         assert_non_null(s);
         memcpy(s, data + 1, size - 1);
         s[size - 1] = '\0';
-        svg_parse_path_data(s, 0.05, &d, &e);
+        svg_parse_path_data(s, 0.05, 1 << 14, &d, &e);
         free(s);
     }
     int ok = 1;
