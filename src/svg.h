@@ -81,7 +81,8 @@ typedef struct svg_shape {
     long line;       /* line of the element in the file, 0 when unknown */
     char *id;        /* the element's id attribute, NULL when it has none */
     const char *tag; /* "path", "rect", "circle", ... (static storage) */
-    size_t elem;     /* index of the source element among shape elements */
+    size_t elem;     /* the source element: 0, 1, 2, ... over the elements
+                        that gave shapes, in document order */
     size_t npts;
     double *pts;     /* 2 * npts values: x0 y0 x1 y1 ... */
 } svg_shape;
