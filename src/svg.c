@@ -869,20 +869,12 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
     top.fill.kind = SVG_PAINT_COLOR;
     top.fill.rgb = 0x000000;
     /* the root's own style and mode are inherited; its transform is not read */
-    char *style = get_attr(root, "style");
-    char pbuf[160];
-    if (prop_get(root, style, "stroke", pbuf, sizeof pbuf))
-        paint_set(&top.stroke, pbuf);
-    if (prop_get(root, style, "fill", pbuf, sizeof pbuf))
-        paint_set(&top.fill, pbuf);
-    if (style)
-        xmlFree(style);
-    char *cls = get_attr(root, "class");
-    if (cls) {
-        top.has_mode = class_mode(cls, &top.mode);
-        xmlFree(cls);
-    }
-    if ((st = walk(&c, root, &top)))
+    int hidden = 0;
+    if ((st = element_style(&c, root, &top, &hidden)))
+        goto out;
+    memset(top.m, 0, sizeof top.m);
+    top.m[0] = top.m[3] = 1.0;
+    if (!hidden && (st = walk(&c, root, &top)))
         goto out;
     init_doc_result(&c, doc);
     if (!doc->has_viewbox)

@@ -837,6 +837,16 @@ static void test_mode_precedence(void **state)
                      svg_mode_name(want[i]));
     svg_doc_free(&d);
 
+    /* the root's mode and style are inherited, its transform is not read */
+    d = parse_ok("<svg data-kiri=\"fold\" transform=\"scale(5)\"><path d=\"M0 0 L1 1\"/></svg>", NULL);
+    assert_int_equal(d->shapes[0].mode, SVG_MODE_FOLD);
+    assert_pt(&d->shapes[0], 1, 1, 1);
+    svg_doc_free(&d);
+    d = parse_ok("<svg style=\"stroke:blue\"><path d=\"M0 0 L1 1\"/><path class=\"kiri-fix\" d=\"M0 0 L1 1\"/></svg>", NULL);
+    assert_int_equal(d->shapes[0].mode, SVG_MODE_FOLD);
+    assert_int_equal(d->shapes[1].mode, SVG_MODE_FIX);
+    svg_doc_free(&d);
+
     /* the caller's table: orange folds, red is ignored, the rest clamps,
      * exact matches only */
     svg_options o = svg_options_default();
