@@ -12,6 +12,7 @@ int cli_gen(int argc, char **argv);
 int cli_info(int argc, char **argv);
 int cli_cut(int argc, char **argv);
 int cli_bench(int argc, char **argv);
+int cli_solve(int argc, char **argv);
 
 /* Print "kiri: <formatted error>" to stderr. */
 void cli_print_error(const kiri_error *err);

@@ -24,6 +24,7 @@ static const struct command commands[] = {
     {"gen", cli_gen, "gen KIND ARGS... -o OUT.obj   generate a flat mesh (kiri gen --help)"},
     {"info", cli_info, "info FILE.obj                 counts, bounding box and validity of a mesh"},
     {"cut", cli_cut, "cut IN.obj PATTERN.svg... -o OUT.obj   cut a mesh along SVG patterns"},
+    {"solve", cli_solve, "solve IN.obj -o OUT.obj [--material M] [--fix SIDE] [--pull ...]   deform a sheet"},
     {"bench", cli_bench, "bench --n N [--bending] ...   run one case of the solver benchmark"},
 };
 

@@ -1,0 +1,217 @@
+/* test_physics.c - the mesh-to-solver bridge: materials, constraint counts,
+ * side selection, and the physics a user would notice (a slit opens, rotating
+ * squares grow sideways when pulled, an unanchored sheet stays put). */
+#include <setjmp.h>
+#include <stdarg.h>
+#include <stddef.h>
+#include <stdint.h>
+#include <cmocka.h>
+
+#include "alloc.h"
+#include "mesh.h"
+#include "mesh_edit.h"
+#include "mesh_gen.h"
+#include "physics.h"
+#include "solver.h"
+
+#include <math.h>
+#include <string.h>
+
+static void solve_static(pd_solver *pd, pd_report *rep)
+{
+    pd_settings s;
+    pd_settings_default(&s);
+    kiri_error err = {0};
+    if (pd_solve(pd, &s, rep, &err))
+        fail_msg("pd_solve: %s", err.message);
+}
+
+static void test_materials(void **state)
+{
+    (void)state;
+    size_t n;
+    const physics_material *m = physics_materials(&n);
+    assert_true(n >= 4);
+    for (size_t i = 0; i < n; i++)
+        assert_ptr_equal(physics_material_find(m[i].name), &m[i]);
+    assert_null(physics_material_find("cardboard"));
+    assert_non_null(physics_material_find("paper"));
+}
+
+static void test_counts_and_sides(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 4, 3, NULL), KIRI_OK);
+    uint32_t *left, *top;
+    size_t nl, nt;
+    assert_int_equal(physics_select_side(&m, "left", 1e-9, &left, &nl, NULL), KIRI_OK);
+    assert_int_equal(physics_select_side(&m, "top", 1e-9, &top, &nt, NULL), KIRI_OK);
+    assert_int_equal(nl, 4);
+    assert_int_equal(nt, 5);
+    for (size_t k = 0; k < nl; k++)
+        assert_float_equal(m.rest[2 * left[k]], 0.0, 0);
+    kiri_error err = {0};
+    uint32_t *bad;
+    size_t nb;
+    assert_int_equal(physics_select_side(&m, "middle", 1e-9, &bad, &nb, &err), KIRI_ERR_INVALID);
+    assert_non_null(strstr(err.message, "middle"));
+
+    physics_counts c;
+    pd_solver *pd = physics_build(&m, physics_material_find("paper"), NULL, left, nl, top, nt,
+                                  NULL, NULL, &c, &err);
+    assert_non_null(pd);
+    /* 4x3 quads: 31 edges, 12 faces = 24 fan triangles, 17 interior edges. */
+    assert_int_equal(c.edges, 31);
+    assert_int_equal(c.triangles, 24);
+    assert_int_equal(c.bends, 17);
+    assert_int_equal(c.fixed, 4);
+    assert_int_equal(c.handles, 5);
+    assert_int_equal(pd_constraint_count(pd), 31 + 24 + 17 + 4 + 5);
+    /* Nothing moved: the rest shape is the solution, energy ~ 0. */
+    pd_report rep;
+    solve_static(pd, &rep);
+    assert_true(rep.energy < 1e-12);
+    pd_free(&pd);
+
+    /* A mesh with deleted slots must be compacted first. */
+    mesh_delete_face(&m, 0);
+    assert_null(physics_build(&m, physics_material_find("paper"), NULL, NULL, 0, NULL, 0, NULL,
+                              NULL, NULL, &err));
+    assert_int_equal(err.status, KIRI_ERR_INVALID);
+    assert_non_null(strstr(err.message, "compact"));
+    kiri_free(left);
+    kiri_free(top);
+    mesh_free(&m);
+}
+
+/* A slit along the middle row of a 10 x 10 grid, pulled open across it. */
+static void test_slit_opens(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 10, 10, NULL), KIRI_OK);
+    uint32_t edges[16];
+    size_t ne = 0;
+    for (uint32_t e = 0; e < m.nh / 2; e++) {
+        const double *a = &m.rest[2 * m.he_to[2 * e]], *b = &m.rest[2 * m.he_to[2 * e + 1]];
+        if (a[1] == 5 && b[1] == 5 && fmin(a[0], b[0]) >= 3 && fmax(a[0], b[0]) <= 7)
+            edges[ne++] = e;
+    }
+    assert_int_equal(ne, 4);
+    mesh_cut_result cut;
+    mesh_cut_result_init(&cut);
+    assert_int_equal(mesh_cut_along(&m, edges, ne, &cut, NULL), KIRI_OK);
+    assert_int_equal(cut.n_new, 3); /* the slit's inner vertices; the tips stay single */
+    uint32_t *bottom, *top;
+    size_t nb, nt;
+    assert_int_equal(physics_select_side(&m, "bottom", 1e-9, &bottom, &nb, NULL), KIRI_OK);
+    assert_int_equal(physics_select_side(&m, "top", 1e-9, &top, &nt, NULL), KIRI_OK);
+    const double pull[3] = {0, 3, 0};
+    kiri_error err = {0};
+    pd_solver *pd = physics_build(&m, physics_material_find("cloth"), NULL, bottom, nb, top, nt,
+                                  pull, NULL, NULL, &err);
+    assert_non_null(pd);
+    pd_report rep;
+    solve_static(pd, &rep);
+    assert_false(rep.regularised);
+    const double *x = pd_positions(pd);
+    /* The middle of the slit: its two copies move apart in y. */
+    double gap = 0;
+    for (size_t k = 0; k < cut.n_new; k++) {
+        uint32_t v = (uint32_t)(cut.first_new + k), o = cut.origin[v];
+        gap = fmax(gap, fabs(x[3 * (size_t)v + 1] - x[3 * (size_t)o + 1]));
+    }
+    assert_true(gap > 0.3);
+    /* The fixed side stays where it was. */
+    for (size_t k = 0; k < nb; k++)
+        assert_true(fabs(x[3 * (size_t)bottom[k] + 1]) < 1e-2);
+    for (size_t i = 0; i < 3 * m.nv; i++)
+        assert_true(isfinite(x[i]));
+    pd_free(&pd);
+    mesh_cut_result_free(&cut);
+    kiri_free(bottom);
+    kiri_free(top);
+    mesh_free(&m);
+}
+
+/* Rotating squares are auxetic: pulled in x, the sheet also grows in y. */
+static void test_rotating_squares_auxetic(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_hinged_quad(&m, 6, 6, NULL), KIRI_OK);
+    uint32_t *left, *right;
+    size_t nl, nr;
+    assert_int_equal(physics_select_side(&m, "left", 1e-9, &left, &nl, NULL), KIRI_OK);
+    assert_int_equal(physics_select_side(&m, "right", 1e-9, &right, &nr, NULL), KIRI_OK);
+    const double pull[3] = {1.5, 0, 0};
+    pd_solver *pd = physics_build(&m, physics_material_find("paper"), NULL, left, nl, right, nr,
+                                  pull, NULL, NULL, NULL);
+    assert_non_null(pd);
+    pd_report rep;
+    solve_static(pd, &rep);
+    const double *x = pd_positions(pd);
+    double ylo = INFINITY, yhi = -INFINITY;
+    for (size_t v = 0; v < m.nv; v++) {
+        ylo = fmin(ylo, x[3 * v + 1]);
+        yhi = fmax(yhi, x[3 * v + 1]);
+    }
+    /* Rest height 6; rotating squares open in both directions. */
+    assert_true(yhi - ylo > 6.5);
+    /* Paper squares stay squares: edges keep their length (the fixed and
+     * pulled columns cannot turn, so the squares next to them give a little;
+     * on average the sheet opens by rotation, not by stretch). */
+    double sum = 0, worst = 0;
+    for (uint32_t e = 0; e < m.nh / 2; e++) {
+        const double *a = &x[3 * (size_t)m.he_to[2 * e]], *b = &x[3 * (size_t)m.he_to[2 * e + 1]];
+        double l = sqrt((a[0] - b[0]) * (a[0] - b[0]) + (a[1] - b[1]) * (a[1] - b[1]) +
+                        (a[2] - b[2]) * (a[2] - b[2]));
+        sum += fabs(l - 1.0);
+        worst = fmax(worst, fabs(l - 1.0));
+    }
+    print_message("auxetic: height %.3f, mean edge strain %.4f, worst %.4f\n", yhi - ylo,
+                  sum / (double)(m.nh / 2), worst);
+    assert_true(sum / (double)(m.nh / 2) < 0.04); /* a 25% stretch would need ~0.25 */
+    assert_true(worst < 0.15);
+    pd_free(&pd);
+    kiri_free(left);
+    kiri_free(right);
+    mesh_free(&m);
+}
+
+/* Nothing anchors the sheet: the solve says it regularised and stays finite. */
+static void test_unanchored(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_hex(&m, 3, NULL), KIRI_OK);
+    pd_solver *pd = physics_build(&m, physics_material_find("rubber"), NULL, NULL, 0, NULL, 0,
+                                  NULL, NULL, NULL, NULL);
+    assert_non_null(pd);
+    pd_report rep;
+    solve_static(pd, &rep);
+    assert_true(rep.regularised);
+    const double *x = pd_positions(pd);
+    for (size_t v = 0; v < m.nv; v++)
+        for (int k = 0; k < 3; k++)
+            assert_float_equal(x[3 * v + k], m.x[3 * v + k], 1e-9);
+    pd_free(&pd);
+    mesh_free(&m);
+}
+
+int main(void)
+{
+    const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_materials),
+        cmocka_unit_test(test_counts_and_sides),
+        cmocka_unit_test(test_slit_opens),
+        cmocka_unit_test(test_rotating_squares_auxetic),
+        cmocka_unit_test(test_unanchored),
+    };
+    return cmocka_run_group_tests(tests, NULL, NULL);
+}
