@@ -13,6 +13,7 @@
 #include <libxml/tree.h>
 
 #include "alloc.h"
+#include "svg_css.h"
 #include "svg_path.h"
 
 #define SVG_NS "http://www.w3.org/2000/svg"
@@ -138,6 +139,7 @@ typedef struct ctx {
     size_t nelem;
     double ref_w, ref_h; /* what percentages of lengths refer to */
     xmlParserCtxtPtr pc;
+    svgc_sheet css; /* class rules of every <style> element */
 } ctx;
 
 static char *dup_str(const char *s)
@@ -210,52 +212,14 @@ out:
 
 /* ---- style ------------------------------------------------------------ */
 
-/* Copy the value of the last `prop:value` declaration in a style attribute
- * into buf (trimmed, !important removed). Returns 1 when found. */
-static int style_get(const char *style, const char *prop, char *buf, size_t size)
+/* The value of a presentation property, CSS's way: the style attribute
+ * beats <style> sheet class rules, which beat the presentation attribute. */
+static int prop_get(const ctx *c, xmlNode *n, const char *style, const char *cls, const char *prop,
+                    char *buf, size_t size)
 {
-    int found = 0;
-    size_t plen = strlen(prop);
-    const char *p = style;
-    while (*p) {
-        const char *end = strchr(p, ';');
-        if (!end)
-            end = p + strlen(p);
-        const char *colon = memchr(p, ':', (size_t)(end - p));
-        if (colon) {
-            const char *a = p, *z = colon;
-            while (a < z && (*a == ' ' || *a == '\t' || *a == '\n' || *a == '\r'))
-                a++;
-            while (z > a && (z[-1] == ' ' || z[-1] == '\t' || z[-1] == '\n' || z[-1] == '\r'))
-                z--;
-            if ((size_t)(z - a) == plen && !strncmp(a, prop, plen)) {
-                const char *v = colon + 1, *w = end;
-                while (v < w && (*v == ' ' || *v == '\t' || *v == '\n' || *v == '\r'))
-                    v++;
-                while (w > v && (w[-1] == ' ' || w[-1] == '\t' || w[-1] == '\n' || w[-1] == '\r'))
-                    w--;
-                if (w - v >= 10 && !strncmp(w - 10, "!important", 10)) {
-                    w -= 10;
-                    while (w > v && (w[-1] == ' ' || w[-1] == '\t'))
-                        w--;
-                }
-                size_t len = (size_t)(w - v);
-                if (len >= size)
-                    len = size - 1;
-                memcpy(buf, v, len);
-                buf[len] = '\0';
-                found = 1;
-            }
-        }
-        p = *end ? end + 1 : end;
-    }
-    return found;
-}
-
-/* The value of a presentation property: style beats the attribute. */
-static int prop_get(xmlNode *n, const char *style, const char *prop, char *buf, size_t size)
-{
-    if (style && style_get(style, prop, buf, size))
+    if (style && svgc_decl_get(style, prop, buf, size))
+        return 1;
+    if (cls && svgc_lookup(&c->css, cls, prop, buf, size))
         return 1;
     char *a = get_attr(n, prop);
     if (!a)
@@ -306,16 +270,16 @@ static int class_mode(const char *cls, svg_mode *mode)
 static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
 {
     int st = KIRI_OK;
-    char *style = get_attr(n, "style"), *tr = NULL, *dk = NULL, *cls = NULL;
+    char *style = get_attr(n, "style"), *cls = get_attr(n, "class"), *tr = NULL, *dk = NULL;
     char buf[160];
     *hidden = 0;
-    if (prop_get(n, style, "display", buf, sizeof buf) && !strcmp(buf, "none")) {
+    if (prop_get(c, n, style, cls, "display", buf, sizeof buf) && !strcmp(buf, "none")) {
         *hidden = 1;
         goto out;
     }
-    if (prop_get(n, style, "stroke", buf, sizeof buf))
+    if (prop_get(c, n, style, cls, "stroke", buf, sizeof buf))
         paint_set(&me->stroke, buf);
-    if (prop_get(n, style, "fill", buf, sizeof buf))
+    if (prop_get(c, n, style, cls, "fill", buf, sizeof buf))
         paint_set(&me->fill, buf);
     if ((tr = get_attr(n, "transform"))) {
         double m[6];
@@ -351,7 +315,7 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
             goto out;
         }
         me->has_mode = 1;
-    } else if ((cls = get_attr(n, "class")) && class_mode(cls, &me->mode)) {
+    } else if (cls && class_mode(cls, &me->mode)) {
         me->has_mode = 1;
     }
 out:
@@ -670,6 +634,33 @@ out:
     return st;
 }
 
+/* Read the class rules of every SVG <style> element (type text/css or none),
+ * wherever it is, into c->css. */
+static int collect_css(ctx *c, xmlNode *parent)
+{
+    int st = KIRI_OK;
+    for (xmlNode *n = parent->children; n && !st; n = n->next) {
+        if (!is_svg_element(n))
+            continue;
+        if (strcmp((const char *)n->name, "style")) {
+            st = collect_css(c, n);
+            continue;
+        }
+        char *type = get_attr(n, "type");
+        int css = !type || !strcmp(type, "text/css");
+        if (type)
+            xmlFree(type);
+        char *text = css ? (char *)xmlNodeGetContent(n) : NULL;
+        if (text) {
+            st = svgc_parse(&c->css, text);
+            xmlFree(text);
+            if (st)
+                kiri_error_set(c->err, st, c->name, node_line(c, n), 0, "out of memory");
+        }
+    }
+    return st;
+}
+
 /* ---- the root viewport ------------------------------------------------ */
 
 static int read_viewport(ctx *c, xmlNode *root, svg_doc *doc)
@@ -786,6 +777,7 @@ static void ctx_free(ctx *c)
     c->shapes = NULL;
     c->nshapes = 0;
     svgb_free(&c->b);
+    svgc_free(&c->css);
 }
 
 int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_options *opt,
@@ -860,7 +852,7 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
         st = kiri_error_set(err, KIRI_ERR_NOMEM, name, 0, 0, "out of memory");
         goto out;
     }
-    if ((st = read_viewport(&c, root, doc)))
+    if ((st = read_viewport(&c, root, doc)) || (st = collect_css(&c, root)))
         goto out;
     inh top;
     memset(&top, 0, sizeof top);

@@ -39,8 +39,8 @@ typedef struct svg_color_rule {
  *     naming a mode ("cut" or "kiri-cut", ...; data-kiri beats class on the
  *     same element). An unknown data-kiri value is an error.
  *  2. its stroke colour, when the stroke is not none (stroke and fill inherit
- *     from parent groups; a style="stroke:..." property beats the stroke
- *     attribute, as in CSS);
+ *     from parent groups; a style="stroke:..." property beats a <style>
+ *     sheet class rule, which beats the stroke attribute, as in CSS);
  *  3. its fill colour, when it has no stroke (SVG's default paint is fill
  *     black, stroke none, so a bare hand-written <path d=".."/> uses black);
  *  4. unmatched_mode.
@@ -96,8 +96,10 @@ typedef struct svg_shape {
  * px), or one of them is and the viewBox gives the aspect; percentages and
  * em/ex leave it unknown. Nested <svg> elements are read as plain groups
  * (their x, y and viewBox are ignored), as are <a> and <switch>; a transform
- * on the root <svg> is ignored (points stay in viewBox units). CSS <style>
- * sheets are not read: only style attributes and presentation attributes. */
+ * on the root <svg> is ignored (points stay in viewBox units). Of <style>
+ * sheets (type text/css) only lone-class rules ".name { ... }" are read, as
+ * Illustrator writes them; a property's value comes from the style attribute,
+ * else the last matching class rule, else the presentation attribute. */
 typedef struct svg_doc {
     double vb_x, vb_y, vb_w, vb_h;
     int has_viewbox;

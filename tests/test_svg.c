@@ -876,6 +876,47 @@ static void test_mode_precedence(void **state)
     assert_string_equal(svg_mode_name(SVG_MODE_CLAMP), "clamp");
 }
 
+/* <style> sheets as Illustrator writes them: class rules only. */
+static void test_style_sheet(void **state)
+{
+    (void)state;
+    const char *xml =
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 100 100\">\n"
+        "<defs><style><![CDATA[ /* laser layers */\n"
+        "  @import url(x.css); @media print { .cls-1 { stroke: red } }\n"
+        "  .cls-1 { fill: none; stroke: #0000ff; stroke-miterlimit: 10 }\n"
+        "  .cls-2, .cls-3 {stroke:#f00} g > .cls-1 {stroke: magenta} .hide{display:none}\n"
+        "  .cls-4 { stroke: lime !important; }\n"
+        "]]></style></defs>\n"
+        "<path class=\"cls-1\" d=\"M0 0 L1 1\"/>\n"                            /* fold */
+        "<path class=\"cls-3\" d=\"M0 0 L1 1\"/>\n"                            /* cut */
+        "<path class=\"cls-1 cls-2\" d=\"M0 0 L1 1\"/>\n"                      /* later rule: cut */
+        "<path class=\"cls-1\" style=\"stroke:#ff00ff\" d=\"M0 0 L1 1\"/>\n" /* style attr: handle */
+        "<path class=\"cls-2\" stroke=\"blue\" d=\"M0 0 L1 1\"/>\n"          /* sheet beats attr: cut */
+        "<g class=\"cls-4\"><path d=\"M0 0 L1 1\"/></g>\n"                    /* inherited: fix */
+        "<path class=\"hide\" d=\"M0 0 L1 1\"/>\n"                             /* hidden */
+        "<path class=\"cls-1 kiri-clamp\" d=\"M0 0 L1 1\"/>\n"                 /* class mode: clamp */
+        "</svg>";
+    svg_doc *d = parse_ok(xml, NULL);
+    static const svg_mode want[] = {SVG_MODE_FOLD, SVG_MODE_CUT, SVG_MODE_CUT,  SVG_MODE_HANDLE,
+                                    SVG_MODE_CUT,  SVG_MODE_FIX, SVG_MODE_CLAMP};
+    assert_int_equal(d->nshapes, sizeof want / sizeof want[0]);
+    for (size_t i = 0; i < d->nshapes; i++)
+        if (d->shapes[i].mode != want[i])
+            fail_msg("shape %zu (line %ld): mode %s, expected %s", i, d->shapes[i].line,
+                     svg_mode_name(d->shapes[i].mode), svg_mode_name(want[i]));
+    svg_doc_free(&d);
+    /* sheets of another type, and broken ones, are skipped */
+    d = parse_ok(SVG("<style type=\"text/sass\">.a{stroke:blue}</style><style>.b{stroke:blue</style>"
+                     "<style>}}{.c{</style><path class=\"a\" d=\"M0 0 L1 1\"/>"
+                     "<path class=\"b\" d=\"M0 0 L1 1\"/>"),
+                 NULL);
+    assert_int_equal(d->nshapes, 2);
+    assert_int_equal(d->shapes[0].mode, SVG_MODE_CUT);
+    assert_int_equal(d->shapes[1].mode, SVG_MODE_FOLD);
+    svg_doc_free(&d);
+}
+
 /* ---- flattening error ------------------------------------------------- */
 
 static void test_flatten_tolerance(void **state)
@@ -951,7 +992,8 @@ static void test_flatten_tolerance(void **state)
 static void test_alloc_failures(void **state)
 {
     (void)state;
-    const char *xml = SVG("<g id=\"g\" transform=\"rotate(10)\"><path id=\"p\" d=\"M0 0 C0 40 40 40 40 0 "
+    const char *xml = SVG("<style>.k{stroke:blue} .j{fill:none}</style>"
+                          "<g id=\"g\" class=\"k\" transform=\"rotate(10)\"><path id=\"p\" d=\"M0 0 C0 40 40 40 40 0 "
                           "M50 50 A10 10 0 1 1 60 60 Z\"/><rect id=\"r\" width=\"20\" height=\"20\" rx=\"3\"/>"
                           "<polygon points=\"1 1 5 1 5 5\"/></g>");
     int ok = 0;
@@ -1108,6 +1150,7 @@ int main(void)
         cmocka_unit_test(test_subpaths_grouped), cmocka_unit_test(test_transform_parse),
         cmocka_unit_test(test_transform_compose), cmocka_unit_test(test_viewport),
         cmocka_unit_test(test_colors),          cmocka_unit_test(test_mode_precedence),
+        cmocka_unit_test(test_style_sheet),
         cmocka_unit_test(test_flatten_tolerance), cmocka_unit_test(test_alloc_failures),
         cmocka_unit_test(test_patterns),        cmocka_unit_test(test_regressions),
     };
