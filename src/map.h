@@ -36,8 +36,9 @@ typedef struct map_result {
     size_t snapped;     /* times a walk curve went through an existing vertex
                            (exactly, or within the snap distance) */
     size_t face_splits; /* edges inserted across faces between two crossings */
-    size_t gaps;        /* diagnostic: consecutive crossings inside the sheet that
-                           could not be joined (0 on well-formed meshes) */
+    size_t gaps;        /* diagnostic: consecutive crossings that could not be joined
+                           though the curve between them runs inside a face, more
+                           than the snap distance from its outline (should be 0) */
     size_t edges_cut;   /* interior edges cut (each became two boundary edges) */
     double cut_length;  /* their total rest-plane length */
     size_t creases;     /* edges marked MESH_EF_CREASE by fold shapes */

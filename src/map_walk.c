@@ -111,6 +111,9 @@ static int segment_hits(map_walk *w, const double p[2], const double q[2],
     map_stamp_next(&w->es);
     double dx = q[0] - p[0], dy = q[1] - p[1];
     double dl = hypot(dx, dy);
+    hit best[2] = {{0, 0, MESH_NONE, MESH_NONE}, {0, 0, MESH_NONE, MESH_NONE}};
+    double best_d[2] = {INFINITY, INFINITY};
+    int best_in[2] = {-1, -1};
     for (size_t i = 0; i < w->faces.n; i++) {
         uint32_t f = w->faces.a[i];
         MESH_FOR_FACE_HE(m, f, h)
@@ -144,17 +147,30 @@ static int segment_hits(map_walk *w, const double p[2], const double q[2],
                     continue;
                 }
             }
-            /* an end of the segment on (or within snap of) the edge's interior */
+            /* an end of the segment on (or within end_tol of) the edge's interior:
+             * keep one edge for each end, the nearest of those bounding a face
+             * that holds the end, else the nearest (the end is off the sheet):
+             * coincident edges (a hinged sheet, an earlier cut) then pick the
+             * side the curve is on */
             for (int end = 0; end < 2; end++) {
                 const double *c = end ? q : p;
-                double t;
-                if (map_seg_dist(c, a, b, &t) <= end_tol[end] && t * el > snap &&
-                    (1 - t) * el > snap &&
-                    hit_push(eh, (hit){(double)end, t, MESH_NONE, e}))
-                    return -1;
+                double t, dist = map_seg_dist(c, a, b, &t);
+                if (!(dist <= end_tol[end]) || t * el <= snap || (1 - t) * el <= snap)
+                    continue;
+                uint32_t f0 = m->he_face[mesh_edge_he(e)], f1 = m->he_face[mesh_edge_he(e) + 1];
+                int in = (f0 != MESH_NONE && map_point_in_face(m, f0, c)) ||
+                         (f1 != MESH_NONE && map_point_in_face(m, f1, c));
+                if (in > best_in[end] || (in == best_in[end] && dist < best_d[end])) {
+                    best_in[end] = in;
+                    best_d[end] = dist;
+                    best[end] = (hit){(double)end, t, MESH_NONE, e};
+                }
             }
         }
     }
+    for (int end = 0; end < 2; end++)
+        if (best[end].e != MESH_NONE && hit_push(eh, best[end]))
+            return -1;
     return 0;
 }
 
@@ -197,19 +213,34 @@ static int split_hits(map_walk *w, hitvec *eh, hitvec *vh, kiri_error *err)
 
 static void tag_edge(map_walk *w, uint32_t e, uint8_t tag, size_t *n_edges)
 {
+    if (e == MESH_NONE)
+        return;
     w->tags[e] |= tag;
     (*n_edges)++;
 }
 
+/* mid strictly inside face f: the even-odd test alone may count a point on
+ * the outline as inside, and a face split through such a point would be
+ * degenerate. */
+static int inside_face(const map_walk *w, uint32_t f, const double p[2])
+{
+    return f != MESH_NONE && map_point_in_face(w->m, f, p) &&
+           map_face_outline_dist(w->m, f, p) > w->eps;
+}
+
 /* Join u to w by an edge inside the sheet: an existing edge, or a new one
  * across a face having both as corners and containing mid (a point of the
- * curve between them). 1 joined, 0 not (no such face), < 0 error. */
+ * curve between them). 2 joined for sure (u == v, mid inside a face next to
+ * the edge), 1 joined only because mid lies within snap of an existing edge
+ * (nothing is changed then), 0 not (no such face), < 0 error; *edge: the
+ * edge, MESH_NONE when u == v. */
 static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], uint8_t tag,
-                size_t *n_edges, kiri_error *err)
+                size_t *n_edges, uint32_t *edge, kiri_error *err)
 {
     mesh *m = w->m;
+    *edge = MESH_NONE;
     if (u == v)
-        return 1;
+        return 2;
     uint32_t along = MESH_NONE, face = MESH_NONE;
     MESH_FOR_VERTEX_OUT(m, u, h)
     {
@@ -220,12 +251,12 @@ static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], uint8_
     }
     if (along != MESH_NONE) {
         uint32_t f0 = m->he_face[along], f1 = m->he_face[mesh_opp(along)];
-        if (map_seg_dist(mid, &m->rest[2 * u], &m->rest[2 * v], NULL) <= w->snap + w->eps ||
-            (f0 != MESH_NONE && map_point_in_face(m, f0, mid)) ||
-            (f1 != MESH_NONE && map_point_in_face(m, f1, mid))) {
-            tag_edge(w, mesh_he_edge(along), tag, n_edges);
+        *edge = mesh_he_edge(along);
+        if (inside_face(w, f0, mid) || inside_face(w, f1, mid))
+            return 2;
+        if (map_seg_dist(mid, &m->rest[2 * u], &m->rest[2 * v], NULL) <= w->snap + w->eps)
             return 1;
-        }
+        *edge = MESH_NONE;
         return 0;
     }
     MESH_FOR_VERTEX_OUT(m, u, h)
@@ -241,14 +272,42 @@ static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], uint8_
                 break;
             }
         }
-        if (has &&
-            (map_point_in_face(m, f, mid) || map_face_outline_dist(m, f, mid) <= w->snap)) {
+        if (has && inside_face(w, f, mid)) {
             face = f;
             break;
         }
     }
     if (face == MESH_NONE)
         return 0;
+    /* The curve may enter and leave the face on one straight side (a corner
+     * of it inside the face): a chord would then run along that side and
+     * leave a degenerate or sliver face. Follow the side instead when every
+     * corner on it between u and v lies within snap of the chord. */
+    for (int side = 0; side < 2; side++) {
+        uint32_t a = side ? v : u, b = side ? u : v, h0 = MESH_NONE;
+        MESH_FOR_FACE_HE(m, face, g)
+        {
+            if (mesh_he_from(m, g) == a) {
+                h0 = g;
+                break;
+            }
+        }
+        int flat = 1;
+        for (uint32_t g = h0; m->he_to[g] != b; g = m->he_next[g])
+            if (map_seg_dist(&m->rest[2 * m->he_to[g]], &m->rest[2 * u], &m->rest[2 * v], NULL) >
+                w->snap) {
+                flat = 0;
+                break;
+            }
+        if (flat) {
+            for (uint32_t g = h0;; g = m->he_next[g]) {
+                tag_edge(w, mesh_he_edge(g), tag, n_edges);
+                if (m->he_to[g] == b)
+                    break;
+            }
+            return 2;
+        }
+    }
     uint32_t ne, nf;
     int rc = mesh_split_face(m, face, u, v, &ne, &nf, err);
     if (rc)
@@ -256,8 +315,8 @@ static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], uint8_
     if (map_walk_sync(w) || map_grid_add_face(&w->grid, m, nf))
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
     w->face_splits++;
-    tag_edge(w, ne, tag, n_edges);
-    return 1;
+    *edge = ne;
+    return 2;
 }
 
 /* A run of hits at one place: usually one vertex, several when the mesh has
@@ -287,19 +346,51 @@ static void point_at(const double *pts, const double *cum, size_t npts, double s
     out[1] = a[1] + t * (b[1] - a[1]);
 }
 
-/* Join every vertex pair between two groups until one pair joins. */
+/* Join a vertex of group a to one of group b, as join: the first pair that
+ * joins for sure, else the first that joins weakly (weak joins change
+ * nothing, so trying on is safe). */
 static int join_groups(map_walk *w, const group *a, const group *b, const double mid[2],
-                       uint8_t tag, size_t *n_edges, kiri_error *err)
+                       uint8_t tag, size_t *n_edges, uint32_t *edge, kiri_error *err)
 {
+    int best = 0;
+    uint32_t best_e = MESH_NONE;
     for (size_t i = 0; i < a->n; i++)
         for (size_t j = 0; j < b->n; j++) {
-            int r = join(w, a->v[i], b->v[j], mid, tag, n_edges, err);
-            if (r)
-                return r < 0 ? r : KIRI_OK;
+            int r = join(w, a->v[i], b->v[j], mid, tag, n_edges, edge, err);
+            if (r < 0 || r == 2)
+                return r;
+            if (r == 1 && !best) {
+                best = 1;
+                best_e = *edge;
+            }
         }
-    if (map_grid_face_at(&w->grid, w->m, mid) != MESH_NONE)
+    *edge = best_e;
+    return best;
+}
+
+/* A failed join counts as a gap when the curve between the two hits runs
+ * inside a face, farther than snap from its outline. */
+static void count_gap(map_walk *w, const double mid[2])
+{
+    uint32_t f = map_grid_face_at(&w->grid, w->m, mid);
+    if (f != MESH_NONE && map_face_outline_dist(w->m, f, mid) > w->snap)
         w->gaps++;
-    return KIRI_OK;
+}
+
+/* 1 when two groups share a vertex: the same place. */
+static int groups_meet(const group *a, const group *b)
+{
+    for (size_t i = 0; i < a->n; i++)
+        for (size_t j = 0; j < b->n; j++)
+            if (a->v[i] == b->v[j])
+                return 1;
+    return 0;
+}
+
+static double group_dist(const mesh *m, const group *a, const group *b)
+{
+    const double *p = &m->rest[2 * a->v[0]], *q = &m->rest[2 * b->v[0]];
+    return hypot(p[0] - q[0], p[1] - q[1]);
 }
 
 int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, uint8_t tag,
@@ -309,28 +400,67 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
     mesh *m = w->m;
     hitvec vh = {0}, eh = {0};
     double *pts = NULL, *cum = NULL;
+    group *gs = NULL; /* one segment's groups of hits */
+    size_t ng = 0, gcap = 0;
     *n_edges = 0;
     if (n < 2)
         return KIRI_OK;
-    size_t np = closed ? n + 1 : n; /* a closed polyline repeats its first point */
+    /* A closed polyline is walked as an open one from a point where it meets
+     * the mesh round to that point again, so that no join waits until the end
+     * (by then later segments may have split the face it would cross). */
+    size_t np = closed ? n + 2 : n;
     pts = kiri_malloc(2 * np * sizeof *pts);
     cum = kiri_malloc(np * sizeof *cum);
     if (!pts || !cum) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
         goto out;
     }
-    memcpy(pts, pts_in, 2 * n * sizeof *pts);
-    if (closed) {
-        pts[2 * n] = pts_in[0];
-        pts[2 * n + 1] = pts_in[1];
+    if (!closed) {
+        memcpy(pts, pts_in, 2 * n * sizeof *pts);
+    } else {
+        size_t ks = n;
+        double us = 0;
+        for (size_t k = 0; k < n && ks == n; k++) {
+            const double *p = &pts_in[2 * k], *q = &pts_in[2 * ((k + 1) % n)];
+            if (p[0] == q[0] && p[1] == q[1])
+                continue;
+            const double tol[2] = {w->eps, w->eps};
+            vh.n = eh.n = 0;
+            if (segment_hits(w, p, q, tol, &vh, &eh)) {
+                rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
+                                    "out of memory walking a curve");
+                goto out;
+            }
+            double umin = INFINITY;
+            for (size_t i = 0; i < vh.n; i++)
+                umin = vh.a[i].u < umin ? vh.a[i].u : umin;
+            for (size_t i = 0; i < eh.n; i++)
+                umin = eh.a[i].u < umin ? eh.a[i].u : umin;
+            if (umin <= 1) {
+                ks = k;
+                us = umin;
+            }
+        }
+        if (ks == n) /* the loop meets no edge and no vertex */
+            goto out;
+        const double *p = &pts_in[2 * ks], *q = &pts_in[2 * ((ks + 1) % n)];
+        pts[0] = pts[2 * (n + 1)] = p[0] + us * (q[0] - p[0]);
+        pts[1] = pts[2 * (n + 1) + 1] = p[1] + us * (q[1] - p[1]);
+        for (size_t i = 1; i <= n; i++) {
+            pts[2 * i] = pts_in[2 * ((ks + i) % n)];
+            pts[2 * i + 1] = pts_in[2 * ((ks + i) % n) + 1];
+        }
     }
     cum[0] = 0;
     for (size_t k = 1; k < np; k++)
         cum[k] = cum[k - 1] + hypot(pts[2 * k] - pts[2 * k - 2], pts[2 * k + 1] - pts[2 * k - 1]);
-    double total = cum[np - 1];
-
-    group prev = {{0}, 0, 0}, first = {{0}, 0, 0};
-    int have_prev = 0;
+    group prev = {{0}, 0, 0}, prev2 = {{0}, 0, 0};
+    int have_prev = 0, have_prev2 = 0;
+    uint32_t pending = MESH_NONE;
+    group alt = {{0}, 0, 0};
+    int have_alt = 0;
+    double alt_mid[2] = {0, 0};
+    uint32_t first_v = MESH_NONE;
     for (size_t k = 0; k + 1 < np; k++) {
         const double *p = &pts[2 * k], *q = &pts[2 * k + 2];
         double seglen = cum[k + 1] - cum[k];
@@ -347,41 +477,130 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
             goto out;
         if (vh.n > 1)
             qsort(vh.a, vh.n, sizeof *vh.a, cmp_u);
-        size_t i = 0;
-        while (i < vh.n) {
-            group g = {{0}, 0, cum[k] + vh.a[i].u * seglen};
+        /* the segment's hits in order, coincident vertices grouped */
+        ng = 0;
+        for (size_t i = 0; i < vh.n;) {
+            if (kiri_grow((void **)&gs, &gcap, ng + 1, sizeof *gs)) {
+                rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
+                                    "out of memory walking a curve");
+                goto out;
+            }
+            group *gg = &gs[ng++];
+            gg->n = 0;
+            gg->s = cum[k] + vh.a[i].u * seglen;
             const double *r0 = &m->rest[2 * vh.a[i].v];
             for (; i < vh.n; i++) {
                 const double *r = &m->rest[2 * vh.a[i].v];
-                if (g.n && (g.n == 8 || hypot(r[0] - r0[0], r[1] - r0[1]) > w->eps))
+                if (gg->n && (gg->n == 8 || hypot(r[0] - r0[0], r[1] - r0[1]) > w->eps))
                     break;
-                g.v[g.n++] = vh.a[i].v;
+                gg->v[gg->n++] = vh.a[i].v;
             }
-            if (have_prev && prev.n == g.n && !memcmp(prev.v, g.v, g.n * sizeof g.v[0]))
-                continue; /* the corner between two segments, seen from both */
-            if (g.v[0] < w->nv_orig)
-                w->snapped++;
+        }
+        for (size_t j = 0; j < ng; j++) {
+            group g = gs[j];
+            if (have_prev && groups_meet(&prev, &g)) {
+                prev.s = g.s; /* the same place again (a corner seen from both segments,
+                                 or a return): the chain goes on from here */
+                continue;
+            }
+            if (g.v[0] < w->nv_orig && !(closed && g.v[0] == first_v))
+                w->snapped++; /* (a loop's return to its start is no new passage) */
+            if (first_v == MESH_NONE)
+                first_v = g.v[0];
             if (have_prev) {
+                /* Join the chain's head to g. Snapping and coincident edges
+                 * (hinged sheets, earlier cuts) can put a hit out of the
+                 * curve's true order, or give a vertex the curve only passes
+                 * near, on a face it never enters. So:
+                 *  - after a failed join (alt: the head before it), g is first
+                 *    joined from alt, the failed hit being skipped;
+                 *  - a hit close by after g may come first (swap);
+                 *  - g may be reachable only from the hit before the head,
+                 *    lying within snap of it (the head was a spur: dropped).
+                 * The edge to the head is tagged only once the chain has moved
+                 * on from it. */
                 double mid[2];
+                uint32_t e = MESH_NONE, ea = MESH_NONE;
+                int r = 0, ra = 0, via_alt = 0;
                 point_at(pts, cum, np, 0.5 * (prev.s + g.s), mid);
-                if ((rc = join_groups(w, &prev, &g, mid, tag, n_edges, err)))
-                    goto out;
-            } else {
-                first = g;
+                if (have_alt) {
+                    double mida[2];
+                    point_at(pts, cum, np, 0.5 * (alt.s + g.s), mida);
+                    if ((ra = join_groups(w, &alt, &g, mida, tag, n_edges, &ea, err)) < 0) {
+                        rc = ra;
+                        goto out;
+                    }
+                }
+                if (ra == 2) {
+                    via_alt = 1;
+                    prev = alt;
+                    r = ra;
+                    e = ea;
+                } else {
+                    if ((r = join_groups(w, &prev, &g, mid, tag, n_edges, &e, err)) < 0) {
+                        rc = r;
+                        goto out;
+                    }
+                    if (r == 0 && j + 1 < ng &&
+                        group_dist(m, &g, &gs[j + 1]) <= 2 * w->snap) {
+                        double mid1[2];
+                        point_at(pts, cum, np, 0.5 * (prev.s + gs[j + 1].s), mid1);
+                        r = join_groups(w, &prev, &gs[j + 1], mid1, tag, n_edges, &e, err);
+                        if (r < 0) {
+                            rc = r;
+                            goto out;
+                        }
+                        if (r > 0) { /* swap: g is visited right after */
+                            group tmp = gs[j + 1];
+                            gs[j + 1] = g;
+                            g = tmp;
+                        }
+                    }
+                    if (r == 0 && ra == 1) {
+                        via_alt = 1;
+                        prev = alt;
+                        r = ra;
+                        e = ea;
+                    }
+                }
+                if (r == 0 && have_prev2 && group_dist(m, &prev2, &prev) <= 2 * w->snap) {
+                    double mid2[2];
+                    point_at(pts, cum, np, 0.5 * (prev2.s + g.s), mid2);
+                    r = join_groups(w, &prev2, &g, mid2, tag, n_edges, &e, err);
+                    if (r < 0) {
+                        rc = r;
+                        goto out;
+                    }
+                    if (r > 0) {
+                        pending = MESH_NONE;
+                        prev = prev2;
+                    }
+                }
+                tag_edge(w, pending, tag, n_edges);
+                pending = MESH_NONE;
+                if (have_alt && !via_alt) /* the earlier failure stands */
+                    count_gap(w, alt_mid);
+                have_alt = 0;
+                if (r > 0) {
+                    pending = e;
+                } else {
+                    have_alt = 1;
+                    alt = prev;
+                    alt_mid[0] = mid[0];
+                    alt_mid[1] = mid[1];
+                }
             }
+            prev2 = prev;
+            have_prev2 = have_prev;
             prev = g;
             have_prev = 1;
         }
     }
-    if (closed && have_prev && !(prev.n == first.n && !memcmp(prev.v, first.v, prev.n * 4))) {
-        double s = 0.5 * (prev.s + first.s + total), mid[2];
-        if (s > total)
-            s -= total;
-        point_at(pts, cum, np, s, mid);
-        if ((rc = join_groups(w, &prev, &first, mid, tag, n_edges, err)))
-            goto out;
-    }
+    tag_edge(w, pending, tag, n_edges);
+    if (have_alt)
+        count_gap(w, alt_mid);
 out:
+    kiri_free(gs);
     kiri_free(vh.a);
     kiri_free(eh.a);
     kiri_free(pts);

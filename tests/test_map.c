@@ -642,6 +642,113 @@ static void test_fix_handle_selection(void **state)
     mesh_free(&m);
 }
 
+/* Random polylines (open and closed, corners anywhere, leaving the sheet,
+ * crossing each other) on every kind of sheet: the result validates, no
+ * gap is left inside the sheet, and every inserted vertex lies on a curve
+ * (or within snap of an open end, which may be moved onto an edge). */
+static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
+static double rnd(void)
+{
+    rng_state ^= rng_state << 13;
+    rng_state ^= rng_state >> 7;
+    rng_state ^= rng_state << 17;
+    return (double)(rng_state >> 11) / 9007199254740992.0;
+}
+
+/* The shapes of a failing random case, for replaying it. */
+static void dump_shapes(const tdoc *d)
+{
+    for (size_t k = 0; k < d->doc.nshapes; k++) {
+        print_message("shape %zu mode %d closed %d:", k, d->sh[k].mode, d->sh[k].closed);
+        for (size_t i = 0; i < d->sh[k].npts; i++)
+            print_message(" %.17g %.17g", d->sh[k].pts[2 * i], d->sh[k].pts[2 * i + 1]);
+        print_message("\n");
+    }
+}
+
+static void test_walk_random(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *gen;
+        long p[2];
+        size_t np;
+    } sheets[] = {{"quad", {6, 5}, 2},      {"trisquare", {6, 0}, 1}, {"hex", {4, 0}, 1},
+                  {"trirect", {6, 5}, 2},   {"hinged-quad", {5, 5}, 2},
+                  {"hinged-hex", {3, 0}, 1}};
+    size_t runs = 0, total_cross = 0;
+    for (size_t g = 0; g < sizeof sheets / sizeof sheets[0]; g++)
+        for (int trial = 0; trial < 200; trial++) {
+            mesh m;
+            mesh_init(&m);
+            assert_int_equal(mesh_gen_by_name(sheets[g].gen, sheets[g].p, sheets[g].np, &m, NULL),
+                             KIRI_OK);
+            double lo[2], hi[2];
+            mesh_rest_bbox(&m, lo, hi);
+            size_t nv0 = m.nv;
+            tdoc d;
+            td_init(&d);
+            int nshapes = 1 + (int)(rnd() * 3);
+            for (int k = 0; k < nshapes; k++) {
+                double p[2 * 6];
+                size_t n = 2 + (size_t)(rnd() * 5);
+                for (size_t i = 0; i < n; i++) {
+                    p[2 * i] = lo[0] - 1 + rnd() * (hi[0] - lo[0] + 2);
+                    p[2 * i + 1] = lo[1] - 1 + rnd() * (hi[1] - lo[1] + 2);
+                }
+                int closed = n >= 3 && rnd() < 0.3;
+                td_add(&d, rnd() < 0.8 ? SVG_MODE_CUT : SVG_MODE_FOLD, closed, n, p);
+            }
+            map_options o = ident();
+            map_result r;
+            map_result_init(&r);
+            kiri_error err = {0};
+            double snap = o.snap * mesh_mean_edge_rest_length(&m);
+            int rc = apply1(&m, &d, &o, &r, &err);
+            if (rc == KIRI_ERR_RANGE) { /* every curve missed: allowed, mesh unchanged */
+                assert_int_equal(m.nv, nv0);
+                mesh_free(&m);
+                continue;
+            }
+            if (rc)
+                fail_msg("%s trial %d: %s", sheets[g].gen, trial, err.message);
+            assert_valid(&m);
+            for (uint32_t f = 0; f < m.nf; f++) /* no degenerate face */
+                if (!mesh_face_deleted(&m, f) && !(mesh_face_rest_area(&m, f) > 1e-9)) {
+                    dump_shapes(&d);
+                    fail_msg("%s trial %d: face %u has rest area %g", sheets[g].gen, trial, f,
+                             mesh_face_rest_area(&m, f));
+                }
+            if (r.gaps) {
+                dump_shapes(&d);
+                fail_msg("%s trial %d: %zu gaps", sheets[g].gen, trial, r.gaps);
+            }
+            for (uint32_t v = (uint32_t)nv0; v < m.nv; v++) {
+                const double *q = &m.rest[2 * v];
+                uint32_t near = mesh_nearest_rest_vertex(&m, q);
+                if (near < nv0 && m.rest[2 * near] == q[0] && m.rest[2 * near + 1] == q[1])
+                    continue;
+                double dist = dist_to_doc(&d, q), end = INFINITY;
+                for (size_t k = 0; k < d.doc.nshapes; k++)
+                    for (size_t i = 0; !d.sh[k].closed && i < d.sh[k].npts;
+                         i += d.sh[k].npts - 1)
+                        end = fmin(end, hypot(d.sh[k].pts[2 * i] - q[0],
+                                              d.sh[k].pts[2 * i + 1] - q[1]));
+                if (!(dist < 1e-9 || (end <= snap + 1e-9 && dist <= snap + 1e-9))) {
+                    dump_shapes(&d);
+                    fail_msg("%s trial %d: vertex %u (%g %g) %g off the curves", sheets[g].gen,
+                             trial, v, q[0], q[1], dist);
+                }
+            }
+            total_cross += r.crossings;
+            runs++;
+            map_result_free(&r);
+            mesh_free(&m);
+        }
+    assert_true(runs > 200);
+    assert_true(total_cross > 1000);
+}
+
 /* ---- clamp --------------------------------------------------------------- */
 
 static double path_length(const mesh *m, const uint32_t *e, size_t n)
@@ -984,6 +1091,7 @@ int main(void)
         cmocka_unit_test(test_walk_across_existing_cut),
         cmocka_unit_test(test_walk_hinged_sheet),
         cmocka_unit_test(test_walk_hex),
+        cmocka_unit_test(test_walk_random),
         cmocka_unit_test(test_fold_creases),
         cmocka_unit_test(test_fix_handle_selection),
         cmocka_unit_test(test_clamp_staircase),
