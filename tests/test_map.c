@@ -18,6 +18,7 @@
 #include <stdlib.h>
 #include <string.h>
 #include <time.h>
+#include <unistd.h>
 
 /* ---- helpers ------------------------------------------------------------- */
 
@@ -1034,6 +1035,49 @@ static void test_svg_fitted(void **state)
     mesh_free(&m);
 }
 
+/* map_read_svg flattens at tolerance * L on the sheet: a circle read for a
+ * finer mesh gets more points, and stays within the tolerance of the true
+ * circle in the rest plane. */
+static void test_read_svg_tolerance(void **state)
+{
+    (void)state;
+    char path[] = "/tmp/kiri_test_map_XXXXXX";
+    int fd = mkstemp(path);
+    assert_true(fd >= 0);
+    const char *text = "<svg xmlns='http://www.w3.org/2000/svg' viewBox='0 0 100 100'>"
+                       "<circle cx='50' cy='50' r='40' stroke='red' fill='none'/></svg>\n";
+    assert_int_equal(write(fd, text, strlen(text)), (ssize_t)strlen(text));
+    close(fd);
+    size_t npts[2];
+    for (int k = 0; k < 2; k++) {
+        mesh m;
+        quad(&m, k ? 80 : 10, k ? 80 : 10);
+        map_options o = map_options_default();
+        svg_doc *doc = NULL;
+        kiri_error err = {0};
+        if (map_read_svg(&m, path, NULL, &o, &doc, &err))
+            fail_msg("%s: %s", err.file, err.message);
+        assert_int_equal(doc->nshapes, 1);
+        npts[k] = doc->shapes[0].npts;
+        double t[6];
+        assert_int_equal(map_fit(&m, doc, &o, t, NULL), KIRI_OK);
+        double scale = t[0], tol = o.tolerance * mesh_mean_edge_rest_length(&m);
+        double R = 40 * scale, c = 50 * scale;
+        const svg_shape *sh = &doc->shapes[0];
+        for (size_t i = 0; i < sh->npts; i++) { /* points and chord midpoints */
+            const double *a = &sh->pts[2 * i], *b = &sh->pts[2 * ((i + 1) % sh->npts)];
+            double ma = hypot(a[0] * scale - c, a[1] * scale - c) - R;
+            double mx = 0.5 * (a[0] + b[0]) * scale - c, my = 0.5 * (a[1] + b[1]) * scale - c;
+            assert_true(fabs(ma) <= tol + 1e-9);
+            assert_true(fabs(hypot(mx, my) - R) <= tol + 1e-9);
+        }
+        svg_doc_free(&doc);
+        mesh_free(&m);
+    }
+    unlink(path);
+    assert_true(npts[1] > npts[0]);
+}
+
 /* Many segments on a big mesh: a spiral of 4000 segments on 90k quads. */
 static void test_walk_many_segments(void **state)
 {
@@ -1101,6 +1145,7 @@ int main(void)
         cmocka_unit_test(test_errors_leave_mesh_unchanged),
         cmocka_unit_test(test_alloc_failures),
         cmocka_unit_test(test_svg_fitted),
+        cmocka_unit_test(test_read_svg_tolerance),
         cmocka_unit_test(test_walk_many_segments),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

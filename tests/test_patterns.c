@@ -116,6 +116,7 @@ static void run_case(const pcase *c)
     assert_int_equal(map_fit(&m, doc, &o, t, NULL), KIRI_OK);
     double want_len = cut_shape_length(doc, t);
     size_t nv0 = mesh_n_vertices(&m);
+    double snap = o.snap * mesh_mean_edge_rest_length(&m); /* as map_apply takes it */
 
     const svg_doc *docs[1] = {doc};
     const char *names[1] = {path};
@@ -180,7 +181,6 @@ static void run_case(const pcase *c)
             }
         }
         /* an open end within snap of an edge is moved onto it (map.h) */
-        double snap = o.snap * mesh_mean_edge_rest_length(&m);
         if (!(best < 1e-9) && !(end <= snap + 1e-9 && best <= snap + 1e-9))
             fail_msg("%s on %s: inserted vertex %u (%g, %g) lies %g off the pattern", c->file,
                      c->gen, v, q[0], q[1], best);
