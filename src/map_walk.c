@@ -455,7 +455,7 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
     for (size_t k = 1; k < np; k++)
         cum[k] = cum[k - 1] + hypot(pts[2 * k] - pts[2 * k - 2], pts[2 * k + 1] - pts[2 * k - 1]);
     group prev = {{0}, 0, 0}, prev2 = {{0}, 0, 0};
-    int have_prev = 0, have_prev2 = 0;
+    int have_prev = 0, have_prev2 = 0, prev_weak = 0;
     uint32_t pending = MESH_NONE;
     group alt = {{0}, 0, 0};
     int have_alt = 0;
@@ -499,8 +499,17 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
         for (size_t j = 0; j < ng; j++) {
             group g = gs[j];
             if (have_prev && groups_meet(&prev, &g)) {
-                prev.s = g.s; /* the same place again (a corner seen from both segments,
-                                 or a return): the chain goes on from here */
+                /* the same place again (a corner seen from both segments, or a
+                 * return): the chain goes on from here, with every vertex
+                 * there (a twin may have been inserted since) */
+                for (size_t a = 0; a < g.n && prev.n < 8; a++) {
+                    size_t b = 0;
+                    while (b < prev.n && prev.v[b] != g.v[a])
+                        b++;
+                    if (b == prev.n)
+                        prev.v[prev.n++] = g.v[a];
+                }
+                prev.s = g.s;
                 continue;
             }
             if (g.v[0] < w->nv_orig && !(closed && g.v[0] == first_v))
@@ -563,7 +572,8 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
                         e = ea;
                     }
                 }
-                if (r == 0 && have_prev2 && group_dist(m, &prev2, &prev) <= 2 * w->snap) {
+                if (r == 0 && have_prev2 &&
+                    (prev_weak || group_dist(m, &prev2, &prev) <= 2 * w->snap)) {
                     double mid2[2];
                     point_at(pts, cum, np, 0.5 * (prev2.s + g.s), mid2);
                     r = join_groups(w, &prev2, &g, mid2, tag, n_edges, &e, err);
@@ -571,9 +581,11 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
                         rc = r;
                         goto out;
                     }
-                    if (r > 0) {
+                    if (r == 2) {
                         pending = MESH_NONE;
                         prev = prev2;
+                    } else {
+                        r = 0; /* a weak join back is no better than skipping g */
                     }
                 }
                 tag_edge(w, pending, tag, n_edges);
@@ -581,6 +593,7 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
                 if (have_alt && !via_alt) /* the earlier failure stands */
                     count_gap(w, alt_mid);
                 have_alt = 0;
+                prev_weak = r == 1; /* the new head was reached on thin evidence */
                 if (r > 0) {
                     pending = e;
                 } else {
