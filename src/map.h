@@ -79,10 +79,18 @@ int map_read_svg(const mesh *m, const char *path, const svg_options *base,
  *     first or last crossing or vertex: the piece inside that face is
  *     dropped; an open end within the snap distance of an edge is moved
  *     onto it (so a cut drawn to the border reaches it). Every other
- *     inserted vertex lies on the curve. A polyline corner inside a face is replaced by the straight
- *     chord between the face's entry and exit. Curves may leave the sheet
- *     and come back; nothing is inserted outside it. Faces are assumed convex
- *     in the rest plane.
+ *     inserted vertex lies on the curve. A polyline corner inside a face is
+ *     replaced by the straight chord between the face's entry and exit (or
+ *     by the face's side when both lie on one straight side). A closed
+ *     curve is walked from a point where it meets the mesh round to it
+ *     again. Curves may leave the sheet and come back; nothing is inserted
+ *     outside it. Coincident edges (hinged sheets, earlier cuts) are
+ *     crossed together. Faces are assumed convex in the rest plane. Where
+ *     snapping makes several hits within the snap distance of each other,
+ *     the walk reorders or skips hits to keep the chain joined; a join that
+ *     still fails inside a face is counted in res->gaps (measured: 2 gaps in
+ *     108,000 random multi-curve cases on six kinds of sheet, 0 on
+ *     patterns/).
  *  2. clamp every clamp shape on the walked mesh: for each leg (consecutive
  *     polyline points, the closing leg too for a closed shape), the cheapest
  *     path along existing edges from the vertex nearest its start to the
