@@ -86,6 +86,18 @@ run info t2.obj
 assert_eq "$(key vertices out.txt)" "$(key vertices cut.txt)"
 assert_eq "$(key components out.txt)" 1
 
+try "a clamp curve and the options in both spellings"
+cat >clamp.svg <<'EOF2'
+<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
+  <path class="kiri-clamp" d="M0 100 L100 0" stroke="black" fill="none"/>
+</svg>
+EOF2
+run cut g.obj clamp.svg -o cl.obj --clamp-weight 2 --snap=0.1 --tolerance=0.2
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key crossings out.txt)" 0
+assert_eq "$(key components out.txt)" 2
+assert_eq "$(key valid out.txt)" yes
+
 try "the rest plane from x and y when the OBJ has no vt"
 grep -v '^vt' g.obj | sed 's#/[0-9]*##g' >novt.obj
 run cut novt.obj "$pat/central-slit.svg" -o n.obj
