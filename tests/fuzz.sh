@@ -1,6 +1,7 @@
 #!/bin/sh
 # fuzz.sh - run each libFuzzer binary for a bounded time: `sh tests/fuzz.sh SECONDS build/fuzz/fuzz_<x> ...`.
-# Seeds: patterns/*.<x>, examples/*.<x> and tests/regress/<x>/*, copied into build/fuzz/corpus_<x>;
+# Seeds: patterns/*.<x>, examples/*.<x>, tests/<x>_corpus/* and tests/regress/<x>/*, copied into
+# build/fuzz/corpus_<x> (which keeps what earlier runs found);
 # crashes land in build/fuzz/crash_<x>/ (keep them in tests/regress/<x>/ once fixed).
 secs=${1:?usage: fuzz.sh SECONDS FUZZER...}
 shift
@@ -13,7 +14,7 @@ for bin in "$@"; do
     corpus=build/fuzz/corpus_$name
     crash=build/fuzz/crash_$name
     mkdir -p "$corpus" "$crash"
-    for f in patterns/*."$name" examples/*."$name" tests/regress/"$name"/*; do
+    for f in patterns/*."$name" examples/*."$name" tests/"$name"_corpus/* tests/regress/"$name"/*; do
         [ -f "$f" ] && cp "$f" "$corpus/"
     done
     dict=""
