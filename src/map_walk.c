@@ -393,6 +393,169 @@ static double group_dist(const mesh *m, const group *a, const group *b)
     return hypot(p[0] - q[0], p[1] - q[1]);
 }
 
+/* The walk of one polyline: its points, and the chain of hits joined so far. */
+typedef struct chain {
+    map_walk *w;
+    const double *pts, *cum; /* the points walked, cumulative arc lengths */
+    size_t np;
+    int closed;
+    uint8_t tag;
+    size_t *n_edges;
+    group prev, prev2;  /* the chain's head and the one before it */
+    int have_prev, have_prev2;
+    int prev_weak;      /* the head was reached by a weak join */
+    uint32_t pending;   /* edge into the head, tagged when the chain moves on */
+    group alt;          /* after a failed join: the head before it */
+    int have_alt;
+    double alt_mid[2];  /* where that join failed */
+    uint32_t first_v;
+} chain;
+
+/* Join group a to group b, testing the curve's point halfway between them. */
+static int chain_join(chain *c, const group *a, const group *b, uint32_t *e, kiri_error *err)
+{
+    double mid[2];
+    point_at(c->pts, c->cum, c->np, 0.5 * (a->s + b->s), mid);
+    return join_groups(c->w, a, b, mid, c->tag, c->n_edges, e, err);
+}
+
+/* Add gs[j], the next hit along the curve, to the chain (gs[j + 1] may be
+ * swapped in first). Snapping and coincident edges (hinged sheets, earlier
+ * cuts) can put a hit out of the curve's true order, or give a vertex the
+ * curve only passes near, on a face it never enters. So:
+ *  - after a failed join (alt: the head before it), g is first joined from
+ *    alt, the failed hit being skipped;
+ *  - a hit close by after g may come first (swap);
+ *  - g may be reachable only from the hit before the head, when that lies
+ *    within snap of the head or the head was reached weakly (the head was a
+ *    spur: dropped, which is why the edge into the head is tagged only once
+ *    the chain has moved on from it). */
+static int chain_add(chain *c, group *gs, size_t j, size_t ng, kiri_error *err)
+{
+    map_walk *w = c->w;
+    mesh *m = w->m;
+    group g = gs[j];
+    if (c->have_prev && groups_meet(&c->prev, &g)) {
+        /* the same place again (a corner seen from both segments, or a
+         * return): the chain goes on from here, with every vertex there (a
+         * twin may have been inserted since) */
+        for (size_t a = 0; a < g.n && c->prev.n < 8; a++) {
+            size_t b = 0;
+            while (b < c->prev.n && c->prev.v[b] != g.v[a])
+                b++;
+            if (b == c->prev.n)
+                c->prev.v[c->prev.n++] = g.v[a];
+        }
+        c->prev.s = g.s;
+        return KIRI_OK;
+    }
+    if (g.v[0] < w->nv_orig && !(c->closed && g.v[0] == c->first_v))
+        w->snapped++; /* (a loop's return to its start is no new passage) */
+    if (c->first_v == MESH_NONE)
+        c->first_v = g.v[0];
+    if (c->have_prev) {
+        uint32_t e = MESH_NONE, ea = MESH_NONE;
+        int r = 0, ra = 0, via_alt = 0;
+        if (c->have_alt && (ra = chain_join(c, &c->alt, &g, &ea, err)) < 0)
+            return ra;
+        if (ra == 2) {
+            via_alt = 1;
+            c->prev = c->alt;
+            r = ra;
+            e = ea;
+        } else {
+            if ((r = chain_join(c, &c->prev, &g, &e, err)) < 0)
+                return r;
+            if (r == 0 && j + 1 < ng && group_dist(m, &g, &gs[j + 1]) <= 2 * w->snap) {
+                if ((r = chain_join(c, &c->prev, &gs[j + 1], &e, err)) < 0)
+                    return r;
+                if (r > 0) { /* swap: g is visited right after */
+                    group tmp = gs[j + 1];
+                    gs[j + 1] = g;
+                    g = tmp;
+                }
+            }
+            if (r == 0 && ra == 1) {
+                via_alt = 1;
+                c->prev = c->alt;
+                r = ra;
+                e = ea;
+            }
+        }
+        if (r == 0 && c->have_prev2 &&
+            (c->prev_weak || group_dist(m, &c->prev2, &c->prev) <= 2 * w->snap)) {
+            if ((r = chain_join(c, &c->prev2, &g, &e, err)) < 0)
+                return r;
+            if (r == 2) {
+                c->pending = MESH_NONE;
+                c->prev = c->prev2;
+            } else {
+                r = 0; /* a weak join back is no better than skipping g */
+            }
+        }
+        tag_edge(w, c->pending, c->tag, c->n_edges);
+        c->pending = MESH_NONE;
+        if (c->have_alt && !via_alt) /* the earlier failure stands */
+            count_gap(w, c->alt_mid);
+        c->have_alt = 0;
+        c->prev_weak = r == 1;
+        if (r > 0) {
+            c->pending = e;
+        } else {
+            c->have_alt = 1;
+            c->alt = c->prev;
+            point_at(c->pts, c->cum, c->np, 0.5 * (c->prev.s + g.s), c->alt_mid);
+        }
+    }
+    c->prev2 = c->prev;
+    c->have_prev2 = c->have_prev;
+    c->prev = g;
+    c->have_prev = 1;
+    return KIRI_OK;
+}
+
+/* A closed polyline is walked as an open one from a point where it meets the
+ * mesh round to that point again, so that no join waits until the end (by
+ * then later segments may have split the face it would cross). Fill pts
+ * (n + 2 points) and set *found, or leave *found 0 when the loop meets no
+ * edge and no vertex. */
+static int closed_start(map_walk *w, const double *pts_in, size_t n, double *pts, int *found,
+                        hitvec *vh, hitvec *eh)
+{
+    size_t ks = n;
+    double us = 0;
+    *found = 0;
+    for (size_t k = 0; k < n && ks == n; k++) {
+        const double *p = &pts_in[2 * k], *q = &pts_in[2 * ((k + 1) % n)];
+        if (p[0] == q[0] && p[1] == q[1])
+            continue;
+        const double tol[2] = {w->eps, w->eps};
+        vh->n = eh->n = 0;
+        if (segment_hits(w, p, q, tol, vh, eh))
+            return -1;
+        double umin = INFINITY;
+        for (size_t i = 0; i < vh->n; i++)
+            umin = vh->a[i].u < umin ? vh->a[i].u : umin;
+        for (size_t i = 0; i < eh->n; i++)
+            umin = eh->a[i].u < umin ? eh->a[i].u : umin;
+        if (umin <= 1) {
+            ks = k;
+            us = umin;
+        }
+    }
+    if (ks == n)
+        return 0;
+    const double *p = &pts_in[2 * ks], *q = &pts_in[2 * ((ks + 1) % n)];
+    pts[0] = pts[2 * (n + 1)] = p[0] + us * (q[0] - p[0]);
+    pts[1] = pts[2 * (n + 1) + 1] = p[1] + us * (q[1] - p[1]);
+    for (size_t i = 1; i <= n; i++) {
+        pts[2 * i] = pts_in[2 * ((ks + i) % n)];
+        pts[2 * i + 1] = pts_in[2 * ((ks + i) % n) + 1];
+    }
+    *found = 1;
+    return 0;
+}
+
 int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, uint8_t tag,
                       size_t *n_edges, kiri_error *err)
 {
@@ -405,62 +568,34 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
     *n_edges = 0;
     if (n < 2)
         return KIRI_OK;
-    /* A closed polyline is walked as an open one from a point where it meets
-     * the mesh round to that point again, so that no join waits until the end
-     * (by then later segments may have split the face it would cross). */
     size_t np = closed ? n + 2 : n;
     pts = kiri_malloc(2 * np * sizeof *pts);
     cum = kiri_malloc(np * sizeof *cum);
-    if (!pts || !cum) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
-        goto out;
-    }
+    if (!pts || !cum)
+        goto nomem;
     if (!closed) {
         memcpy(pts, pts_in, 2 * n * sizeof *pts);
     } else {
-        size_t ks = n;
-        double us = 0;
-        for (size_t k = 0; k < n && ks == n; k++) {
-            const double *p = &pts_in[2 * k], *q = &pts_in[2 * ((k + 1) % n)];
-            if (p[0] == q[0] && p[1] == q[1])
-                continue;
-            const double tol[2] = {w->eps, w->eps};
-            vh.n = eh.n = 0;
-            if (segment_hits(w, p, q, tol, &vh, &eh)) {
-                rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                    "out of memory walking a curve");
-                goto out;
-            }
-            double umin = INFINITY;
-            for (size_t i = 0; i < vh.n; i++)
-                umin = vh.a[i].u < umin ? vh.a[i].u : umin;
-            for (size_t i = 0; i < eh.n; i++)
-                umin = eh.a[i].u < umin ? eh.a[i].u : umin;
-            if (umin <= 1) {
-                ks = k;
-                us = umin;
-            }
-        }
-        if (ks == n) /* the loop meets no edge and no vertex */
+        int found;
+        if (closed_start(w, pts_in, n, pts, &found, &vh, &eh))
+            goto nomem;
+        if (!found)
             goto out;
-        const double *p = &pts_in[2 * ks], *q = &pts_in[2 * ((ks + 1) % n)];
-        pts[0] = pts[2 * (n + 1)] = p[0] + us * (q[0] - p[0]);
-        pts[1] = pts[2 * (n + 1) + 1] = p[1] + us * (q[1] - p[1]);
-        for (size_t i = 1; i <= n; i++) {
-            pts[2 * i] = pts_in[2 * ((ks + i) % n)];
-            pts[2 * i + 1] = pts_in[2 * ((ks + i) % n) + 1];
-        }
     }
     cum[0] = 0;
     for (size_t k = 1; k < np; k++)
         cum[k] = cum[k - 1] + hypot(pts[2 * k] - pts[2 * k - 2], pts[2 * k + 1] - pts[2 * k - 1]);
-    group prev = {{0}, 0, 0}, prev2 = {{0}, 0, 0};
-    int have_prev = 0, have_prev2 = 0, prev_weak = 0;
-    uint32_t pending = MESH_NONE;
-    group alt = {{0}, 0, 0};
-    int have_alt = 0;
-    double alt_mid[2] = {0, 0};
-    uint32_t first_v = MESH_NONE;
+    chain c;
+    memset(&c, 0, sizeof c);
+    c.w = w;
+    c.pts = pts;
+    c.cum = cum;
+    c.np = np;
+    c.closed = closed;
+    c.tag = tag;
+    c.n_edges = n_edges;
+    c.pending = MESH_NONE;
+    c.first_v = MESH_NONE;
     for (size_t k = 0; k + 1 < np; k++) {
         const double *p = &pts[2 * k], *q = &pts[2 * k + 2];
         double seglen = cum[k + 1] - cum[k];
@@ -469,10 +604,8 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
         vh.n = eh.n = 0;
         double end_tol[2] = {!closed && k == 0 ? w->snap : w->eps,
                              !closed && k + 2 == np ? w->snap : w->eps};
-        if (segment_hits(w, p, q, end_tol, &vh, &eh)) {
-            rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
-            goto out;
-        }
+        if (segment_hits(w, p, q, end_tol, &vh, &eh))
+            goto nomem;
         if ((rc = split_hits(w, &eh, &vh, err)))
             goto out;
         if (vh.n > 1)
@@ -480,11 +613,8 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
         /* the segment's hits in order, coincident vertices grouped */
         ng = 0;
         for (size_t i = 0; i < vh.n;) {
-            if (kiri_grow((void **)&gs, &gcap, ng + 1, sizeof *gs)) {
-                rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                    "out of memory walking a curve");
-                goto out;
-            }
+            if (kiri_grow((void **)&gs, &gcap, ng + 1, sizeof *gs))
+                goto nomem;
             group *gg = &gs[ng++];
             gg->n = 0;
             gg->s = cum[k] + vh.a[i].u * seglen;
@@ -496,122 +626,16 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
                 gg->v[gg->n++] = vh.a[i].v;
             }
         }
-        for (size_t j = 0; j < ng; j++) {
-            group g = gs[j];
-            if (have_prev && groups_meet(&prev, &g)) {
-                /* the same place again (a corner seen from both segments, or a
-                 * return): the chain goes on from here, with every vertex
-                 * there (a twin may have been inserted since) */
-                for (size_t a = 0; a < g.n && prev.n < 8; a++) {
-                    size_t b = 0;
-                    while (b < prev.n && prev.v[b] != g.v[a])
-                        b++;
-                    if (b == prev.n)
-                        prev.v[prev.n++] = g.v[a];
-                }
-                prev.s = g.s;
-                continue;
-            }
-            if (g.v[0] < w->nv_orig && !(closed && g.v[0] == first_v))
-                w->snapped++; /* (a loop's return to its start is no new passage) */
-            if (first_v == MESH_NONE)
-                first_v = g.v[0];
-            if (have_prev) {
-                /* Join the chain's head to g. Snapping and coincident edges
-                 * (hinged sheets, earlier cuts) can put a hit out of the
-                 * curve's true order, or give a vertex the curve only passes
-                 * near, on a face it never enters. So:
-                 *  - after a failed join (alt: the head before it), g is first
-                 *    joined from alt, the failed hit being skipped;
-                 *  - a hit close by after g may come first (swap);
-                 *  - g may be reachable only from the hit before the head,
-                 *    lying within snap of it (the head was a spur: dropped).
-                 * The edge to the head is tagged only once the chain has moved
-                 * on from it. */
-                double mid[2];
-                uint32_t e = MESH_NONE, ea = MESH_NONE;
-                int r = 0, ra = 0, via_alt = 0;
-                point_at(pts, cum, np, 0.5 * (prev.s + g.s), mid);
-                if (have_alt) {
-                    double mida[2];
-                    point_at(pts, cum, np, 0.5 * (alt.s + g.s), mida);
-                    if ((ra = join_groups(w, &alt, &g, mida, tag, n_edges, &ea, err)) < 0) {
-                        rc = ra;
-                        goto out;
-                    }
-                }
-                if (ra == 2) {
-                    via_alt = 1;
-                    prev = alt;
-                    r = ra;
-                    e = ea;
-                } else {
-                    if ((r = join_groups(w, &prev, &g, mid, tag, n_edges, &e, err)) < 0) {
-                        rc = r;
-                        goto out;
-                    }
-                    if (r == 0 && j + 1 < ng &&
-                        group_dist(m, &g, &gs[j + 1]) <= 2 * w->snap) {
-                        double mid1[2];
-                        point_at(pts, cum, np, 0.5 * (prev.s + gs[j + 1].s), mid1);
-                        r = join_groups(w, &prev, &gs[j + 1], mid1, tag, n_edges, &e, err);
-                        if (r < 0) {
-                            rc = r;
-                            goto out;
-                        }
-                        if (r > 0) { /* swap: g is visited right after */
-                            group tmp = gs[j + 1];
-                            gs[j + 1] = g;
-                            g = tmp;
-                        }
-                    }
-                    if (r == 0 && ra == 1) {
-                        via_alt = 1;
-                        prev = alt;
-                        r = ra;
-                        e = ea;
-                    }
-                }
-                if (r == 0 && have_prev2 &&
-                    (prev_weak || group_dist(m, &prev2, &prev) <= 2 * w->snap)) {
-                    double mid2[2];
-                    point_at(pts, cum, np, 0.5 * (prev2.s + g.s), mid2);
-                    r = join_groups(w, &prev2, &g, mid2, tag, n_edges, &e, err);
-                    if (r < 0) {
-                        rc = r;
-                        goto out;
-                    }
-                    if (r == 2) {
-                        pending = MESH_NONE;
-                        prev = prev2;
-                    } else {
-                        r = 0; /* a weak join back is no better than skipping g */
-                    }
-                }
-                tag_edge(w, pending, tag, n_edges);
-                pending = MESH_NONE;
-                if (have_alt && !via_alt) /* the earlier failure stands */
-                    count_gap(w, alt_mid);
-                have_alt = 0;
-                prev_weak = r == 1; /* the new head was reached on thin evidence */
-                if (r > 0) {
-                    pending = e;
-                } else {
-                    have_alt = 1;
-                    alt = prev;
-                    alt_mid[0] = mid[0];
-                    alt_mid[1] = mid[1];
-                }
-            }
-            prev2 = prev;
-            have_prev2 = have_prev;
-            prev = g;
-            have_prev = 1;
-        }
+        for (size_t j = 0; j < ng; j++)
+            if ((rc = chain_add(&c, gs, j, ng, err)))
+                goto out;
     }
-    tag_edge(w, pending, tag, n_edges);
-    if (have_alt)
-        count_gap(w, alt_mid);
+    tag_edge(w, c.pending, tag, n_edges);
+    if (c.have_alt)
+        count_gap(w, c.alt_mid);
+    goto out;
+nomem:
+    rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
 out:
     kiri_free(gs);
     kiri_free(vh.a);
