@@ -1,0 +1,1046 @@
+/* solver.c - the solver's public face: points, constraints and their rest
+ * measures, live changes, and the local-global iteration with Anderson
+ * acceleration, stopping rules and the solve report. */
+#include "solver_internal.h"
+
+#include "alloc.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static const char *const type_names[PD_T_COUNT] = {"closeness", "edge",      "triangle",      "area",
+                                                   "bending",   "rectangle", "parallelogram", "plane"};
+
+static int finite3(const double *v) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
+
+void pd_settings_default(pd_settings *s)
+{
+    memset(s, 0, sizeof *s);
+    s->max_iters = 1000;
+    s->tol_x = 1e-6;
+    s->tol_e = 1e-9;
+    s->accel = -1;
+    s->accel_window = 5;
+    s->threads = 0;
+    s->ordering = PD_ORDER_AUTO;
+    s->backend = PD_SOLVE_AUTO;
+    s->precision = PD_PREC_DOUBLE;
+}
+
+void pd_settings_preset(pd_settings *s, pd_preset preset)
+{
+    switch (preset) {
+    case PD_PRESET_DRAFT:
+        s->max_iters = 100;
+        s->tol_x = 1e-3;
+        s->tol_e = 1e-4;
+        s->precision = PD_PREC_FLOAT;
+        break;
+    case PD_PRESET_NORMAL:
+        s->max_iters = 1000;
+        s->tol_x = 1e-5;
+        s->tol_e = 1e-7;
+        s->precision = PD_PREC_FLOAT;
+        break;
+    case PD_PRESET_EXACT:
+    default:
+        s->max_iters = 100000;
+        s->tol_x = 1e-10;
+        s->tol_e = 1e-13;
+        s->precision = PD_PREC_DOUBLE;
+        break;
+    }
+}
+
+const char *pd_stop_name(pd_stop stop)
+{
+    switch (stop) {
+    case PD_STOP_NONE: return "none";
+    case PD_STOP_CONVERGED: return "converged";
+    case PD_STOP_MAX_ITERS: return "iteration limit";
+    case PD_STOP_TIME: return "time limit";
+    case PD_STOP_CANCELLED: return "cancelled";
+    case PD_STOP_ERROR: return "error";
+    }
+    return "?";
+}
+
+const char *pd_ordering_name(pd_ordering o)
+{
+    switch (o) {
+    case PD_ORDER_AUTO: return "auto";
+    case PD_ORDER_AMD: return "amd";
+    case PD_ORDER_METIS: return "metis";
+    case PD_ORDER_NESDIS: return "nesdis";
+    }
+    return "?";
+}
+
+const char *pd_backend_name(pd_backend b)
+{
+    switch (b) {
+    case PD_SOLVE_AUTO: return "auto";
+    case PD_SOLVE_KIRI: return "kiri";
+    case PD_SOLVE_CHOLMOD_SUPER: return "cholmod-supernodal";
+    case PD_SOLVE_CHOLMOD_SIMPLICIAL: return "cholmod-simplicial";
+    }
+    return "?";
+}
+
+const char *pd_constraint_type(pd_id id)
+{
+    if (id < 0)
+        return "invalid";
+    int t = id >> PD_ID_SHIFT;
+    return t < PD_T_COUNT ? type_names[t] : "invalid";
+}
+
+/* ------------------------------------------------------------------------ */
+
+pd_solver *pd_new(int n, const double *rest, kiri_error *err)
+{
+    if (n < 1 || n > PD_ID_MASK || !rest) {
+        kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "solver needs 1 to %d points, got %d", PD_ID_MASK, n);
+        return NULL;
+    }
+    for (int i = 0; i < n; i++)
+        if (!finite3(rest + 3 * (size_t)i)) {
+            kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "point %d has a non-finite coordinate", i);
+            return NULL;
+        }
+    pd_solver *pd = kiri_calloc(1, sizeof *pd);
+    if (!pd)
+        goto nomem;
+    pd->n = n;
+    pd->kmax = 4;
+    size_t n3 = 3 * (size_t)n;
+    pd->x = kiri_malloc(n3 * sizeof(double));
+    pd->rest = kiri_malloc(n3 * sizeof(double));
+    if (!pd->x || !pd->rest)
+        goto nomem;
+    memcpy(pd->x, rest, n3 * sizeof(double));
+    memcpy(pd->rest, rest, n3 * sizeof(double));
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            double v = rest[3 * (size_t)i + c];
+            if (v < lo[c])
+                lo[c] = v;
+            if (v > hi[c])
+                hi[c] = v;
+        }
+    double d2 = 0, big = 0;
+    for (int c = 0; c < 3; c++) {
+        d2 += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+        if (fabs(hi[c]) > big)
+            big = fabs(hi[c]);
+        if (fabs(lo[c]) > big)
+            big = fabs(lo[c]);
+    }
+    pd->scale = sqrt(d2);
+    if (!(pd->scale > 0))
+        pd->scale = big > 0 ? big : 1;
+    pd->mode = PD_STATIC;
+    pd->h = 1.0 / 60;
+    pd->structure_dirty = 1;
+    return pd;
+nomem:
+    pd_free(&pd);
+    kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver with %d points)", n);
+    return NULL;
+}
+
+void pd_free(pd_solver **pdp)
+{
+    if (!pdp || !*pdp)
+        return;
+    pd_solver *pd = *pdp;
+    pd_factor_free(&pd->f);
+    kiri_free(pd->x);
+    kiri_free(pd->rest);
+    kiri_free(pd->v);
+    kiri_free(pd->close);
+    kiri_free(pd->edge);
+    kiri_free(pd->tri);
+    kiri_free(pd->area);
+    kiri_free(pd->bend);
+    kiri_free(pd->rect);
+    kiri_free(pd->para);
+    kiri_free(pd->plane);
+    kiri_free(pd->plane_v);
+    kiri_free(pd->mass);
+    kiri_free(pd->force);
+    kiri_free(pd->r);
+    kiri_free(pd->s);
+    kiri_free(pd->xprev);
+    kiri_free(pd->tbuf);
+    kiri_free(pd->lscratch);
+    kiri_free(pd->aa_df);
+    kiri_free(pd->aa_dg);
+    kiri_free(pd->aa_fprev);
+    kiri_free(pd->aa_gprev);
+    kiri_free(pd->g);
+    kiri_free(pd->aa_x);
+    kiri_free(pd);
+    *pdp = NULL;
+}
+
+int pd_count(const pd_solver *pd) { return pd->n; }
+
+int pd_constraint_count(const pd_solver *pd)
+{
+    size_t t = 0;
+    for (int k = 0; k < PD_T_COUNT; k++)
+        t += pd->cnt[k];
+    return (int)t;
+}
+
+const double *pd_positions(const pd_solver *pd) { return pd->x; }
+const double *pd_velocities(const pd_solver *pd) { return pd->v; }
+
+int pd_set_positions(pd_solver *pd, const double *x, kiri_error *err)
+{
+    for (int i = 0; i < pd->n; i++)
+        if (!finite3(x + 3 * (size_t)i))
+            return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "point %d has a non-finite coordinate", i);
+    memcpy(pd->x, x, 3 * (size_t)pd->n * sizeof(double));
+    return KIRI_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* Adding constraints. */
+
+static int check_vertices(const pd_solver *pd, const int *v, int k, const char *what, kiri_error *err)
+{
+    for (int a = 0; a < k; a++) {
+        if (v[a] < 0 || v[a] >= pd->n)
+            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "%s: point %d out of range (0..%d)",
+                                  what, v[a], pd->n - 1);
+        if (k <= 8)
+            for (int b = 0; b < a; b++)
+                if (v[a] == v[b])
+                    return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
+                                          "%s: point %d appears twice", what, v[a]);
+    }
+    return KIRI_OK;
+}
+
+static int check_weight(double w, const char *what, kiri_error *err)
+{
+    if (!isfinite(w) || w < 0)
+        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "%s: weight %g must be finite and >= 0",
+                              what, w);
+    return KIRI_OK;
+}
+
+static int check_range(double lo, double hi, const char *what, kiri_error *err)
+{
+    if (!isfinite(lo) || lo < 0 || isnan(hi) || hi < lo)
+        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
+                              "%s: range [%g, %g] must have 0 <= min <= max (max may be inf)", what, lo, hi);
+    return KIRI_OK;
+}
+
+/* Room for one more of type t; returns its index or a negative status. */
+static int grow(pd_solver *pd, int t, void **arr, size_t elem, kiri_error *err)
+{
+    if (pd->cnt[t] >= (size_t)PD_ID_MASK)
+        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "too many %s constraints", type_names[t]);
+    if (kiri_grow(arr, &pd->cap[t], pd->cnt[t] + 1, elem))
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (%s constraint)", type_names[t]);
+    return (int)pd->cnt[t]++;
+}
+
+static const double *R(const pd_solver *pd, int i) { return pd->rest + 3 * (size_t)i; }
+
+static void sub3(const double *a, const double *b, double *c)
+{
+    c[0] = a[0] - b[0], c[1] = a[1] - b[1], c[2] = a[2] - b[2];
+}
+static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
+static double norm3(const double *a) { return sqrt(dot3(a, a)); }
+static double cross_norm(const double *a, const double *b)
+{
+    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    return norm3(c);
+}
+
+pd_id pd_add_closeness(pd_solver *pd, int i, double weight, const double target[3], kiri_error *err)
+{
+    int rc;
+    if ((rc = check_vertices(pd, &i, 1, "closeness", err)) || (rc = check_weight(weight, "closeness", err)))
+        return rc;
+    if (!target || !finite3(target))
+        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "closeness: target must be finite");
+    int k = grow(pd, PD_T_CLOSE, (void **)&pd->close, sizeof *pd->close, err);
+    if (k < 0)
+        return k;
+    pd_close *c = &pd->close[k];
+    c->v = i;
+    c->sw = sqrt(weight);
+    memcpy(c->t, target, sizeof c->t);
+    pd->structure_dirty = 1;
+    return PD_ID(PD_T_CLOSE, k);
+}
+
+pd_id pd_add_edge_strain(pd_solver *pd, int i, int j, double weight, double min, double max,
+                         kiri_error *err)
+{
+    int v[2] = {i, j}, rc;
+    if ((rc = check_vertices(pd, v, 2, "edge strain", err)) || (rc = check_weight(weight, "edge strain", err)) ||
+        (rc = check_range(min, max, "edge strain", err)))
+        return rc;
+    int k = grow(pd, PD_T_EDGE, (void **)&pd->edge, sizeof *pd->edge, err);
+    if (k < 0)
+        return k;
+    pd_edge *e = &pd->edge[k];
+    e->v[0] = i, e->v[1] = j;
+    e->sw = sqrt(weight);
+    double d[3];
+    sub3(R(pd, j), R(pd, i), d);
+    e->rest = norm3(d);
+    if (!(e->rest > 1e-12 * pd->scale)) {
+        e->rest = 0;
+        pd->degenerate++;
+    }
+    e->min = min, e->max = max;
+    pd->structure_dirty = 1;
+    return PD_ID(PD_T_EDGE, k);
+}
+
+static pd_id add_tri(pd_solver *pd, int type, int i, int j, int l, double weight, double min, double max,
+                     kiri_error *err)
+{
+    const char *what = type_names[type];
+    int v[3] = {i, j, l}, rc;
+    if ((rc = check_vertices(pd, v, 3, what, err)) || (rc = check_weight(weight, what, err)) ||
+        (rc = check_range(min, max, what, err)))
+        return rc;
+    pd_tri **arr = type == PD_T_TRI ? &pd->tri : &pd->area;
+    int k = grow(pd, type, (void **)arr, sizeof **arr, err);
+    if (k < 0)
+        return k;
+    pd_tri *t = &(*arr)[k];
+    memcpy(t->v, v, sizeof t->v);
+    t->sw = sqrt(weight);
+    t->min = min, t->max = max;
+    double e1[3], e2[3], e3[3];
+    sub3(R(pd, j), R(pd, i), e1);
+    sub3(R(pd, l), R(pd, i), e2);
+    sub3(R(pd, l), R(pd, j), e3);
+    double l1 = norm3(e1), lmax = fmax(l1, fmax(norm3(e2), norm3(e3)));
+    double area2 = cross_norm(e1, e2); /* twice the area */
+    memset(t->r, 0, sizeof t->r);
+    t->sa = 0;
+    if (lmax > 1e-12 * pd->scale && area2 > 1e-10 * lmax * lmax && l1 > 0) {
+        /* rest frame p0 = e1 / l1, p1 in the plane; X = [[l1, e2.p0], [0, h]] */
+        double p0[3] = {e1[0] / l1, e1[1] / l1, e1[2] / l1};
+        double a = dot3(e2, p0);
+        double h = area2 / l1;
+        t->r[0] = 1 / l1;
+        t->r[1] = 0;
+        t->r[2] = -a / (l1 * h);
+        t->r[3] = 1 / h;
+        t->sa = sqrt(0.5 * area2);
+    } else {
+        pd->degenerate++;
+    }
+    pd->structure_dirty = 1;
+    return PD_ID(type, k);
+}
+
+pd_id pd_add_triangle_strain(pd_solver *pd, int i, int j, int k, double weight, double min, double max,
+                             kiri_error *err)
+{
+    return add_tri(pd, PD_T_TRI, i, j, k, weight, min, max, err);
+}
+
+pd_id pd_add_area(pd_solver *pd, int i, int j, int k, double weight, double min, double max,
+                  kiri_error *err)
+{
+    return add_tri(pd, PD_T_AREA, i, j, k, weight, min, max, err);
+}
+
+pd_id pd_add_bending(pd_solver *pd, int i, int j, int k, int l, double weight, double min, double max,
+                     kiri_error *err)
+{
+    int v[4] = {i, j, k, l}, rc;
+    if ((rc = check_vertices(pd, v, 4, "bending", err)) || (rc = check_weight(weight, "bending", err)) ||
+        (rc = check_range(min, max, "bending", err)))
+        return rc;
+    int q = grow(pd, PD_T_BEND, (void **)&pd->bend, sizeof *pd->bend, err);
+    if (q < 0)
+        return q;
+    pd_bend *b = &pd->bend[q];
+    memcpy(b->v, v, sizeof b->v);
+    b->sw = sqrt(weight);
+    b->min = min, b->max = max;
+    const double *p0 = R(pd, i), *p1 = R(pd, j), *p2 = R(pd, k), *p3 = R(pd, l);
+    double e01[3], e02[3], e03[3], e10[3], e12[3], e13[3];
+    sub3(p1, p0, e01);
+    sub3(p2, p0, e02);
+    sub3(p3, p0, e03);
+    sub3(p0, p1, e10);
+    sub3(p2, p1, e12);
+    sub3(p3, p1, e13);
+    double l01 = norm3(e01);
+    double a0 = 0.5 * cross_norm(e01, e02), a1 = 0.5 * cross_norm(e01, e03);
+    memset(b->cw, 0, sizeof b->cw);
+    b->sc = 0;
+    b->h0 = 0;
+    double lim = 0.5e-10 * l01 * l01;
+    if (l01 > 1e-12 * pd->scale && a0 > lim && a1 > lim) {
+        double c0t0 = dot3(e01, e02) / (2 * a0), c1t0 = dot3(e10, e12) / (2 * a0);
+        double c0t1 = dot3(e01, e03) / (2 * a1), c1t1 = dot3(e10, e13) / (2 * a1);
+        b->cw[0] = c1t0 + c1t1;
+        b->cw[1] = c0t0 + c0t1;
+        b->cw[2] = -(c0t0 + c1t0);
+        b->cw[3] = -(c0t1 + c1t1);
+        double h[3] = {0, 0, 0};
+        const double *p[4] = {p0, p1, p2, p3};
+        for (int a = 0; a < 4; a++)
+            for (int c = 0; c < 3; c++)
+                h[c] += b->cw[a] * p[a][c];
+        b->h0 = norm3(h);
+        b->sc = sqrt(3 / (a0 + a1));
+    } else {
+        pd->degenerate++;
+    }
+    pd->structure_dirty = 1;
+    return PD_ID(PD_T_BEND, q);
+}
+
+static pd_id add_quad(pd_solver *pd, int type, const int v[4], double weight, kiri_error *err)
+{
+    const char *what = type_names[type];
+    int rc;
+    if (!v)
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "%s: no vertices", what);
+    if ((rc = check_vertices(pd, v, 4, what, err)) || (rc = check_weight(weight, what, err)))
+        return rc;
+    pd_quad **arr = type == PD_T_RECT ? &pd->rect : &pd->para;
+    int k = grow(pd, type, (void **)arr, sizeof **arr, err);
+    if (k < 0)
+        return k;
+    pd_quad *q = &(*arr)[k];
+    memcpy(q->v, v, sizeof q->v);
+    q->sw = sqrt(weight);
+    pd->structure_dirty = 1;
+    return PD_ID(type, k);
+}
+
+pd_id pd_add_rectangle(pd_solver *pd, const int v[4], double weight, kiri_error *err)
+{
+    return add_quad(pd, PD_T_RECT, v, weight, err);
+}
+
+pd_id pd_add_parallelogram(pd_solver *pd, const int v[4], double weight, kiri_error *err)
+{
+    return add_quad(pd, PD_T_PARA, v, weight, err);
+}
+
+static int int_cmp(const void *a, const void *b)
+{
+    int x = *(const int *)a, y = *(const int *)b;
+    return (x > y) - (x < y);
+}
+
+pd_id pd_add_plane(pd_solver *pd, const int *v, int count, double weight, kiri_error *err)
+{
+    int rc;
+    if (!v || count < 3)
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "plane: needs at least 3 points, got %d",
+                              v ? count : 0);
+    if ((rc = check_vertices(pd, v, count, "plane", err)) || (rc = check_weight(weight, "plane", err)))
+        return rc;
+    if (count > 8) {
+        int *tmp = kiri_malloc((size_t)count * sizeof(int));
+        if (!tmp)
+            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (plane constraint)");
+        memcpy(tmp, v, (size_t)count * sizeof(int));
+        qsort(tmp, (size_t)count, sizeof(int), int_cmp);
+        int dup = -1;
+        for (int a = 1; a < count && dup < 0; a++)
+            if (tmp[a] == tmp[a - 1])
+                dup = tmp[a];
+        kiri_free(tmp);
+        if (dup >= 0)
+            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "plane: point %d appears twice", dup);
+    }
+    if (pd->plane_v_cnt + (size_t)count > (size_t)2147483647)
+        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "plane constraints too large");
+    if (kiri_grow((void **)&pd->plane_v, &pd->plane_v_cap, pd->plane_v_cnt + (size_t)count, sizeof(int32_t)))
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (plane constraint)");
+    int k = grow(pd, PD_T_PLANE, (void **)&pd->plane, sizeof *pd->plane, err);
+    if (k < 0)
+        return k;
+    pd_plane *pl = &pd->plane[k];
+    pl->first = (int32_t)pd->plane_v_cnt;
+    pl->count = count;
+    pl->sw = sqrt(weight);
+    memcpy(pd->plane_v + pd->plane_v_cnt, v, (size_t)count * sizeof(int32_t));
+    pd->plane_v_cnt += (size_t)count;
+    if (count > pd->kmax)
+        pd->kmax = count;
+    pd->structure_dirty = 1;
+    return PD_ID(PD_T_PLANE, k);
+}
+
+/* ------------------------------------------------------------------------ */
+/* Live changes. */
+
+static int lookup(const pd_solver *pd, pd_id id, int *type, size_t *idx, kiri_error *err)
+{
+    if (id < 0)
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "invalid constraint id %d", id);
+    *type = id >> PD_ID_SHIFT;
+    *idx = (size_t)(id & PD_ID_MASK);
+    if (*type >= PD_T_COUNT || *idx >= pd->cnt[*type])
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "no constraint with id %d", id);
+    return KIRI_OK;
+}
+
+int pd_set_weight(pd_solver *pd, pd_id id, double weight, kiri_error *err)
+{
+    int type = 0, rc;
+    size_t k = 0;
+    if ((rc = lookup(pd, id, &type, &k, err)) || (rc = check_weight(weight, type_names[type], err)))
+        return rc;
+    double sw = sqrt(weight), *p = NULL;
+    switch (type) {
+    case PD_T_CLOSE: p = &pd->close[k].sw; break;
+    case PD_T_EDGE: p = &pd->edge[k].sw; break;
+    case PD_T_TRI: p = &pd->tri[k].sw; break;
+    case PD_T_AREA: p = &pd->area[k].sw; break;
+    case PD_T_BEND: p = &pd->bend[k].sw; break;
+    case PD_T_RECT: p = &pd->rect[k].sw; break;
+    case PD_T_PARA: p = &pd->para[k].sw; break;
+    default: p = &pd->plane[k].sw; break;
+    }
+    if (*p != sw) {
+        *p = sw;
+        pd->values_dirty = 1;
+    }
+    return KIRI_OK;
+}
+
+int pd_set_range(pd_solver *pd, pd_id id, double min, double max, kiri_error *err)
+{
+    int type = 0, rc;
+    size_t k = 0;
+    if ((rc = lookup(pd, id, &type, &k, err)) || (rc = check_range(min, max, type_names[type], err)))
+        return rc;
+    switch (type) {
+    case PD_T_EDGE: pd->edge[k].min = min, pd->edge[k].max = max; break;
+    case PD_T_TRI: pd->tri[k].min = min, pd->tri[k].max = max; break;
+    case PD_T_AREA: pd->area[k].min = min, pd->area[k].max = max; break;
+    case PD_T_BEND: pd->bend[k].min = min, pd->bend[k].max = max; break;
+    default:
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "a %s constraint has no range",
+                              type_names[type]);
+    }
+    return KIRI_OK;
+}
+
+int pd_set_target(pd_solver *pd, pd_id id, const double target[3], kiri_error *err)
+{
+    int type = 0, rc;
+    size_t k = 0;
+    if ((rc = lookup(pd, id, &type, &k, err)))
+        return rc;
+    if (type != PD_T_CLOSE)
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "a %s constraint has no target",
+                              type_names[type]);
+    if (!target || !finite3(target))
+        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "closeness: target must be finite");
+    memcpy(pd->close[k].t, target, sizeof pd->close[k].t);
+    return KIRI_OK;
+}
+
+int pd_set_mode(pd_solver *pd, pd_mode mode, double h, double damping, kiri_error *err)
+{
+    if (mode != PD_STATIC && mode != PD_DYNAMIC)
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "unknown solver mode %d", (int)mode);
+    if (mode == PD_DYNAMIC) {
+        if (!isfinite(h) || h <= 0)
+            return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "time step %g must be > 0", h);
+        if (!(damping >= 0 && damping <= 1))
+            return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "damping %g must be in [0, 1]", damping);
+        if (pd->mode != mode || pd->h != h)
+            pd->values_dirty = 1;
+        pd->h = h;
+        pd->damping = damping;
+    } else if (pd->mode != mode) {
+        pd->values_dirty = 1;
+    }
+    pd->mode = mode;
+    return KIRI_OK;
+}
+
+int pd_set_masses(pd_solver *pd, const double *mass, kiri_error *err)
+{
+    for (int i = 0; i < pd->n; i++)
+        if (!isfinite(mass[i]) || mass[i] <= 0)
+            return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "mass of point %d is %g, must be > 0", i,
+                                  mass[i]);
+    if (!pd->mass && !(pd->mass = kiri_malloc((size_t)pd->n * sizeof(double))))
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (masses)");
+    memcpy(pd->mass, mass, (size_t)pd->n * sizeof(double));
+    pd->values_dirty = 1;
+    return KIRI_OK;
+}
+
+int pd_masses_from_triangles(pd_solver *pd, const int *tri, int ntri, double density, kiri_error *err)
+{
+    if (!isfinite(density) || density <= 0)
+        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "density %g must be > 0", density);
+    double *m = kiri_calloc((size_t)pd->n, sizeof(double));
+    if (!m)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (masses)");
+    int rc = KIRI_OK;
+    double total = 0;
+    for (int t = 0; t < ntri; t++) {
+        const int *v = tri + 3 * (size_t)t;
+        if ((rc = check_vertices(pd, v, 3, "mass triangle", err)))
+            goto out;
+        double e1[3], e2[3];
+        sub3(R(pd, v[1]), R(pd, v[0]), e1);
+        sub3(R(pd, v[2]), R(pd, v[0]), e2);
+        double a = 0.5 * cross_norm(e1, e2) * density / 3;
+        for (int k = 0; k < 3; k++)
+            m[v[k]] += a;
+        total += 3 * a;
+    }
+    double floor_m = total > 0 ? 1e-6 * total / pd->n : 1;
+    for (int i = 0; i < pd->n; i++)
+        if (m[i] < floor_m)
+            m[i] = floor_m;
+    rc = pd_set_masses(pd, m, err);
+out:
+    kiri_free(m);
+    return rc;
+}
+
+int pd_set_gravity(pd_solver *pd, const double g[3], kiri_error *err)
+{
+    if (!g || !finite3(g))
+        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "gravity must be finite");
+    memcpy(pd->gravity, g, sizeof pd->gravity);
+    pd->has_gravity = g[0] != 0 || g[1] != 0 || g[2] != 0;
+    return KIRI_OK;
+}
+
+int pd_set_force(pd_solver *pd, int i, const double f[3], kiri_error *err)
+{
+    int rc;
+    if ((rc = check_vertices(pd, &i, 1, "force", err)))
+        return rc;
+    if (!f || !finite3(f))
+        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "force on point %d must be finite", i);
+    if (!pd->force && !(pd->force = kiri_calloc(3 * (size_t)pd->n, sizeof(double))))
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (forces)");
+    memcpy(pd->force + 3 * (size_t)i, f, 3 * sizeof(double));
+    return KIRI_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* The iteration. */
+
+static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_error *err)
+{
+    size_t n3 = 3 * (size_t)pd->n;
+    if (!pd->r)
+        pd->r = kiri_malloc(n3 * sizeof(double));
+    if (!pd->xprev)
+        pd->xprev = kiri_malloc(n3 * sizeof(double));
+    if (!pd->r || !pd->xprev)
+        goto nomem;
+    /* the prediction and the velocities only exist in dynamic mode */
+    if (pd->mode == PD_DYNAMIC && !pd->s)
+        pd->s = kiri_malloc(n3 * sizeof(double));
+    if (pd->mode == PD_DYNAMIC && !pd->v)
+        pd->v = kiri_calloc(n3, sizeof(double));
+    if (pd->mode == PD_DYNAMIC && (!pd->s || !pd->v))
+        goto nomem;
+    if (pd->tbuf_threads < threads - 1) {
+        kiri_free(pd->tbuf);
+        pd->tbuf_threads = 0;
+        pd->tbuf = kiri_calloc((size_t)(threads - 1) * n3, sizeof(double));
+        if (!pd->tbuf)
+            goto nomem;
+        pd->tbuf_threads = threads - 1;
+    }
+    kiri_free(pd->lscratch);
+    pd->lscratch = kiri_malloc((size_t)threads * 6 * (size_t)pd->kmax * sizeof(double));
+    if (!pd->lscratch)
+        goto nomem;
+    if (accel && pd->aa_m < m) {
+        kiri_free(pd->aa_df), kiri_free(pd->aa_dg);
+        pd->aa_df = kiri_malloc((size_t)m * n3 * sizeof(double));
+        pd->aa_dg = kiri_malloc((size_t)m * n3 * sizeof(double));
+        pd->aa_m = 0;
+        if (!pd->aa_df || !pd->aa_dg)
+            goto nomem;
+        pd->aa_m = m;
+    }
+    if (accel && !pd->aa_fprev) {
+        pd->aa_fprev = kiri_malloc(n3 * sizeof(double));
+        pd->aa_gprev = kiri_malloc(n3 * sizeof(double));
+        pd->g = kiri_malloc(n3 * sizeof(double));
+        pd->aa_x = kiri_malloc(n3 * sizeof(double));
+        if (!pd->aa_fprev || !pd->aa_gprev || !pd->g || !pd->aa_x)
+            goto nomem;
+    }
+    return KIRI_OK;
+nomem:
+    return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver workspace)");
+}
+
+/* The residual r = K (x_next - x) of one plain step, and E(x), with the
+ * inertia (dynamic: towards s) or the forces (static). */
+static double evaluate(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *lo)
+{
+    int n = pd->n;
+    double extra = 0;
+    if (pd->mode == PD_DYNAMIC) {
+        double ih2 = 1 / (pd->h * pd->h);
+        for (int i = 0; i < n; i++) {
+            double m = (pd->mass ? pd->mass[i] : 1.0) * ih2;
+            for (int c = 0; c < 3; c++) {
+                size_t q = 3 * (size_t)i + c;
+                double d = pd->s[q] - x[q];
+                r[q] = m * d;
+                extra += m * d * d;
+            }
+        }
+    } else if (pd->has_gravity || pd->force) {
+        for (int i = 0; i < n; i++) {
+            double m = pd->mass ? pd->mass[i] : 1.0;
+            for (int c = 0; c < 3; c++) {
+                size_t q = 3 * (size_t)i + c;
+                double f = m * pd->gravity[c] + (pd->force ? pd->force[q] : 0);
+                r[q] = f;
+                extra -= 2 * f * x[q];
+            }
+        }
+    } else {
+        memset(r, 0, 3 * (size_t)n * sizeof(double));
+    }
+    pd_local_step(pd, x, r, threads, lo);
+    return lo->energy + extra;
+}
+
+/* Solve the small symmetric system (G + lambda I) g = b by Cholesky. */
+static int small_spd_solve(const double *G, const double *b, int m, double *gam)
+{
+    double a[PD_ACCEL_MAX * PD_ACCEL_MAX], y[PD_ACCEL_MAX];
+    double tr = 0;
+    for (int i = 0; i < m; i++)
+        tr += G[i * m + i];
+    if (!(tr > 0))
+        return -1;
+    double lam = 1e-10 * tr / m;
+    for (int i = 0; i < m; i++)
+        for (int j = 0; j < m; j++)
+            a[i * m + j] = G[i * m + j] + (i == j ? lam : 0);
+    for (int j = 0; j < m; j++) {
+        double d = a[j * m + j];
+        for (int k = 0; k < j; k++)
+            d -= a[j * m + k] * a[j * m + k];
+        if (!(d > 0))
+            return -1;
+        d = sqrt(d);
+        a[j * m + j] = d;
+        for (int i = j + 1; i < m; i++) {
+            double s = a[i * m + j];
+            for (int k = 0; k < j; k++)
+                s -= a[i * m + k] * a[j * m + k];
+            a[i * m + j] = s / d;
+        }
+    }
+    for (int i = 0; i < m; i++) {
+        double s = b[i];
+        for (int k = 0; k < i; k++)
+            s -= a[i * m + k] * y[k];
+        y[i] = s / a[i * m + i];
+    }
+    for (int i = m - 1; i >= 0; i--) {
+        double s = y[i];
+        for (int k = i + 1; k < m; k++)
+            s -= a[k * m + i] * gam[k];
+        gam[i] = s / a[i * m + i];
+    }
+    for (int i = 0; i < m; i++)
+        if (!isfinite(gam[i]))
+            return -1;
+    return 0;
+}
+
+typedef struct aa_state {
+    int m;     /* window */
+    int count; /* columns held */
+    int head;  /* next slot */
+    int have_prev;
+    double G[PD_ACCEL_MAX * PD_ACCEL_MAX]; /* dF_i . dF_j by slot */
+} aa_state;
+
+/* Push the new (f, g) pair and return the accelerated point in xout;
+ * 0 when it made one, 1 when there is no history yet. */
+static int aa_step(pd_solver *pd, aa_state *st, const double *f, const double *g, double *xout, int threads)
+{
+    size_t n3 = 3 * (size_t)pd->n;
+    int m = st->m;
+    (void)threads;
+    if (!st->have_prev) {
+        memcpy(pd->aa_fprev, f, n3 * sizeof(double));
+        memcpy(pd->aa_gprev, g, n3 * sizeof(double));
+        st->have_prev = 1;
+        return 1;
+    }
+    int slot = st->head;
+    double *df = pd->aa_df + (size_t)slot * n3, *dg = pd->aa_dg + (size_t)slot * n3;
+    double dots[2 * PD_ACCEL_MAX] = {0}; /* new . dF_j, then dF_j . f */
+    double *fp = pd->aa_fprev, *gp = pd->aa_gprev;
+    int cnt = st->count < m ? st->count + 1 : m;
+    /* slots in use after the push: the cnt most recent, including slot */
+    int used[PD_ACCEL_MAX];
+    for (int q = 0; q < cnt; q++)
+        used[q] = ((slot - q) % m + m) % m;
+#pragma omp parallel for num_threads(threads) reduction(+ : dots[:2 * PD_ACCEL_MAX]) if (n3 > 30000)
+    for (size_t i = 0; i < n3; i++) {
+        double a = f[i] - fp[i];
+        df[i] = a;
+        dg[i] = g[i] - gp[i];
+        fp[i] = f[i];
+        gp[i] = g[i];
+        for (int q = 0; q < cnt; q++) {
+            double dj = q == 0 ? a : pd->aa_df[(size_t)used[q] * n3 + i];
+            dots[q] += a * dj;
+            dots[PD_ACCEL_MAX + q] += dj * f[i];
+        }
+    }
+    for (int q = 0; q < cnt; q++) {
+        st->G[slot * m + used[q]] = dots[q];
+        st->G[used[q] * m + slot] = dots[q];
+    }
+    st->count = cnt;
+    st->head = (slot + 1) % m;
+    double Gs[PD_ACCEL_MAX * PD_ACCEL_MAX], b[PD_ACCEL_MAX], gam[PD_ACCEL_MAX];
+    for (int p = 0; p < cnt; p++) {
+        b[p] = dots[PD_ACCEL_MAX + p];
+        for (int q = 0; q < cnt; q++)
+            Gs[p * cnt + q] = st->G[used[p] * m + used[q]];
+    }
+    if (small_spd_solve(Gs, b, cnt, gam))
+        return 1;
+#pragma omp parallel for num_threads(threads) if (n3 > 30000)
+    for (size_t i = 0; i < n3; i++) {
+        double s = g[i];
+        for (int q = 0; q < cnt; q++)
+            s -= gam[q] * pd->aa_dg[(size_t)used[q] * n3 + i];
+        xout[i] = s;
+    }
+    return 0;
+}
+
+static void fill_report_common(pd_solver *pd, pd_report *rep, const pd_local_out *lo)
+{
+    rep->max_violation = lo->max_violation;
+    rep->max_violation_id = lo->max_violation_id;
+    rep->max_edge_error = lo->max_edge_error;
+    rep->max_closeness_dist = lo->max_close_dist;
+    rep->constraint_energy = lo->energy;
+    rep->degenerate = pd->degenerate;
+    rep->n_analyse = pd->n_analyse;
+    rep->n_factorize = pd->n_factorize;
+    rep->n_iterations = pd->n_iterations;
+    pd_factor_fill_report(pd, rep);
+}
+
+int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_error *err)
+{
+    pd_settings s;
+    if (s_in)
+        s = *s_in;
+    else
+        pd_settings_default(&s);
+    return pd_factor_prepare(pd, &s, rep, err);
+}
+
+double pd_energy(pd_solver *pd)
+{
+    if (ensure_scratch(pd, 1, 0, 0, NULL))
+        return NAN;
+    pd_mode m = pd->mode;
+    pd->mode = PD_STATIC; /* no inertia outside a step */
+    pd_local_out lo;
+    double e = evaluate(pd, pd->x, pd->r, 1, &lo);
+    pd->mode = m;
+    return e;
+}
+
+int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_error *err)
+{
+    pd_settings s;
+    if (s_in)
+        s = *s_in;
+    else
+        pd_settings_default(&s);
+    pd_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.max_violation_id = -1;
+    double t_start = pd_now();
+    int T = pd_threads(s.threads);
+    rep.threads = T;
+    int accel = s.accel < 0 ? pd->mode == PD_STATIC : s.accel != 0;
+    /* (on by default in static mode: it measures faster to the same answer, see README) */
+    int m = s.accel_window < 1 ? 1 : s.accel_window > PD_ACCEL_MAX ? PD_ACCEL_MAX : s.accel_window;
+    rep.accel = accel;
+    size_t n3 = 3 * (size_t)pd->n;
+    int rc;
+    if (s.max_iters < 0 || !(s.tol_x >= 0) || !(s.tol_e >= 0) || !(s.max_seconds >= 0)) {
+        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
+                            "solver settings out of range (max_iters %d, tol_x %g, tol_e %g)", s.max_iters,
+                            s.tol_x, s.tol_e);
+        goto fail;
+    }
+    if ((rc = ensure_scratch(pd, T, accel, m, err)))
+        goto fail;
+    if ((rc = pd_factor_prepare(pd, &s, &rep, err)))
+        goto fail;
+    double *x = pd->x, *r = pd->r, *xp = pd->xprev;
+    memcpy(xp, x, n3 * sizeof(double)); /* to restore on error, and for velocities */
+    if (pd->mode == PD_DYNAMIC) {
+        double h = pd->h;
+        for (int i = 0; i < pd->n; i++) {
+            double im = 1 / (pd->mass ? pd->mass[i] : 1.0);
+            for (int c = 0; c < 3; c++) {
+                size_t q = 3 * (size_t)i + c;
+                double acc = pd->gravity[c] + (pd->force ? pd->force[q] * im : 0);
+                pd->s[q] = x[q] + h * pd->v[q] + h * h * acc;
+                x[q] = pd->s[q];
+            }
+        }
+    }
+    pd_local_out lo;
+    double t0 = pd_now();
+    double E = evaluate(pd, x, r, T, &lo);
+    rep.t_local += pd_now() - t0;
+    rep.energy_start = E;
+    aa_state st = {0};
+    st.m = m;
+    double *xacc = pd->aa_x;
+    rep.stop = PD_STOP_MAX_ITERS;
+    for (int it = 0;; it++) {
+        if (it >= s.max_iters) {
+            rep.stop = PD_STOP_MAX_ITERS;
+            break;
+        }
+        if (s.cancel && atomic_load(s.cancel)) {
+            rep.stop = PD_STOP_CANCELLED;
+            break;
+        }
+        if (s.max_seconds > 0 && pd_now() - t_start >= s.max_seconds) {
+            rep.stop = PD_STOP_TIME;
+            break;
+        }
+        /* global step: r becomes the plain step d = K^-1 r, g = x + d */
+        t0 = pd_now();
+        if ((rc = pd_factor_solve(pd, r, T, NULL, err)))
+            goto fail_restore;
+        rep.t_global += pd_now() - t0;
+        /* the plain step's largest move measures convergence (an accelerated
+         * step can be short without the iterate being a fixed point) */
+        double dmax = 0;
+        for (size_t i = 0; i < n3; i += 3) {
+            double d = r[i] * r[i] + r[i + 1] * r[i + 1] + r[i + 2] * r[i + 2];
+            if (d > dmax)
+                dmax = d;
+        }
+        dmax = sqrt(dmax);
+        double *g = accel ? pd->g : NULL;
+        int used_acc = 0;
+        if (accel) {
+            t0 = pd_now();
+            for (size_t i = 0; i < n3; i++)
+                g[i] = x[i] + r[i];
+            /* r holds f = g - x */
+            used_acc = aa_step(pd, &st, r, g, xacc, T) == 0;
+            rep.t_accel += pd_now() - t0;
+        }
+        /* the new point: the accelerated candidate, or x + d */
+        double Enew = 0;
+        pd_local_out lon;
+        if (used_acc) {
+            t0 = pd_now();
+            Enew = evaluate(pd, xacc, r, T, &lon);
+            rep.t_local += pd_now() - t0;
+            /* the safeguard (Peng et al.): keep it only if the energy did not
+             * rise, else take the plain step, which never raises it, and
+             * restart the history (measured: half the refusals, no worse
+             * energies than keeping it) */
+            if (!(Enew <= E) || !isfinite(Enew)) {
+                rep.accel_rejected++;
+                used_acc = 0;
+                st.count = 0;
+                st.have_prev = 0;
+            } else {
+                memcpy(x, xacc, n3 * sizeof(double));
+            }
+        }
+        if (!used_acc) {
+            if (accel) {
+                memcpy(x, g, n3 * sizeof(double));
+            } else {
+                for (size_t i = 0; i < n3; i++)
+                    x[i] += r[i];
+            }
+            t0 = pd_now();
+            Enew = evaluate(pd, x, r, T, &lon);
+            rep.t_local += pd_now() - t0;
+        }
+        double mv = dmax;
+        if (!isfinite(Enew)) {
+            rc = kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0,
+                                "the solve diverged (non-finite energy at iteration %d)", it + 1);
+            goto fail_restore;
+        }
+        rep.iterations++;
+        pd->n_iterations++;
+        rep.rel_dx = mv / pd->scale;
+        double den = fabs(E) > 1e-300 ? fabs(E) : 1e-300;
+        rep.rel_de = fabs(E - Enew) / den;
+        if (Enew == 0 && E == 0)
+            rep.rel_de = 0;
+        E = Enew;
+        lo = lon;
+        if (s.progress && s.progress(s.progress_data, rep.iterations, E, pd_now() - t_start)) {
+            rep.stop = PD_STOP_CANCELLED;
+            break;
+        }
+        if (rep.rel_dx <= s.tol_x && rep.rel_de <= s.tol_e) {
+            rep.stop = PD_STOP_CONVERGED;
+            break;
+        }
+    }
+    if (pd->mode == PD_DYNAMIC) {
+        double k = (1 - pd->damping) / pd->h;
+        for (size_t i = 0; i < n3; i++)
+            pd->v[i] = k * (x[i] - xp[i]);
+    }
+    rep.energy = E;
+    fill_report_common(pd, &rep, &lo);
+    rep.t_total = pd_now() - t_start;
+    if (rep_out)
+        *rep_out = rep;
+    return KIRI_OK;
+fail_restore:
+    memcpy(pd->x, pd->xprev, n3 * sizeof(double));
+fail:
+    rep.stop = PD_STOP_ERROR;
+    rep.t_total = pd_now() - t_start;
+    if (rep_out)
+        *rep_out = rep;
+    return rc;
+}

@@ -1,0 +1,166 @@
+/* solver_internal.h - what the solver's files share: the solver record, the
+ * constraint storage, the projections (exposed for their unit tests). */
+#ifndef KIRI_SOLVER_INTERNAL_H
+#define KIRI_SOLVER_INTERNAL_H
+
+#include "solver.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Constraint types, stored in the top bits of a pd_id. */
+enum {
+    PD_T_CLOSE = 0,
+    PD_T_EDGE = 1,
+    PD_T_TRI = 2,
+    PD_T_AREA = 3,
+    PD_T_BEND = 4,
+    PD_T_RECT = 5,
+    PD_T_PARA = 6,
+    PD_T_PLANE = 7,
+    PD_T_COUNT = 8
+};
+#define PD_MAX_THREADS 64
+#define PD_ID_SHIFT 28
+#define PD_ID_MASK ((1 << PD_ID_SHIFT) - 1)
+#define PD_ID(type, index) ((pd_id)(((type) << PD_ID_SHIFT) | (index)))
+
+typedef struct pd_close {
+    int32_t v;
+    double sw;   /* sqrt(weight) */
+    double t[3]; /* target */
+} pd_close;
+
+typedef struct pd_edge {
+    int32_t v[2];
+    double sw;   /* sqrt(weight) */
+    double rest; /* rest length; 0 marks a degenerate (disabled) edge */
+    double min, max;
+} pd_edge;
+
+/* Triangle strain and area: the 2D deformation gradient F = E R of the
+ * triangle's edge vectors E = [x1 - x0, x2 - x0] in its rest plane. */
+typedef struct pd_tri {
+    int32_t v[3];
+    double sw;   /* sqrt(weight) */
+    double sa;   /* sqrt(rest area); 0 marks a degenerate triangle */
+    double r[4]; /* R, the inverse of the rest edges in the rest frame, column-major */
+    double min, max;
+} pd_tri;
+
+typedef struct pd_bend {
+    int32_t v[4];
+    double sw;    /* sqrt(weight) */
+    double sc;    /* sqrt(3 / (A0 + A1)); 0 marks a degenerate hinge */
+    double cw[4]; /* cotangent weights: H = sum cw[k] x_k */
+    double h0;    /* |H| at rest */
+    double min, max;
+} pd_bend;
+
+typedef struct pd_quad {
+    int32_t v[4];
+    double sw;
+} pd_quad;
+
+typedef struct pd_plane {
+    int32_t first, count; /* into plane_v */
+    double sw;
+} pd_plane;
+
+/* The CHOLMOD side, opaque outside solver_factor.c. */
+typedef struct pd_factor pd_factor;
+
+struct pd_solver {
+    int n;
+    double *x;       /* 3n current positions */
+    double *rest;    /* 3n rest positions */
+    double *v;       /* 3n velocities (dynamic) */
+    double scale;    /* rest bounding-box diagonal (> 0) */
+
+    pd_close *close;
+    pd_edge *edge;
+    pd_tri *tri;  /* strain */
+    pd_tri *area;
+    pd_bend *bend;
+    pd_quad *rect;
+    pd_quad *para;
+    pd_plane *plane;
+    int32_t *plane_v;
+    size_t cnt[PD_T_COUNT], cap[PD_T_COUNT];
+    size_t plane_v_cnt, plane_v_cap;
+    int degenerate;
+
+    /* dynamics and forces */
+    pd_mode mode;
+    double h, damping;
+    double *mass;    /* n, NULL: 1 each */
+    double *force;   /* 3n, NULL: none */
+    double gravity[3];
+    int has_gravity;
+
+    /* what a change invalidated */
+    int structure_dirty; /* constraints added: new pattern, re-analyse */
+    int values_dirty;    /* weights, masses or time step changed: refactor */
+
+    pd_factor *f;
+
+    /* iteration scratch (3n each, allocated on first solve) */
+    double *r, *s, *xprev;
+    double *tbuf; /* residual buffers of threads 1.., (threads - 1) * 3n, kept zero */
+    int tbuf_threads;   /* how many of them */
+    double *lscratch;   /* per-thread projection scratch, threads * 6 * kmax */
+    int kmax;           /* largest centred constraint (4, or the largest plane) */
+    /* Anderson history */
+    double *aa_df, *aa_dg, *aa_fprev, *aa_gprev; /* m * 3n, m * 3n, 3n, 3n */
+    double *g, *aa_x;                            /* plain and accelerated points */
+    int aa_m;
+
+    long n_analyse, n_factorize, n_iterations;
+};
+
+/* ---- projections (solver_proj.c), each the closest point of its feasible
+ * set to the input; pure functions. ---- */
+
+/* A vector d onto the lengths [lo, hi]. */
+void pd_proj_length(const double d[3], double lo, double hi, double out[3]);
+/* A 3x2 matrix (column-major) onto singular values in [lo, hi]. */
+void pd_proj_strain(const double g[6], double lo, double hi, double out[6]);
+/* A 3x2 matrix onto products of singular values (area ratios) in [lo, hi]. */
+void pd_proj_area(const double g[6], double lo, double hi, double out[6]);
+/* k centred points (3k, sum zero) onto a plane through the origin. */
+void pd_proj_plane(const double *y, int k, double *out);
+/* 4 centred points onto the nearest rectangle / parallelogram (same order). */
+void pd_proj_rectangle(const double y[12], double out[12]);
+void pd_proj_parallelogram(const double y[12], double out[12]);
+/* Symmetric 3x3 eigen-decomposition (Jacobi): values ascending, vectors as columns. */
+void pd_eig3(const double a[9], double val[3], double vec[9]);
+
+/* ---- the local step (solver_proj.c) ---- */
+typedef struct pd_local_out {
+    double energy;        /* sum of squared distances to the projections */
+    double max_violation;
+    pd_id max_violation_id;
+    double max_edge_error;
+    double max_close_dist;
+} pd_local_out;
+
+/* Project every constraint at x; add sum A_i^T (P_i - A_i x) into r (3n,
+ * which the caller zeroed). Threads share the work, each with its own
+ * residual buffer (tbuf). */
+void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out);
+
+/* ---- the factor (solver_factor.c) ---- */
+int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
+/* Solve K d = r in place (r is 3n interleaved); *rdotd = r . d when non-NULL. */
+int pd_factor_solve(pd_solver *pd, double *r, int threads, double *rdotd, kiri_error *err);
+/* The diagonal regularisation weight of point i in the current factor (0 if none). */
+double pd_factor_reg(const pd_solver *pd, int i);
+void pd_factor_free(pd_factor **f);
+/* CHOLMOD objects still allocated when the last solver called cholmod_finish (0). */
+long pd_cholmod_leaked(void);
+void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
+int pd_threads(int requested);
+
+double pd_now(void);
+
+#endif
