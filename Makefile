@@ -34,8 +34,8 @@ SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-fra
 endif
 
 CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
-CFLAGS   += -std=c11 $(WARN) $(OPT) $(SANFLAGS) -pthread -MMD -MP
-LDFLAGS  += $(SANFLAGS) -pthread
+CFLAGS   += -std=c11 $(WARN) $(OPT) $(SANFLAGS) -pthread -fopenmp -MMD -MP
+LDFLAGS  += $(SANFLAGS) -pthread -fopenmp
 LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -lm
 
 # The library is every src/*.c but the command-line front end (main.c, cli_*.c).
