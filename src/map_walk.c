@@ -234,8 +234,8 @@ static int inside_face(const map_walk *w, uint32_t f, const double p[2])
  * the edge), 1 joined only because mid lies within snap of an existing edge
  * (nothing is changed then), 0 not (no such face), < 0 error; *edge: the
  * edge, MESH_NONE when u == v. */
-static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], uint8_t tag,
-                size_t *n_edges, uint32_t *edge, kiri_error *err)
+static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], int dry,
+                uint8_t tag, size_t *n_edges, uint32_t *edge, kiri_error *err)
 {
     mesh *m = w->m;
     *edge = MESH_NONE;
@@ -279,6 +279,8 @@ static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], uint8_
     }
     if (face == MESH_NONE)
         return 0;
+    if (dry) /* only asked whether it would join */
+        return 2;
     /* The curve may enter and leave the face on one straight side (a corner
      * of it inside the face): a chord would then run along that side and
      * leave a degenerate or sliver face. Follow the side instead when every
@@ -350,13 +352,13 @@ static void point_at(const double *pts, const double *cum, size_t npts, double s
  * joins for sure, else the first that joins weakly (weak joins change
  * nothing, so trying on is safe). */
 static int join_groups(map_walk *w, const group *a, const group *b, const double mid[2],
-                       uint8_t tag, size_t *n_edges, uint32_t *edge, kiri_error *err)
+                       int dry, uint8_t tag, size_t *n_edges, uint32_t *edge, kiri_error *err)
 {
     int best = 0;
     uint32_t best_e = MESH_NONE;
     for (size_t i = 0; i < a->n; i++)
         for (size_t j = 0; j < b->n; j++) {
-            int r = join(w, a->v[i], b->v[j], mid, tag, n_edges, edge, err);
+            int r = join(w, a->v[i], b->v[j], mid, dry, tag, n_edges, edge, err);
             if (r < 0 || r == 2)
                 return r;
             if (r == 1 && !best) {
@@ -416,7 +418,17 @@ static int chain_join(chain *c, const group *a, const group *b, uint32_t *e, kir
 {
     double mid[2];
     point_at(c->pts, c->cum, c->np, 0.5 * (a->s + b->s), mid);
-    return join_groups(c->w, a, b, mid, c->tag, c->n_edges, e, err);
+    return join_groups(c->w, a, b, mid, 0, c->tag, c->n_edges, e, err);
+}
+
+/* Would a join to b? (2 for sure, 1 weakly, 0 not; nothing changes.) */
+static int chain_could_join(chain *c, const group *a, const group *b)
+{
+    double mid[2];
+    uint32_t e;
+    size_t n = 0;
+    point_at(c->pts, c->cum, c->np, 0.5 * (a->s + b->s), mid);
+    return join_groups(c->w, a, b, mid, 1, c->tag, &n, &e, NULL);
 }
 
 /* Add gs[j], the next hit along the curve, to the chain (gs[j + 1] may be
@@ -484,6 +496,12 @@ static int chain_add(chain *c, group *gs, size_t j, size_t ng, kiri_error *err)
         }
         if (r == 0 && c->have_prev2 &&
             (c->prev_weak || group_dist(m, &c->prev2, &c->prev) <= 2 * w->snap)) {
+            /* back from prev2 to g, unless the chain could not go on from g
+             * while it could from the head when g is skipped */
+            if (j + 1 < ng && chain_could_join(c, &c->prev2, &g) == 2 &&
+                !chain_could_join(c, &g, &gs[j + 1]) &&
+                chain_could_join(c, &c->prev, &gs[j + 1]) == 2)
+                return KIRI_OK; /* g skipped: the head stays */
             if ((r = chain_join(c, &c->prev2, &g, &e, err)) < 0)
                 return r;
             if (r == 2) {
@@ -610,20 +628,27 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
             goto out;
         if (vh.n > 1)
             qsort(vh.a, vh.n, sizeof *vh.a, cmp_u);
-        /* the segment's hits in order, coincident vertices grouped */
+        /* the segment's hits in order, coincident vertices grouped (they
+         * need not be neighbours in the order: their parameters come from
+         * different computations, a projection or an edge crossing) */
         ng = 0;
-        for (size_t i = 0; i < vh.n;) {
+        for (size_t i = 0; i < vh.n; i++) {
+            if (vh.a[i].v == MESH_NONE)
+                continue; /* taken into an earlier group */
             if (kiri_grow((void **)&gs, &gcap, ng + 1, sizeof *gs))
                 goto nomem;
             group *gg = &gs[ng++];
             gg->n = 0;
             gg->s = cum[k] + vh.a[i].u * seglen;
             const double *r0 = &m->rest[2 * vh.a[i].v];
-            for (; i < vh.n; i++) {
-                const double *r = &m->rest[2 * vh.a[i].v];
-                if (gg->n && (gg->n == 8 || hypot(r[0] - r0[0], r[1] - r0[1]) > w->eps))
-                    break;
-                gg->v[gg->n++] = vh.a[i].v;
+            for (size_t i2 = i; i2 < vh.n && gg->n < 8; i2++) {
+                if (vh.a[i2].v == MESH_NONE)
+                    continue;
+                const double *r = &m->rest[2 * vh.a[i2].v];
+                if (i2 == i || hypot(r[0] - r0[0], r[1] - r0[1]) <= w->eps) {
+                    gg->v[gg->n++] = vh.a[i2].v;
+                    vh.a[i2].v = MESH_NONE;
+                }
             }
         }
         for (size_t j = 0; j < ng; j++)
