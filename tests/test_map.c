@@ -705,6 +705,7 @@ static void test_walk_random(void **state)
             map_result_init(&r);
             kiri_error err = {0};
             double snap = o.snap * mesh_mean_edge_rest_length(&m);
+            double area0 = mesh_total_rest_area(&m);
             int rc = apply1(&m, &d, &o, &r, &err);
             if (rc == KIRI_ERR_RANGE) { /* every curve missed: allowed, mesh unchanged */
                 assert_int_equal(m.nv, nv0);
@@ -714,6 +715,8 @@ static void test_walk_random(void **state)
             if (rc)
                 fail_msg("%s trial %d: %s", sheets[g].gen, trial, err.message);
             assert_valid(&m);
+            /* splitting and cutting move nothing: the faces tile the same area */
+            assert_near(mesh_total_rest_area(&m), area0, 1e-9 * area0);
             for (uint32_t f = 0; f < m.nf; f++) /* no degenerate face */
                 if (!mesh_face_deleted(&m, f) && !(mesh_face_rest_area(&m, f) > 1e-9)) {
                     dump_shapes(&d);
