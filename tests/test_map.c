@@ -1118,6 +1118,9 @@ static void test_walk_many_segments(void **state)
     assert_int_equal(r.components, 1);
     assert_int_equal(r.gaps, 0);
     assert_true(r.crossings > 1000);
+    /* ~0.1 s here, ~0.15 s under ASan: a per-segment scan of the mesh or a
+     * per-split copy would take far longer */
+    assert_true(secs < 5.0);
     free(p);
     map_result_free(&r);
     mesh_free(&m);
