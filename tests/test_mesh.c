@@ -12,6 +12,9 @@
 #include <math.h>
 #include <string.h>
 
+/* cmocka 1.1's assert_float_equal compares in float; compare doubles. */
+#define assert_near(a, b, tol) assert_true(fabs((double)(a) - (double)(b)) <= (tol))
+
 /* Build from a flat list of faces of equal degree. */
 static int build(mesh *m, size_t nv, const double *x, size_t nf, size_t deg, const uint32_t *fv,
                  kiri_error *err)
@@ -46,8 +49,8 @@ static void test_single_triangle(void **state)
     assert_int_equal(mesh_euler(&m), 1);
     assert_int_equal(mesh_count_boundary_loops(&m), 1);
     assert_int_equal(mesh_count_components(&m), 1);
-    assert_float_equal(mesh_face_area(&m, 0), 0.5, 1e-15);
-    assert_float_equal(mesh_face_rest_area(&m, 0), 0.5, 1e-15);
+    assert_near(mesh_face_area(&m, 0), 0.5, 1e-15);
+    assert_near(mesh_face_rest_area(&m, 0), 0.5, 1e-15);
     for (uint32_t v = 0; v < 3; v++) {
         assert_true(mesh_vertex_is_boundary(&m, v));
         assert_int_equal(mesh_vertex_valence(&m, v), 2);
@@ -76,8 +79,8 @@ static void test_quad_grid(void **state)
     assert_false(mesh_vertex_is_boundary(&m, 4));
     assert_int_equal(mesh_vertex_valence(&m, 4), 4);
     assert_int_equal(mesh_face_degree(&m, 2), 4);
-    assert_float_equal(mesh_total_area(&m), 4.0, 1e-14);
-    assert_float_equal(mesh_mean_edge_rest_length(&m), 1.0, 1e-14);
+    assert_near(mesh_total_area(&m), 4.0, 1e-14);
+    assert_near(mesh_mean_edge_rest_length(&m), 1.0, 1e-14);
     size_t nb = 0;
     for (uint32_t e = 0; e < mesh_n_edges(&m); e++)
         nb += mesh_edge_is_boundary(&m, e);
@@ -89,9 +92,9 @@ static void test_quad_grid(void **state)
     mesh_loops_free(&l);
     double lo[3], hi[3];
     mesh_bbox(&m, lo, hi);
-    assert_float_equal(lo[0], 0, 0);
-    assert_float_equal(hi[0], 2, 0);
-    assert_float_equal(hi[1], 2, 0);
+    assert_near(lo[0], 0, 0);
+    assert_near(hi[0], 2, 0);
+    assert_near(hi[1], 2, 0);
     const double p[3] = {1.1, 0.9, 0.3};
     assert_int_equal(mesh_nearest_vertex(&m, p), 4);
     const double q[2] = {1.9, 2.2};
@@ -265,8 +268,8 @@ static void test_compact_and_copy(void **state)
     assert_int_equal(map.vmap[0], MESH_NONE);
     assert_int_equal(map.vmap[3], 0);
     assert_int_equal(map.fmap[1], 0);
-    assert_float_equal(m.x[0], 5.0, 0);
-    assert_float_equal(mesh_face_area(&m, 0), 0.5, 1e-15);
+    assert_near(m.x[0], 5.0, 0);
+    assert_near(mesh_face_area(&m, 0), 0.5, 1e-15);
     mesh_remap_free(&map);
     mesh_free(&m);
     assert_int_equal(mesh_n_faces(&c), 2);
@@ -281,7 +284,7 @@ static void test_add_elements(void **state)
     const double p[3] = {1, 2, 3};
     for (int i = 0; i < 100; i++)
         assert_int_equal(mesh_add_vertex(&m, p, NULL), (uint32_t)i);
-    assert_float_equal(m.rest[2 * 99 + 1], 2.0, 0);
+    assert_near(m.rest[2 * 99 + 1], 2.0, 0);
     assert_int_equal(mesh_add_edge(&m), 0);
     assert_int_equal(mesh_add_edge(&m), 2);
     assert_int_equal(mesh_add_face(&m), 0);

@@ -199,7 +199,7 @@ static void test_unanchored(void **state)
     const double *x = pd_positions(pd);
     for (size_t v = 0; v < m.nv; v++)
         for (int k = 0; k < 3; k++)
-            assert_float_equal(x[3 * v + k], m.x[3 * v + k], 1e-9);
+            assert_true(fabs(x[3 * v + k] - m.x[3 * v + k]) < 1e-9);
     pd_free(&pd);
     mesh_free(&m);
 }
