@@ -13,6 +13,9 @@
 #include "mesh_gen.h"
 
 #include <math.h>
+
+/* cmocka 1.1's assert_float_equal compares in float; compare doubles. */
+#define assert_near(a, b, tol) assert_true(fabs((double)(a) - (double)(b)) <= (tol))
 #include <stdlib.h>
 #include <string.h>
 
@@ -170,8 +173,8 @@ static void cut_checked(mesh *m, const uint32_t *edges, size_t n, mesh_cut_resul
         fail_msg("cut_along: %s", err.message);
     assert_valid(m);
     assert_int_equal(mesh_n_faces(m), nf);
-    assert_float_equal(mesh_total_area(m), area, 1e-9 * (1 + area));
-    assert_float_equal(mesh_total_rest_area(m), rarea, 1e-9 * (1 + fabs(rarea)));
+    assert_near(mesh_total_area(m), area, 1e-9 * (1 + area));
+    assert_near(mesh_total_rest_area(m), rarea, 1e-9 * (1 + fabs(rarea)));
     corners_check(m, &c);
     corners_free(&c);
     assert_int_equal(res->n_origin, m->nv);
@@ -248,15 +251,15 @@ static void test_split_edge(void **state)
     assert_int_equal(m.he_to[2 * e2 + 1], w);
     assert_int_equal(m.he_to[2 * e + 1], a);
     for (int k = 0; k < 3; k++)
-        assert_float_equal(m.x[3 * w + k], 0.75 * m.x[3 * a + k] + 0.25 * m.x[3 * b + k], 1e-15);
-    assert_float_equal(m.rest[2 * w + 1], 0.75 * m.rest[2 * a + 1] + 0.25 * m.rest[2 * b + 1],
+        assert_near(m.x[3 * w + k], 0.75 * m.x[3 * a + k] + 0.25 * m.x[3 * b + k], 1e-15);
+    assert_near(m.rest[2 * w + 1], 0.75 * m.rest[2 * a + 1] + 0.25 * m.rest[2 * b + 1],
                        1e-15);
     assert_int_equal(m.vflags[w], MESH_VF_FIXED);
     assert_int_equal(mesh_face_degree(&m, 0), 5);
     assert_int_equal(mesh_face_degree(&m, 1), 5);
     assert_false(mesh_vertex_is_boundary(&m, w));
     assert_int_equal(mesh_vertex_valence(&m, w), 2);
-    assert_float_equal(mesh_total_area(&m), area, 1e-12);
+    assert_near(mesh_total_area(&m), area, 1e-12);
 
     /* a boundary edge: the boundary side stays a boundary, one face grows */
     e = find_edge(&m, 0, 1);
@@ -265,7 +268,7 @@ static void test_split_edge(void **state)
     assert_true(mesh_vertex_is_boundary(&m, w));
     assert_int_equal(m.vflags[w], 0); /* only vertex 1 was fixed */
     assert_int_equal(mesh_face_degree(&m, 0), 6);
-    assert_float_equal(m.x[3 * w], 0.5, 1e-15);
+    assert_near(m.x[3 * w], 0.5, 1e-15);
     mesh_loops l;
     assert_int_equal(mesh_boundary_loops(&m, &l, NULL), KIRI_OK);
     assert_int_equal(l.start[1] - l.start[0], 7);
@@ -309,7 +312,7 @@ static void test_split_face(void **state)
     assert_int_equal(m.he_face[2 * e + 1], 1);
     for (uint32_t g = 0; g < 2; g++) {
         assert_int_equal(mesh_face_degree(&m, g), 3);
-        assert_float_equal(mesh_face_rest_area(&m, g), 0.5, 1e-15);
+        assert_near(mesh_face_rest_area(&m, g), 0.5, 1e-15);
     }
     /* face 0 keeps corners 3, 2, 0; vertex 1 is only in the new face */
     MESH_FOR_FACE_HE(&m, 0, h) { assert_int_not_equal(m.he_to[h], 1); }
@@ -325,9 +328,9 @@ static void test_split_face(void **state)
     assert_int_equal(mesh_split_edge(&m, find_edge(&m, 2, 3), 0.5, &q, NULL, NULL), KIRI_OK);
     assert_int_equal(mesh_split_face(&m, 0, p, q, &e, &f, NULL), KIRI_OK);
     expect_counts(&m, 6, 7, 2, 1, 1);
-    assert_float_equal(mesh_face_rest_area(&m, 0), 0.5, 1e-15);
-    assert_float_equal(mesh_face_rest_area(&m, f), 0.5, 1e-15);
-    assert_float_equal(mesh_edge_rest_length(&m, e), 1.0, 1e-15);
+    assert_near(mesh_face_rest_area(&m, 0), 0.5, 1e-15);
+    assert_near(mesh_face_rest_area(&m, f), 0.5, 1e-15);
+    assert_near(mesh_edge_rest_length(&m, e), 1.0, 1e-15);
     mesh_free(&m);
 }
 
@@ -708,7 +711,7 @@ static void test_combine(void **state)
         assert_memory_equal(m.x + 3 * (off[1].v0 + v), b.x + 3 * v, 3 * sizeof(double));
         assert_int_equal(mesh_vertex_fans(&m, (uint32_t)off[1].v0 + v), mesh_vertex_fans(&b, v));
     }
-    assert_float_equal(mesh_total_area(&m), 2 * mesh_total_area(&a) + mesh_total_area(&b),
+    assert_near(mesh_total_area(&m), 2 * mesh_total_area(&a) + mesh_total_area(&b),
                        1e-12);
     kiri_error err = {0};
     assert_int_equal(mesh_combine(in, 1, &m, NULL, &err), KIRI_ERR_INVALID);
@@ -780,8 +783,8 @@ static void test_glue_strips(void **state)
     assert_int_equal(mesh_glue(&m, pa, pb, 4, &err), KIRI_OK);
     expect_counts(&m, 20, 31, 12, 1, 1); /* the same counts as quad 4 3 */
     assert_euler(&m);
-    assert_float_equal(mesh_total_area(&m), area, 1e-12);
-    assert_float_equal(mesh_total_rest_area(&m), 12.0, 1e-12);
+    assert_near(mesh_total_area(&m), area, 1e-12);
+    assert_near(mesh_total_rest_area(&m), 12.0, 1e-12);
     for (int j = 0; j < 4; j++) {
         assert_false(mesh_vertex_deleted(&m, pa[j]));
         assert_true(mesh_vertex_deleted(&m, pb[j]));
@@ -858,8 +861,8 @@ static void test_glue_generated(void **state)
             fail_msg("%s: glue: %s", cases[c].name, err.message);
         expect_counts(&m, 2 * v0 - na, 2 * e0 - (na - 1), 2 * f0, 1, 1);
         assert_euler(&m);
-        assert_float_equal(mesh_total_area(&m), 2 * mesh_total_area(&a), 1e-9);
-        assert_float_equal(mesh_total_rest_area(&m), 2 * mesh_total_rest_area(&a), 1e-9);
+        assert_near(mesh_total_area(&m), 2 * mesh_total_area(&a), 1e-9);
+        assert_near(mesh_total_rest_area(&m), 2 * mesh_total_rest_area(&a), 1e-9);
         uint32_t seam[32];
         for (size_t i = 0; i + 1 < na; i++) {
             seam[i] = find_edge(&m, pa[i], pa[i + 1]);
@@ -1318,7 +1321,7 @@ static void test_random_cuts(void **state)
                 total_split += res.n_new;
                 total_edges += res.n_cut;
                 assert_int_equal(mesh_n_faces(&m), nf);
-                assert_float_equal(mesh_total_area(&m), area, 1e-9 * area);
+                assert_near(mesh_total_area(&m), area, 1e-9 * area);
                 corners_check(&m, &cr);
                 assert_int_equal(mesh_n_edges(&m), be + res.n_cut);
                 if (!cases[c].hinged) {

@@ -15,6 +15,9 @@
 #include "solver.h"
 
 #include <math.h>
+
+/* cmocka 1.1's assert_float_equal compares in float; compare doubles. */
+#define assert_near(a, b, tol) assert_true(fabs((double)(a) - (double)(b)) <= (tol))
 #include <string.h>
 
 static void solve_static(pd_solver *pd, pd_report *rep)
@@ -51,7 +54,7 @@ static void test_counts_and_sides(void **state)
     assert_int_equal(nl, 4);
     assert_int_equal(nt, 5);
     for (size_t k = 0; k < nl; k++)
-        assert_float_equal(m.rest[2 * left[k]], 0.0, 0);
+        assert_near(m.rest[2 * left[k]], 0.0, 0);
     kiri_error err = {0};
     uint32_t *bad;
     size_t nb;
