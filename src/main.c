@@ -7,13 +7,6 @@
 
 #define KIRI_VERSION "0.1.0"
 
-/* TEMPORARY while the subcommands land one by one today: weak references so
- * the binary links before every cli_<name>.c exists. Removed once all do. */
-#pragma weak cli_gen
-#pragma weak cli_info
-#pragma weak cli_cut
-#pragma weak cli_bench
-
 struct command {
     const char *name;
     int (*run)(int argc, char **argv);
@@ -62,13 +55,8 @@ int main(int argc, char **argv)
         return CLI_OK;
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        if (!strcmp(argv[1], commands[i].name)) {
-            if (!commands[i].run) {
-                fprintf(stderr, "kiri: command '%s' is not built yet\n", argv[1]);
-                return CLI_USAGE;
-            }
+        if (!strcmp(argv[1], commands[i].name))
             return commands[i].run(argc - 2, argv + 2);
-        }
     fprintf(stderr, "kiri: unknown command '%s' (try kiri --help)\n", argv[1]);
     return CLI_USAGE;
 }
