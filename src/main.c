@@ -10,15 +10,17 @@
 struct command {
     const char *name;
     int (*run)(int argc, char **argv);
+    const char *synopsis;
     const char *summary;
 };
 
 static const struct command commands[] = {
-    {"gen", cli_gen, "gen KIND ARGS... -o OUT.obj   generate a flat mesh (kiri gen --help)"},
-    {"info", cli_info, "info FILE.obj                 counts, bounding box and validity of a mesh"},
-    {"cut", cli_cut, "cut IN.obj PATTERN.svg... -o OUT.obj   cut a mesh along SVG patterns"},
-    {"solve", cli_solve, "solve IN.obj -o OUT.obj [--material M] [--fix SIDE] [--pull ...]   deform a sheet"},
-    {"bench", cli_bench, "bench --n N [--bending] ...   run one case of the solver benchmark"},
+    {"gen", cli_gen, "gen KIND PARAMS... -o OUT.obj", "generate a flat sheet (kiri gen --help)"},
+    {"info", cli_info, "info FILE.obj", "counts, bounding box and validity of a mesh"},
+    {"cut", cli_cut, "cut IN.obj PATTERN.svg... -o OUT.obj", "cut a sheet along SVG patterns"},
+    {"solve", cli_solve, "solve IN.obj -o OUT.obj [--material M] ...",
+     "give a sheet a material, hold and pull it, solve"},
+    {"bench", cli_bench, "bench --n N [--bending] ...", "one case of the solver benchmark"},
 };
 
 void cli_print_error(const kiri_error *err)
@@ -35,7 +37,7 @@ static void usage(FILE *f)
                "cuts them along SVG patterns and deforms them with a constraint solver.\n\n"
                "commands:\n");
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
-        fprintf(f, "  kiri %s\n", commands[i].summary);
+        fprintf(f, "  kiri %-42s %s\n", commands[i].synopsis, commands[i].summary);
     fprintf(f, "\n  kiri --help      this text\n  kiri --version   the version\n\n"
                "exit codes: 0 success, 1 bad input, 2 usage error\n");
 }
