@@ -19,7 +19,7 @@ static void solve_usage_line(FILE *f)
     fprintf(f, "usage: kiri solve IN.obj -o OUT.obj [--material NAME] [--fix SIDE]...\n"
                "                  [--handle SIDE]... [--pull DX DY DZ] [--gravity G]\n"
                "                  [--preset draft|normal|exact] [--iters N] [--accel on|off]\n"
-               "                  [--dynamic STEPS] [--dt H] [--damping D]\n");
+               "                  [--dynamic STEPS] [--dt H] [--damping D] [--perturb A]\n");
 }
 
 static void solve_help(FILE *f)
@@ -45,7 +45,9 @@ static void solve_help(FILE *f)
             "  --iters N         at most N iterations (default: the preset's)\n"
             "  --accel on|off    Anderson acceleration (default: on in static mode)\n"
             "  --dynamic STEPS   simulate STEPS time steps instead of a static solve\n"
-            "  --dt H            time step (default 0.01), --damping D (default 0.02)\n\n"
+            "  --dt H            time step (default 0.01), --damping D (default 0.02)\n"
+            "  --perturb A       lift the start shape off the plane by up to A (a fixed\n"
+            "                    smooth ripple), so a flat sheet can buckle out of plane\n\n"
             "prints: vertices, faces, material, constraints, fixed, handles, mode,\n"
             "iterations, stop (converged, max_iters, ...), energy, energy_start,\n"
             "max_violation, max_edge_error, regularised (yes when a piece held by\n"
@@ -100,7 +102,7 @@ int cli_solve(int argc, char **argv)
     const char *in = NULL, *out = NULL, *mat_name = "paper";
     const char *fix_sides[MAX_SIDES], *handle_sides[MAX_SIDES];
     int nfix = 0, nhandle = 0, iters = -1, accel = -1, dyn_steps = 0;
-    double pull[3] = {0, 0, 0}, gravity = 0, dt = 0.01, damping = 0.02;
+    double pull[3] = {0, 0, 0}, gravity = 0, dt = 0.01, damping = 0.02, perturb = 0;
     pd_preset preset = PD_PRESET_NORMAL;
 
     for (int i = 0; i < argc; i++) {
@@ -134,7 +136,8 @@ int cli_solve(int argc, char **argv)
                 parse_double(argv[i + 2], &pull[1]) || parse_double(argv[i + 3], &pull[2]))
                 return solve_usage_error("expected three numbers after", a);
             i += 3;
-        } else if (!strcmp(a, "--gravity") || !strcmp(a, "--dt") || !strcmp(a, "--damping")) {
+        } else if (!strcmp(a, "--gravity") || !strcmp(a, "--dt") || !strcmp(a, "--damping") ||
+                   !strcmp(a, "--perturb")) {
             double v;
             if (more < 1 || parse_double(argv[i + 1], &v))
                 return solve_usage_error("expected a number after", a);
@@ -142,6 +145,8 @@ int cli_solve(int argc, char **argv)
                 gravity = v;
             else if (!strcmp(a, "--dt"))
                 dt = v;
+            else if (!strcmp(a, "--perturb"))
+                perturb = v;
             else
                 damping = v;
             i++;
@@ -222,6 +227,11 @@ int cli_solve(int argc, char **argv)
         if (add_side(&m, handle_sides[s], mark + m.nv, handles, &n_handles, &err))
             goto fail;
 
+    /* A flat sheet pulled in its plane stays in it by symmetry; a small
+     * smooth ripple lets it find the out-of-plane shape real paper takes. */
+    if (perturb != 0)
+        for (size_t v = 0; v < m.nv; v++)
+            m.x[3 * v + 2] += perturb * sin(1.3 * m.rest[2 * v]) * cos(1.7 * m.rest[2 * v + 1]);
     pd = physics_build(&m, mat, NULL, fixed, n_fixed, handles, n_handles, pull, NULL, &counts, &err);
     if (!pd)
         goto fail;

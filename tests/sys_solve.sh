@@ -29,6 +29,21 @@ $K info "$t/s.obj" > "$t/info"
 ymax=$(key bbox "$t/info" | awk '{print $5}')
 check "pulled to y=26 (got $ymax)" awk -v y="$ymax" 'BEGIN { exit !(y > 25.5 && y < 26.5) }'
 
+# Buckling: a net garland pulled flat can lower its energy by twisting out
+# of the plane; the ripple of --perturb lets the solver find that.
+$K gen quad 40 20 -o "$t/n.obj"
+$K cut "$t/n.obj" patterns/net-garland.svg -o "$t/nc.obj" > /dev/null
+$K solve "$t/nc.obj" -o "$t/flat.obj" --fix left --handle right --pull 15 0 0 > "$t/flat"
+$K solve "$t/nc.obj" -o "$t/bent.obj" --fix left --handle right --pull 15 0 0 --perturb 0.01 > "$t/bent"
+$K info "$t/flat.obj" > "$t/iflat"
+$K info "$t/bent.obj" > "$t/ibent"
+zflat=$(key bbox "$t/iflat" | awk '{print $6 - $3}')
+zbent=$(key bbox "$t/ibent" | awk '{print $6 - $3}')
+check "flat stays flat (z range $zflat)" awk -v z="$zflat" 'BEGIN { exit !(z < 1e-9) }'
+check "perturbed buckles (z range $zbent)" awk -v z="$zbent" 'BEGIN { exit !(z > 1) }'
+check "buckling lowers the energy" awk -v a="$(key energy "$t/bent")" -v b="$(key energy "$t/flat")" \
+    'BEGIN { exit !(a < 0.5 * b) }'
+
 # Bad input: an unknown material is a usage error; a bad OBJ is exit 1 and
 # leaves the previous output as it was.
 cp "$t/s.obj" "$t/keep.obj"
