@@ -6,6 +6,7 @@
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #include <libxml/parser.h>
@@ -17,6 +18,10 @@
 #include "svg_path.h"
 
 #define SVG_NS "http://www.w3.org/2000/svg"
+#define XLINK_NS "http://www.w3.org/1999/xlink"
+/* <use> may nest this deep; no document draws more elements than this. */
+#define SVG_MAX_USE_DEPTH 16
+#define SVG_MAX_VISITS 250000
 #define SVG_PI 3.14159265358979323846
 #define PX_PER_MM (96.0 / 25.4)
 
@@ -129,6 +134,12 @@ typedef struct inh {
     svg_mode mode;
 } inh;
 
+typedef struct svg_id {
+    char *id; /* from libxml2: xmlFree */
+    xmlNode *node;
+    size_t order;
+} svg_id;
+
 typedef struct ctx {
     const char *name;
     const svg_options *opt;
@@ -140,6 +151,10 @@ typedef struct ctx {
     double ref_w, ref_h; /* what percentages of lengths refer to */
     xmlParserCtxtPtr pc;
     svgc_sheet css; /* class rules of every <style> element */
+    svg_id *ids;    /* every element id, sorted */
+    size_t nids, capids;
+    int use_depth;
+    long visits;
 } ctx;
 
 static char *dup_str(const char *s)
@@ -603,34 +618,134 @@ static int is_svg_element(xmlNode *n)
            (!n->ns || (n->ns->href && !strcmp((const char *)n->ns->href, SVG_NS)));
 }
 
-/* Containers are walked; shapes drawn; everything else (defs, clipPath,
- * mask, symbol, marker, pattern, metadata, text, use, ...) is skipped whole. */
+/* ---- ids and <use> ---------------------------------------------------- */
+
+static int id_cmp(const void *a, const void *b)
+{
+    const svg_id *x = a, *y = b;
+    int r = strcmp(x->id, y->id);
+    if (r)
+        return r;
+    return x->order < y->order ? -1 : x->order > y->order;
+}
+
+/* Index every SVG element's id (libxml2 registers none without a DTD). */
+static int collect_ids(ctx *c, xmlNode *parent)
+{
+    int st = KIRI_OK;
+    for (xmlNode *n = parent->children; n && !st; n = n->next) {
+        if (!is_svg_element(n))
+            continue;
+        char *id = get_attr(n, "id");
+        if (id) {
+            if (kiri_grow((void **)&c->ids, &c->capids, c->nids + 1, sizeof *c->ids)) {
+                xmlFree(id);
+                return kiri_error_set(c->err, KIRI_ERR_NOMEM, c->name, 0, 0, "out of memory");
+            }
+            c->ids[c->nids].id = id;
+            c->ids[c->nids].node = n;
+            c->ids[c->nids].order = c->nids;
+            c->nids++;
+        }
+        st = collect_ids(c, n);
+    }
+    return st;
+}
+
+/* The first element with this id, or NULL. */
+static xmlNode *find_id(const ctx *c, const char *id)
+{
+    size_t lo = 0, hi = c->nids;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (strcmp(c->ids[mid].id, id) < 0)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < c->nids && !strcmp(c->ids[lo].id, id) ? c->ids[lo].node : NULL;
+}
+
+static int visit(ctx *c, xmlNode *n, const inh *pin, int via_use);
+static int walk(ctx *c, xmlNode *parent, const inh *pin);
+
+/* <use href="#id" x y transform>: the referenced element drawn as a child of
+ * the use, under transform then translate(x, y) (SVG 2, 5.6.2), inheriting
+ * the use's style. Other documents' elements are not fetched. */
+static int do_use(ctx *c, xmlNode *n, const inh *me)
+{
+    int st = KIRI_OK;
+    char *href = (char *)xmlGetNsProp(n, (const xmlChar *)"href", (const xmlChar *)XLINK_NS);
+    if (!href)
+        href = get_attr(n, "href");
+    if (!href || href[0] != '#')
+        goto out;
+    xmlNode *ref = find_id(c, href + 1);
+    if (!ref)
+        goto out; /* a dangling reference draws nothing */
+    if (c->use_depth >= SVG_MAX_USE_DEPTH) {
+        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
+                            "<use> nested more than %d deep (does %.60s refer to itself?)",
+                            SVG_MAX_USE_DEPTH, href);
+        goto out;
+    }
+    double x, y;
+    if ((st = attr_length(c, n, "x", c->ref_w, 0, &x)) || (st = attr_length(c, n, "y", c->ref_h, 0, &y)))
+        goto out;
+    inh sub = *me;
+    const double t[6] = {1, 0, 0, 1, x, y};
+    svgp_mat_mul(sub.m, sub.m, t);
+    c->use_depth++;
+    st = visit(c, ref, &sub, 1);
+    c->use_depth--;
+out:
+    if (href)
+        xmlFree(href);
+    return st;
+}
+
+/* Draw element n under the inherited state pin. Containers are walked,
+ * shapes drawn, <use> follows its reference; everything else (defs,
+ * clipPath, mask, marker, pattern, metadata, text, ...) is skipped whole,
+ * and <symbol> is drawn only through a <use> (as a group). */
+static int visit(ctx *c, xmlNode *n, const inh *pin, int via_use)
+{
+    int st = KIRI_OK;
+    const char *tag = (const char *)n->name;
+    int container = !strcmp(tag, "g") || !strcmp(tag, "a") || !strcmp(tag, "svg") ||
+                    !strcmp(tag, "switch") || (via_use && !strcmp(tag, "symbol"));
+    int use = !strcmp(tag, "use");
+    int kind = -1;
+    for (int k = 0; k < (int)(sizeof shape_tags / sizeof shape_tags[0]); k++)
+        if (!strcmp(tag, shape_tags[k]))
+            kind = k;
+    if (!container && !use && kind < 0)
+        goto out;
+    if (++c->visits > SVG_MAX_VISITS) {
+        st = kiri_error_set(c->err, KIRI_ERR_RANGE, c->name, node_line(c, n), 0,
+                            "more than %d elements drawn (<use> multiplying them?)", SVG_MAX_VISITS);
+        goto out;
+    }
+    inh me = *pin;
+    int hidden;
+    if ((st = element_style(c, n, &me, &hidden)) || hidden)
+        goto out;
+    if (container)
+        st = walk(c, n, &me);
+    else if (use)
+        st = do_use(c, n, &me);
+    else
+        st = do_shape(c, n, kind, &me);
+out:
+    return st;
+}
+
 static int walk(ctx *c, xmlNode *parent, const inh *pin)
 {
     int st = KIRI_OK;
-    for (xmlNode *n = parent->children; n; n = n->next) {
-        if (!is_svg_element(n))
-            continue;
-        const char *tag = (const char *)n->name;
-        int container = !strcmp(tag, "g") || !strcmp(tag, "a") || !strcmp(tag, "svg") ||
-                        !strcmp(tag, "switch");
-        int kind = -1;
-        for (int k = 0; k < (int)(sizeof shape_tags / sizeof shape_tags[0]); k++)
-            if (!strcmp(tag, shape_tags[k]))
-                kind = k;
-        if (!container && kind < 0)
-            continue;
-        inh me = *pin;
-        int hidden;
-        if ((st = element_style(c, n, &me, &hidden)))
-            goto out;
-        if (hidden)
-            continue;
-        st = container ? walk(c, n, &me) : do_shape(c, n, kind, &me);
-        if (st)
-            goto out;
-    }
-out:
+    for (xmlNode *n = parent->children; n && !st; n = n->next)
+        if (is_svg_element(n))
+            st = visit(c, n, pin, 0);
     return st;
 }
 
@@ -778,6 +893,11 @@ static void ctx_free(ctx *c)
     c->nshapes = 0;
     svgb_free(&c->b);
     svgc_free(&c->css);
+    for (size_t i = 0; i < c->nids; i++)
+        xmlFree(c->ids[i].id);
+    kiri_free(c->ids);
+    c->ids = NULL;
+    c->nids = 0;
 }
 
 int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_options *opt,
@@ -852,8 +972,11 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
         st = kiri_error_set(err, KIRI_ERR_NOMEM, name, 0, 0, "out of memory");
         goto out;
     }
-    if ((st = read_viewport(&c, root, doc)) || (st = collect_css(&c, root)))
+    if ((st = read_viewport(&c, root, doc)) || (st = collect_css(&c, root)) ||
+        (st = collect_ids(&c, root)))
         goto out;
+    if (c.nids)
+        qsort(c.ids, c.nids, sizeof *c.ids, id_cmp);
     inh top;
     memset(&top, 0, sizeof top);
     top.m[0] = top.m[3] = 1.0;

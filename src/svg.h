@@ -125,9 +125,13 @@ typedef struct svg_doc {
  *  - too many points: KIRI_ERR_RANGE; out of memory: KIRI_ERR_NOMEM.
  * The parse never touches the network, loads no DTD and substitutes no
  * external entities. Unknown elements and attributes are skipped, as are
- * defs, clipPath, mask, symbol, marker, pattern, metadata, style, text, use,
+ * defs, clipPath, mask, symbol, marker, pattern, metadata, style, text,
  * elements outside the SVG namespace (sodipodi:, inkscape:) and anything with
- * display:none. */
+ * display:none. <use href="#id"> (or xlink:href; Inkscape's clones) draws the
+ * element with that id in this document (a <symbol> as a group) under the
+ * use's transform, then translate(x, y), with the use's style; each drawn
+ * instance is its own elem. A use nested more than 16 deep (a cycle) is
+ * KIRI_ERR_PARSE; more than 250000 elements drawn is KIRI_ERR_RANGE. */
 int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_options *opt,
                      svg_doc **out, kiri_error *err);
 /* Read the file and parse it as svg_parse_memory does (name = path). */

@@ -573,7 +573,7 @@ static void test_skipped(void **state)
         "<metadata><path d=\"M0 0 L1 1\"/></metadata>\n"
         "<defs><path id=\"p\" d=\"M0 0 L1 1\"/></defs>\n"
         "<clipPath><rect width=\"5\" height=\"5\"/></clipPath><mask><circle r=\"3\"/></mask>\n"
-        "<symbol><line x2=\"4\"/></symbol><text>hi</text><use href=\"#p\"/><frobnicate><path d=\"M0 0 L1 1\"/></frobnicate>\n"
+        "<symbol><line x2=\"4\"/></symbol><text>hi</text><use href=\"#nowhere\"/><use href=\"other.svg#p\"/><frobnicate><path d=\"M0 0 L1 1\"/></frobnicate>\n"
         "<g style=\"display:none\"><path d=\"M0 0 L1 1\"/></g><path display=\"none\" d=\"M0 0 L1 1\"/>\n"
         "<g inkscape:groupmode=\"layer\" inkscape:label=\"cuts\" style=\"display:inline\">\n"
         "  <path id=\"keep\" sodipodi:nodetypes=\"cc\" wobble=\"3\" d=\"M0 0 L1 1\"/>\n"
@@ -583,6 +583,55 @@ static void test_skipped(void **state)
     assert_string_equal(d->shapes[0].id, "keep");
     assert_int_equal(d->shapes[0].line, 11);
     svg_doc_free(&d);
+}
+
+static void test_use(void **state)
+{
+    (void)state;
+    const char *xml =
+        "<svg xmlns=\"http://www.w3.org/2000/svg\" xmlns:xlink=\"http://www.w3.org/1999/xlink\" viewBox=\"0 0 100 100\">\n"
+        "<defs><path id=\"slit\" d=\"M0 0 H10\"/>\n"
+        "<g id=\"pair\"><use href=\"#slit\"/><use href=\"#slit\" y=\"5\"/></g>\n"
+        "<symbol id=\"sym\"><line x2=\"3\"/></symbol></defs>\n"
+        "<use href=\"#slit\" x=\"20\" y=\"30\"/>\n"
+        "<use xlink:href=\"#slit\" transform=\"rotate(90)\" x=\"1\" stroke=\"blue\"/>\n"
+        "<use href=\"#pair\" transform=\"translate(50 50)\" class=\"kiri-clamp\"/>\n"
+        "<use href=\"#sym\" x=\"5\"/>\n"
+        "</svg>";
+    svg_doc *d = parse_ok(xml, NULL);
+    assert_int_equal(d->nshapes, 5);
+    assert_pt(&d->shapes[0], 0, 20, 30);
+    assert_pt(&d->shapes[0], 1, 30, 30);
+    assert_int_equal(d->shapes[0].mode, SVG_MODE_CUT);
+    assert_string_equal(d->shapes[0].id, "slit");
+    assert_int_equal(d->shapes[0].line, 2);
+    /* transform first, then the translation by x y; style from the use */
+    assert_pt(&d->shapes[1], 0, 0, 1);
+    assert_pt(&d->shapes[1], 1, 0, 11);
+    assert_int_equal(d->shapes[1].mode, SVG_MODE_FOLD);
+    assert_pt(&d->shapes[2], 0, 50, 50);
+    assert_pt(&d->shapes[3], 0, 50, 55);
+    assert_int_equal(d->shapes[3].mode, SVG_MODE_CLAMP);
+    assert_string_equal(d->shapes[4].tag, "line");
+    assert_pt(&d->shapes[4], 1, 8, 0);
+    /* one element per drawn instance */
+    for (size_t i = 0; i < d->nshapes; i++)
+        assert_int_equal(d->shapes[i].elem, i);
+    svg_doc_free(&d);
+
+    kiri_error e;
+    parse_err(SVG("\n<g id=\"loop\"><use href=\"#loop\"/></g>"), KIRI_ERR_PARSE, &e);
+    assert_int_equal(e.line, 2);
+    assert_string_equal(e.message, "<use> nested more than 16 deep (does #loop refer to itself?)");
+    /* a reference blow-up: 10^7 instances are refused, not drawn */
+    parse_err(SVG("<defs><path id=\"a\" d=\"M0 0 L1 1\"/>"
+                  "<g id=\"b\"><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/></g>"
+                  "<g id=\"c\"><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/><use href=\"#b\"/></g>"
+                  "<g id=\"d\"><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/><use href=\"#c\"/></g>"
+                  "<g id=\"f\"><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/><use href=\"#d\"/></g>"
+                  "<g id=\"h\"><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/><use href=\"#f\"/></g>"
+                  "</defs><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/><use href=\"#h\"/>"),
+              KIRI_ERR_RANGE, &e);
 }
 
 static void test_subpaths_grouped(void **state)
@@ -1147,6 +1196,7 @@ int main(void)
         cmocka_unit_test(test_path_errors),     cmocka_unit_test(test_bad_documents),
         cmocka_unit_test(test_entities),        cmocka_unit_test(test_elements),
         cmocka_unit_test(test_rounded_rect),    cmocka_unit_test(test_skipped),
+        cmocka_unit_test(test_use),
         cmocka_unit_test(test_subpaths_grouped), cmocka_unit_test(test_transform_parse),
         cmocka_unit_test(test_transform_compose), cmocka_unit_test(test_viewport),
         cmocka_unit_test(test_colors),          cmocka_unit_test(test_mode_precedence),
