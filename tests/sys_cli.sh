@@ -1,36 +1,7 @@
 #!/bin/sh
 # sys_cli.sh - system test of the kiri command line (gen, info): counts through a
 # gen+info round trip, exit codes, file:line errors, atomic writes. entr-style try/assert.
-KIRI=${KIRI:-build/kiri}
-case $KIRI in /*) ;; *) KIRI=$PWD/$KIRI ;; esac
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/kiri_sys_cli.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-cd "$tmp" || exit 1
-
-checks=0
-failed=0
-what=""
-
-try() { what=$1; }
-fail() {
-    failed=$((failed + 1))
-    printf 'sys_cli.sh: FAILED: %s: %s\n' "$what" "$1"
-}
-assert_eq() { # got want [detail]
-    checks=$((checks + 1))
-    [ "$1" = "$2" ] || fail "expected '$2', got '$1'${3:+ ($3)}"
-}
-assert_has() { # text needle
-    checks=$((checks + 1))
-    case $1 in *"$2"*) ;; *) fail "'$1' does not contain '$2'" ;; esac
-}
-# the value of "key: value" in file $2
-key() { sed -n "s/^$1: //p" "$2"; }
-# run kiri with stdout in out.txt and stderr in err.txt; the exit code in $rc
-run() {
-    "$KIRI" "$@" >out.txt 2>err.txt
-    rc=$?
-}
+. "$(dirname "$0")/syslib.sh"
 
 # ---- gen + info round trips -------------------------------------------------
 # kind params... : vertices edges faces boundary_loops components euler
@@ -160,8 +131,4 @@ run gen quad 2 2 -o keep.obj
 assert_eq "$rc" 0
 assert_eq "$(head -1 keep.obj)" "# kiri mesh: 9 vertices, 4 faces, 1 component"
 
-if [ "$failed" -ne 0 ]; then
-    echo "sys_cli.sh: $failed of $checks checks failed"
-    exit 1
-fi
-echo "sys_cli.sh: all $checks checks passed"
+sys_finish

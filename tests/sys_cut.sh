@@ -1,37 +1,7 @@
 #!/bin/sh
 # sys_cut.sh - system test of `kiri cut`: the report's keys agree with `kiri info`
 # on the output, patterns cut as expected, bad input exits 1 and writes nothing.
-KIRI=${KIRI:-build/kiri}
-case $KIRI in /*) ;; *) KIRI=$PWD/$KIRI ;; esac
-root=$PWD
-pat=$root/patterns
-tmp=$(mktemp -d "${TMPDIR:-/tmp}/kiri_sys_cut.XXXXXX") || exit 1
-trap 'rm -rf "$tmp"' EXIT INT TERM
-cd "$tmp" || exit 1
-
-checks=0
-failed=0
-what=""
-
-try() { what=$1; }
-fail() {
-    failed=$((failed + 1))
-    printf 'sys_cut.sh: FAILED: %s: %s\n' "$what" "$1"
-}
-assert_eq() { # got want [detail]
-    checks=$((checks + 1))
-    [ "$1" = "$2" ] || fail "expected '$2', got '$1'${3:+ ($3)}"
-}
-assert_has() { # text needle
-    checks=$((checks + 1))
-    case $1 in *"$2"*) ;; *) fail "'$1' does not contain '$2'" ;; esac
-}
-# the value of "key: value" in file $2
-key() { sed -n "s/^$1: //p" "$2"; }
-run() {
-    "$KIRI" "$@" >out.txt 2>err.txt
-    rc=$?
-}
+. "$(dirname "$0")/syslib.sh"
 
 # ---- the central slit on a 10 x 10 grid -------------------------------------
 try "gen + cut central-slit"
@@ -185,8 +155,4 @@ assert_eq "$rc" 0
 assert_has "$(cat out.txt)" "usage: kiri cut"
 [ -e x.obj ] && fail "x.obj was written"
 
-if [ $failed -ne 0 ]; then
-    echo "sys_cut.sh: $failed of $checks checks failed"
-    exit 1
-fi
-echo "sys_cut.sh: $checks checks passed"
+sys_finish
