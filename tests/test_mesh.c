@@ -27,6 +27,18 @@ static int build(mesh *m, size_t nv, const double *x, size_t nf, size_t deg, con
     return mesh_build(m, nv, x, NULL, nf, start, fv, err);
 }
 
+/* A 2x2 grid of unit quads: 9 vertices (i, j) at index 3j + i. */
+static const uint32_t grid_2x2_faces[] = {0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7};
+static void grid_2x2(double x[27])
+{
+    for (int j = 0; j < 3; j++)
+        for (int i = 0; i < 3; i++) {
+            x[3 * (3 * j + i)] = i;
+            x[3 * (3 * j + i) + 1] = j;
+            x[3 * (3 * j + i) + 2] = 0;
+        }
+}
+
 static void assert_valid(const mesh *m)
 {
     kiri_error err = {0};
@@ -64,13 +76,8 @@ static void test_quad_grid(void **state)
 {
     (void)state;
     double x[27];
-    for (int j = 0; j < 3; j++)
-        for (int i = 0; i < 3; i++) {
-            x[3 * (3 * j + i)] = i;
-            x[3 * (3 * j + i) + 1] = j;
-            x[3 * (3 * j + i) + 2] = 0;
-        }
-    const uint32_t f[] = {0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7};
+    grid_2x2(x);
+    const uint32_t *f = grid_2x2_faces;
     mesh m;
     assert_int_equal(build(&m, 9, x, 4, 4, f, NULL), KIRI_OK);
     assert_valid(&m);
@@ -306,13 +313,8 @@ static void test_build_out_of_memory(void **state)
 {
     (void)state;
     double x[27];
-    for (int j = 0; j < 3; j++)
-        for (int i = 0; i < 3; i++) {
-            x[3 * (3 * j + i)] = i;
-            x[3 * (3 * j + i) + 1] = j;
-            x[3 * (3 * j + i) + 2] = 0;
-        }
-    const uint32_t f[] = {0, 1, 4, 3, 1, 2, 5, 4, 3, 4, 7, 6, 4, 5, 8, 7};
+    grid_2x2(x);
+    const uint32_t *f = grid_2x2_faces;
     int ok = 0;
     for (long k = 0; k < 200 && !ok; k++) {
         mesh m;
