@@ -30,7 +30,7 @@ void bench_case_default(bench_case *c)
     c->iters = 1000;
     c->ordering = PD_ORDER_AUTO;
     c->backend = PD_SOLVE_AUTO;
-    c->precision = PD_PREC_DOUBLE;
+    c->precision = PD_PREC_AUTO;
 }
 
 int bench_sheet(int N, int bending, pd_solver **out, kiri_error *err)
@@ -102,22 +102,22 @@ out:
     return rc < 0 ? rc : KIRI_OK;
 }
 
-/* Largest |l/L - 1| over the sheet's edges (rest lengths from the sheet). */
-static double sheet_edge_error(const double *x, int N)
+/* Largest |l/L - 1| over the sheet's edges; sn[i] = sin i, cs[j] = cos j give
+ * the rest heights without a sine per edge. */
+static double sheet_edge_error(const double *x, int N, const double *sn, const double *cs)
 {
     double worst = 0;
     for (int j = 0; j < N; j++)
         for (int i = 0; i < N; i++) {
             int a = j * N + i;
-            int nb[3] = {i + 1 < N ? a + 1 : -1, j + 1 < N ? a + N : -1, i + 1 < N && j + 1 < N ? a + N + 1 : -1};
+            double za = 1e-3 * sn[i] * cs[j];
             for (int k = 0; k < 3; k++) {
-                if (nb[k] < 0)
+                int di = k != 1, dj = k != 0;
+                if (i + di >= N || j + dj >= N)
                     continue;
-                int b = nb[k];
-                int bi = b % N, bj = b / N;
-                double r0 = bi - i, r1 = bj - j;
-                double r2 = 1e-3 * (sin((double)bi) * cos((double)bj) - sin((double)i) * cos((double)j));
-                double L = sqrt(r0 * r0 + r1 * r1 + r2 * r2);
+                int b = a + di + dj * N;
+                double r2 = 1e-3 * sn[i + di] * cs[j + dj] - za;
+                double L = sqrt((double)(di + dj) + r2 * r2);
                 const double *p = x + 3 * (size_t)a, *q = x + 3 * (size_t)b;
                 double d0 = q[0] - p[0], d1 = q[1] - p[1], d2 = q[2] - p[2];
                 double e = fabs(sqrt(d0 * d0 + d1 * d1 + d2 * d2) / L - 1);
@@ -132,6 +132,8 @@ typedef struct mark_ctx {
     pd_solver *pd;
     int N;
     bench_result *r;
+    const double *sn, *cs;
+    double spent; /* seconds in here, taken off the iteration time */
 } mark_ctx;
 
 static int mark_cb(void *data, int it, double energy, double seconds)
@@ -140,8 +142,10 @@ static int mark_cb(void *data, int it, double energy, double seconds)
     mark_ctx *m = data;
     for (int k = 0; k < BENCH_MARKS; k++)
         if (it == bench_marks[k]) {
+            double t = now();
             m->r->energy[k] = energy;
-            m->r->edge_err[k] = sheet_edge_error(pd_positions(m->pd), m->N);
+            m->r->edge_err[k] = sheet_edge_error(pd_positions(m->pd), m->N, m->sn, m->cs);
+            m->spent += now() - t;
         }
     return 0;
 }
@@ -213,19 +217,31 @@ int bench_run(const bench_case *c, bench_result *r, kiri_error *err)
     double t_prep = now() - t0;
     r->factorize_s = rep.t_factorize;
     r->analyse_s = t_prep - rep.t_factorize;
-    mark_ctx m = {pd, c->n, r};
+    double *sn = kiri_malloc(2 * (size_t)c->n * sizeof(double));
+    if (!sn) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (bench)");
+        goto out;
+    }
+    for (int i = 0; i < c->n; i++)
+        sn[i] = sin((double)i), sn[c->n + i] = cos((double)i);
+    mark_ctx m = {pd, c->n, r, sn, sn + c->n, 0};
     s.progress = mark_cb;
     s.progress_data = &m;
     t0 = now();
-    if ((rc = pd_solve(pd, &s, &rep, err)))
+    rc = pd_solve(pd, &s, &rep, err);
+    double t_solve = now() - t0 - m.spent;
+    if (rc) {
+        kiri_free(sn);
         goto out;
-    double t_solve = now() - t0;
+    }
     r->n = c->n;
     r->vertices = pd_count(pd);
     r->constraints = pd_constraint_count(pd);
     r->bending = c->bending;
     r->accel = rep.accel;
     r->threads = rep.threads;
+    r->threads_local = rep.threads_local;
+    r->threads_global = rep.threads_global;
     r->iters = rep.iterations;
     if (rep.iterations > 0) {
         r->ms_per_iter = 1e3 * (t_solve - rep.t_analyse - rep.t_factorize) / rep.iterations;
@@ -234,7 +250,8 @@ int bench_run(const bench_case *c, bench_result *r, kiri_error *err)
         r->accel_ms = 1e3 * rep.t_accel / rep.iterations;
     }
     r->final_energy = rep.energy;
-    r->max_rel_edge_err = sheet_edge_error(pd_positions(pd), c->n);
+    r->max_rel_edge_err = sheet_edge_error(pd_positions(pd), c->n, sn, sn + c->n);
+    kiri_free(sn);
     r->nnz_factor = rep.nnz_factor;
     r->factor_mb = rep.factor_bytes / 1e6;
     r->accel_rejected = rep.accel_rejected;
@@ -262,7 +279,7 @@ int bench_csv_header(char *buf, size_t size)
                     "global_ms,energy_1,energy_10,energy_100,energy_1000,max_rel_edge_err,nnz_factor,"
                     "peak_rss_mb,threads,iters,accel_ms,edge_err_1,edge_err_10,edge_err_100,edge_err_1000,"
                     "final_energy,factor_mb,bandwidth_gbs,bound_ms,ordering,backend,precision,"
-                    "parallel_tasks,parallel_share,accel_rejected\n");
+                    "parallel_tasks,parallel_share,accel_rejected,threads_local,threads_global\n");
 }
 
 static int put_num(char *buf, size_t size, double v, const char *fmt)
@@ -295,9 +312,9 @@ int bench_csv_row(const bench_result *r, char *buf, size_t size)
         r->iters, r->accel_ms);
     for (int k = 0; k < BENCH_MARKS; k++)
         PUTN(r->edge_err[k], ",%.6g");
-    PUT(",%.10g,%.2f,%.2f,%.3f,%s,%s,%s,%d,%.3f,%d\n", r->final_energy, r->factor_mb, r->bandwidth_gbs,
+    PUT(",%.10g,%.2f,%.2f,%.3f,%s,%s,%s,%d,%.3f,%d,%d,%d\n", r->final_energy, r->factor_mb, r->bandwidth_gbs,
         r->bound_ms, r->ordering, r->backend, r->precision, r->parallel_tasks, r->parallel_share,
-        r->accel_rejected);
+        r->accel_rejected, r->threads_local, r->threads_global);
 #undef PUT
 #undef PUTN
     return (int)o;

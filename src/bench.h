@@ -35,6 +35,7 @@ extern const int bench_marks[BENCH_MARKS];
 
 typedef struct bench_result {
     int n, vertices, constraints, bending, accel, threads, iters;
+    int threads_local, threads_global; /* what the automatic choice settled on */
     double analyse_s;   /* pattern, ordering, symbolic analysis (everything before factorize) */
     double factorize_s; /* numeric factorization */
     double ms_per_iter, local_ms, global_ms, accel_ms;

@@ -14,7 +14,7 @@ static void bench_usage(FILE *f)
     fprintf(f,
             "usage: kiri bench --n N [--bending] [--accel on|off] [--threads T] [--iters K] [--csv FILE]\n"
             "                  [--ordering auto|amd|metis|nesdis] [--backend kiri|cholmod-super|cholmod-simplicial]\n"
-            "                  [--precision double|float] [--no-header]\n"
+            "                  [--precision auto|double|float] [--no-header]\n"
             "       kiri bench --n N [--bending] --accuracy [--seconds S] [--threads T]\n"
             "       kiri bench --n N [--bending] --budgets S1,S2,... [--threads T]\n\n"
             "Runs issue 4's comparison sheet: N x N points, edge strain on every edge, row j = N-1\n"
@@ -91,16 +91,21 @@ static int run_budgets(int N, int bending, int threads, const char *list)
     printf("energy within a wall-clock budget: N=%d %s\n", N, bending ? "edges + bending" : "edges");
     printf("| budget (s) | plain | accelerated | accelerated lower |\n|---|---|---|---|\n");
     for (int k = 0; k < nb; k++)
-        printf("| %g | %.10g | %.10g | %s |\n", b[k], plain[k], accel[k],
+    {
+        char pa[32], ac[32];
+        snprintf(pa, sizeof pa, isnan(plain[k]) ? "-" : "%.10g", plain[k]);
+        snprintf(ac, sizeof ac, isnan(accel[k]) ? "-" : "%.10g", accel[k]);
+        printf("| %g | %s | %s | %s |\n", b[k], pa, ac,
                isnan(plain[k]) || isnan(accel[k]) ? "-" : accel[k] < plain[k] ? "yes" : "no");
+    }
     return CLI_OK;
 }
 
 static void print_case(const bench_result *r)
 {
-    printf("case N=%d %s, accel %s: %d vertices, %d constraints, %d threads\n", r->n,
-           r->bending ? "edges + bending" : "edges", r->accel ? "on" : "off", r->vertices, r->constraints,
-           r->threads);
+    printf("case N=%d %s, accel %s: %d vertices, %d constraints, %d threads (local step %d, global %d)\n",
+           r->n, r->bending ? "edges + bending" : "edges", r->accel ? "on" : "off", r->vertices, r->constraints,
+           r->threads, r->threads_local, r->threads_global);
     printf("  init: analyse %.3f s + factorize %.3f s  (ordering %s, backend %s, %s factor)\n", r->analyse_s,
            r->factorize_s, r->ordering, r->backend, r->precision);
     printf("  factor: %.0f entries, %.1f MB per solve pass; %d parallel subtrees (%.0f%% of the factor)\n",
@@ -209,12 +214,14 @@ int cli_bench(int argc, char **argv)
             }
         } else if (!strcmp(a, "--precision")) {
             NEED_VALUE;
-            if (!strcmp(v, "double"))
+            if (!strcmp(v, "auto"))
+                c.precision = PD_PREC_AUTO;
+            else if (!strcmp(v, "double"))
                 c.precision = PD_PREC_DOUBLE;
             else if (!strcmp(v, "float"))
                 c.precision = PD_PREC_FLOAT;
             else {
-                fprintf(stderr, "kiri: --precision takes double or float, got '%s'\n", v);
+                fprintf(stderr, "kiri: --precision takes auto, double or float, got '%s'\n", v);
                 return CLI_USAGE;
             }
         } else if (!strcmp(a, "--accuracy")) {

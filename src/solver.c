@@ -25,7 +25,7 @@ void pd_settings_default(pd_settings *s)
     s->threads = 0;
     s->ordering = PD_ORDER_AUTO;
     s->backend = PD_SOLVE_AUTO;
-    s->precision = PD_PREC_DOUBLE;
+    s->precision = PD_PREC_AUTO;
 }
 
 void pd_settings_preset(pd_settings *s, pd_preset preset)
@@ -35,13 +35,13 @@ void pd_settings_preset(pd_settings *s, pd_preset preset)
         s->max_iters = 100;
         s->tol_x = 1e-3;
         s->tol_e = 1e-4;
-        s->precision = PD_PREC_FLOAT;
+        s->precision = PD_PREC_AUTO;
         break;
     case PD_PRESET_NORMAL:
         s->max_iters = 1000;
         s->tol_x = 1e-5;
         s->tol_e = 1e-7;
-        s->precision = PD_PREC_FLOAT;
+        s->precision = PD_PREC_AUTO;
         break;
     case PD_PRESET_EXACT:
     default:
@@ -880,6 +880,36 @@ double pd_energy(pd_solver *pd)
     return e;
 }
 
+/* Automatic threads: a stage (local step, global solve) times itself with
+ * one thread and with all, keeps the faster, and tries the other every 16th
+ * call, since small systems and a machine busy with other work make threads
+ * cost more than they save (one parallel region can wait a scheduler
+ * quantum when a core is taken). */
+static int adapt_pick(pd_adapt *a, int T, int on)
+{
+    if (!on || T <= 1) {
+        a->last = -1;
+        return T;
+    }
+    int idx = a->best;
+    if (!a->seen[1 - idx] ? a->calls >= 1 : a->calls % 16 == 15)
+        idx = 1 - idx;
+    a->calls++;
+    a->last = idx;
+    return idx ? T : 1;
+}
+
+static void adapt_note(pd_adapt *a, double t)
+{
+    int idx = a->last;
+    if (idx < 0)
+        return;
+    a->t[idx] = a->seen[idx] ? 0.7 * a->t[idx] + 0.3 * t : t;
+    a->seen[idx] = 1;
+    if (a->seen[0] && a->seen[1])
+        a->best = a->t[1] < a->t[0];
+}
+
 int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_error *err)
 {
     pd_settings s;
@@ -892,6 +922,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     rep.max_violation_id = -1;
     double t_start = pd_now();
     int T = pd_threads(s.threads);
+    int adapt = s.threads == 0; /* automatic: measured per stage */
     rep.threads = T;
     int accel = s.accel < 0 ? pd->mode == PD_STATIC : s.accel != 0;
     /* (on by default in static mode: it measures faster to the same answer, see README) */
@@ -925,7 +956,9 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     }
     pd_local_out lo;
     double t0 = pd_now();
-    double E = evaluate(pd, x, r, T, &lo);
+    int Tl = adapt_pick(&pd->adapt_local, T, adapt);
+    double E = evaluate(pd, x, r, Tl, &lo);
+    adapt_note(&pd->adapt_local, pd_now() - t0);
     rep.t_local += pd_now() - t0;
     rep.energy_start = E;
     aa_state st = {0};
@@ -947,8 +980,10 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         }
         /* global step: r becomes the plain step d = K^-1 r, g = x + d */
         t0 = pd_now();
-        if ((rc = pd_factor_solve(pd, r, T, NULL, err)))
+        int Tg = adapt_pick(&pd->adapt_global, T, adapt);
+        if ((rc = pd_factor_solve(pd, r, Tg, NULL, err)))
             goto fail_restore;
+        adapt_note(&pd->adapt_global, pd_now() - t0);
         rep.t_global += pd_now() - t0;
         /* the plain step's largest move measures convergence (an accelerated
          * step can be short without the iterate being a fixed point) */
@@ -966,7 +1001,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             for (size_t i = 0; i < n3; i++)
                 g[i] = x[i] + r[i];
             /* r holds f = g - x */
-            used_acc = aa_step(pd, &st, r, g, xacc, T) == 0;
+            used_acc = aa_step(pd, &st, r, g, xacc, pd->adapt_local.best || !adapt ? T : 1) == 0;
             rep.t_accel += pd_now() - t0;
         }
         /* the new point: the accelerated candidate, or x + d */
@@ -974,7 +1009,9 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         pd_local_out lon;
         if (used_acc) {
             t0 = pd_now();
-            Enew = evaluate(pd, xacc, r, T, &lon);
+            Tl = adapt_pick(&pd->adapt_local, T, adapt);
+            Enew = evaluate(pd, xacc, r, Tl, &lon);
+            adapt_note(&pd->adapt_local, pd_now() - t0);
             rep.t_local += pd_now() - t0;
             /* the safeguard (Peng et al.): keep it only if the energy did not
              * rise, else take the plain step, which never raises it, and
@@ -997,8 +1034,21 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
                     x[i] += r[i];
             }
             t0 = pd_now();
-            Enew = evaluate(pd, x, r, T, &lon);
+            Tl = adapt_pick(&pd->adapt_local, T, adapt);
+            Enew = evaluate(pd, x, r, Tl, &lon);
+            adapt_note(&pd->adapt_local, pd_now() - t0);
             rep.t_local += pd_now() - t0;
+            /* a plain step never raises the energy but by rounding; when a
+             * float factor's step does, go back to double (numeric refactor) */
+            if (Enew > E + 1e-9 * fabs(E) && pd_factor_is_float(pd)) {
+                pd_factor_float_failed(pd);
+                rep.precision_fallback = 1;
+                pd_report rp;
+                if ((rc = pd_factor_prepare(pd, &s, &rp, err)))
+                    goto fail_restore;
+                rep.t_factorize += rp.t_factorize;
+                rep.factorized = 1;
+            }
         }
         double mv = dmax;
         if (!isfinite(Enew)) {
@@ -1030,6 +1080,8 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             pd->v[i] = k * (x[i] - xp[i]);
     }
     rep.energy = E;
+    rep.threads_local = adapt && T > 1 ? (pd->adapt_local.best ? T : 1) : T;
+    rep.threads_global = adapt && T > 1 ? (pd->adapt_global.best ? T : 1) : T;
     fill_report_common(pd, &rep, &lo);
     rep.t_total = pd_now() - t_start;
     if (rep_out)

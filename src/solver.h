@@ -63,10 +63,13 @@ typedef enum pd_backend {
 
 typedef enum pd_precision {
     PD_PREC_DOUBLE = 0, /* factor values in double */
-    PD_PREC_FLOAT = 1   /* a float32 copy of the factor for the per-iteration
-                           solves (kiri backend only); the iteration solves for
-                           the correction of the residual, so its fixed point is
-                           still the exact one */
+    PD_PREC_FLOAT = 1,  /* a float32 copy of the factor for the per-iteration
+                           solves (kiri backend only), made in place of the
+                           double one; each iteration solves for the step from
+                           the residual, so the fixed point is still the exact
+                           one, and a float step that raises the energy sends
+                           the solver back to double */
+    PD_PREC_AUTO = 2    /* float for large factors (PD_FLOAT_MIN_FACTOR entries), else double */
 } pd_precision;
 
 /* Called after every iteration with the energy at the new positions; return
@@ -81,7 +84,8 @@ typedef struct pd_settings {
     double max_seconds;    /* 0: no time limit */
     int accel;             /* Anderson acceleration: -1 auto (on in static mode), 0 off, 1 on */
     int accel_window;      /* history length m (default 5, at most PD_ACCEL_MAX) */
-    int threads;           /* 0: all cores */
+    int threads;           /* 0: all cores where they measure faster (each stage
+                              times one thread against all as it runs); T: exactly T */
     pd_ordering ordering;  /* fill-reducing ordering (changing it re-analyses) */
     pd_backend backend;    /* global-step implementation (changing it re-analyses) */
     pd_precision precision;
@@ -121,7 +125,9 @@ typedef struct pd_report {
     int accel_rejected;       /* accelerated steps the energy safeguard refused */
     int analysed;             /* this solve (re)ran the symbolic analysis */
     int factorized;           /* this solve (re)ran the numeric factorization */
-    int threads;
+    int threads;              /* asked for (0 in the settings: all cores, chosen per stage) */
+    int threads_local, threads_global; /* what the stages settled on */
+    int precision_fallback;   /* a float step raised the energy: refactored in double */
     double t_analyse, t_factorize;        /* seconds, of this solve (0 if not redone) */
     double t_local, t_global, t_accel;    /* seconds in the iterations' stages */
     double t_total;

@@ -9,11 +9,13 @@
 
 #include <cholmod.h>
 #include <dlfcn.h>
+#include <stdint.h>
+#include <sys/mman.h>
+#include <unistd.h>
 #include <math.h>
 #include <string.h>
-#include <time.h>
-#include <stdio.h>
 #include <stdlib.h>
+#include <time.h>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
@@ -41,6 +43,10 @@ int pd_threads(int requested)
         t = PD_MAX_THREADS;
     return t;
 }
+
+/* From this many factor entries the automatic precision is float: the solve
+ * then reads half the bytes (below it the factor sits in cache anyway). */
+#define PD_FLOAT_MIN_FACTOR 2000000
 
 /* Below this many factor entries the solve stays serial: waking threads costs
  * more than the work (tens of microseconds a parallel region here). */
@@ -76,7 +82,8 @@ struct pd_factor {
     int blas_threads; /* for large factorizations */
 
     /* kiri's supernodal solve */
-    float *xf;      /* float copy of L->x */
+    float *xf;      /* the float copy of the factor, in L->x itself (NULL: double) */
+    int float_failed; /* a float step raised the energy: double from now on */
     double *dinv;   /* n: 1 / L_jj */
     double *y;      /* 3n: the permuted right-hand side, x then y then z */
     double *ws;     /* per thread: 3 * maxesize */
@@ -110,9 +117,15 @@ static void cholmod_handler(int status, const char *file, int line, const char *
 {
     if (status >= 0 || !cholmod_err)
         return;
-    kiri_error_set(cholmod_err, status == CHOLMOD_OUT_OF_MEMORY ? KIRI_ERR_NOMEM : KIRI_ERR_NUMERIC,
-                   NULL, 0, 0, "CHOLMOD: %s (status %d, %s:%d)", message ? message : "error", status,
-                   file ? file : "?", line);
+    const char *what = status == CHOLMOD_OUT_OF_MEMORY ? "out of memory"
+                       : status == CHOLMOD_TOO_LARGE   ? "problem too large"
+                       : status == CHOLMOD_INVALID     ? "invalid input"
+                       : status == CHOLMOD_NOT_INSTALLED ? "method not installed"
+                                                         : "error";
+    const char *base = file ? strrchr(file, '/') : NULL;
+    kiri_error_set(cholmod_err, status == CHOLMOD_OUT_OF_MEMORY ? KIRI_ERR_NOMEM : KIRI_ERR_NUMERIC, NULL, 0,
+                   0, "CHOLMOD %s: %s (%s:%d)", what, message ? message : "?",
+                   base ? base + 1 : file ? file : "?", line);
 }
 
 static int factor_new(pd_solver *pd, kiri_error *err)
@@ -133,7 +146,7 @@ static int factor_new(pd_solver *pd, kiri_error *err)
 
 static void free_kiri_solve(pd_factor *f)
 {
-    kiri_free(f->xf), f->xf = NULL;
+    f->xf = NULL; /* lives in L->x */
     kiri_free(f->dinv), f->dinv = NULL;
     kiri_free(f->y), f->y = NULL;
     kiri_free(f->ws), f->ws = NULL;
@@ -553,18 +566,6 @@ static int build_tree(pd_factor *f, kiri_error *err)
             f->postordered = 0;
     kiri_free(smap);
     kiri_free(cnt);
-    if (getenv("KIRI_DEBUG_TREE")) {
-        double sc = 0, sr = 0;
-        int hist[6] = {0};
-        for (int s = 0; s < ns; s++) {
-            int nc = super[s + 1] - super[s], nr = pi[s + 1] - pi[s];
-            sc += nc, sr += nr;
-            int b = nc <= 1 ? 0 : nc <= 4 ? 1 : nc <= 16 ? 2 : nc <= 64 ? 3 : nc <= 256 ? 4 : 5;
-            hist[b]++;
-        }
-        fprintf(stderr, "tree: n %d nsuper %d avg cols %.2f avg rows %.2f xsize %zu ssize %zu; nc<=1 %d <=4 %d <=16 %d <=64 %d <=256 %d more %d\n",
-                n, ns, sc / ns, sr / ns, L->xsize, L->ssize, hist[0], hist[1], hist[2], hist[3], hist[4], hist[5]);
-    }
     return KIRI_OK;
 }
 
@@ -836,13 +837,15 @@ static void kiri_solve(pd_factor *f, int T)
     memset(f->acc, 0, (size_t)T * 3 * (size_t)nacc * sizeof(double));
 #pragma omp parallel num_threads(T)
     {
-        int t = 0;
+        /* the team may be smaller than asked (nested, dynamic): tasks go round it */
+        int t = 0, nthr = 1;
 #ifdef _OPENMP
         t = omp_get_thread_num();
+        nthr = omp_get_num_threads();
 #endif
         double *ws = f->ws + (size_t)t * wsz, *acc = f->acc + (size_t)t * 3 * (size_t)nacc;
         for (int q = 0; q < f->ntasks; q++) {
-            if (f->tasks[q].thread != t)
+            if (f->tasks[q].thread % nthr != t)
                 continue;
             for (int s = f->tasks[q].first; s <= f->tasks[q].root; s++)
                 FWD(s, f->tasks[q].lim, acc, ws);
@@ -861,13 +864,14 @@ static void kiri_solve(pd_factor *f, int T)
         BWD(f->top[q], f->ws);
 #pragma omp parallel num_threads(T)
     {
-        int t = 0;
+        int t = 0, nthr = 1;
 #ifdef _OPENMP
         t = omp_get_thread_num();
+        nthr = omp_get_num_threads();
 #endif
         double *ws = f->ws + (size_t)t * wsz;
         for (int q = 0; q < f->ntasks; q++) {
-            if (f->tasks[q].thread != t)
+            if (f->tasks[q].thread % nthr != t)
                 continue;
             for (int s = f->tasks[q].root; s >= f->tasks[q].first; s--)
                 BWD(s, ws);
@@ -883,15 +887,6 @@ static int set_ordering(pd_factor *f, pd_ordering o)
 {
     f->c.nmethods = 1;
     f->c.postorder = 1;
-    const char *rx = getenv("KIRI_RELAX");
-    if (rx) {
-        double z0, z1, z2;
-        int n0, n1, n2;
-        if (sscanf(rx, "%d,%d,%d,%lf,%lf,%lf", &n0, &n1, &n2, &z0, &z1, &z2) == 6) {
-            f->c.nrelax[0] = (size_t)n0, f->c.nrelax[1] = (size_t)n1, f->c.nrelax[2] = (size_t)n2;
-            f->c.zrelax[0] = z0, f->c.zrelax[1] = z1, f->c.zrelax[2] = z2;
-        }
-    }
     switch (o) {
     case PD_ORDER_METIS: f->c.method[0].ordering = CHOLMOD_METIS; break;
     case PD_ORDER_NESDIS: f->c.method[0].ordering = CHOLMOD_NESDIS; break;
@@ -964,19 +959,60 @@ static void serial_openmp_end(int levels)
 /* OpenBLAS's threads spin (sched_yield) for a while after every call they
  * take part in; for a small factorization that costs more than it saves and
  * steals the core the iterations need. Found at run time: any BLAS works. */
-typedef void (*blas_threads_fn)(int);
+typedef void (*blas_set_fn)(int);
+typedef int (*blas_get_fn)(void);
 
-static void blas_threads(int n)
+/* Set OpenBLAS's thread count (when it is the BLAS); returns the old one. */
+static int blas_threads(int n)
 {
-    static blas_threads_fn fn;
-    static int looked;
-    if (!looked) {
-        void *sym = dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
-        memcpy(&fn, &sym, sizeof fn);
-        looked = 1;
+    blas_set_fn set;
+    blas_get_fn get;
+    void *a = dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
+    void *b = dlsym(RTLD_DEFAULT, "openblas_get_num_threads");
+    if (!a || !b)
+        return 0;
+    memcpy(&set, &a, sizeof set);
+    memcpy(&get, &b, sizeof get);
+    int old = get();
+    if (n > 0)
+        set(n);
+    return old;
+}
+
+/* The float32 copy of the factor for the per-iteration solves, written over
+ * the front half of L->x (through memcpy, so no aliasing), the back half's
+ * pages handed back to the system: no extra memory. CHOLMOD rewrites all of
+ * L->x when it factorizes again. */
+static void to_float_in_place(pd_factor *f)
+{
+    cholmod_factor *L = f->L;
+    size_t n = L->xsize;
+    char *base = L->x;
+    double in[512];
+    float out[512];
+    for (size_t i = 0; i < n; i += 512) {
+        size_t k = n - i < 512 ? n - i : 512;
+        memcpy(in, base + 8 * i, k * sizeof(double));
+        for (size_t q = 0; q < k; q++)
+            out[q] = (float)in[q];
+        memcpy(base + 4 * i, out, k * sizeof(float));
     }
-    if (fn)
-        fn(n);
+    long page = sysconf(_SC_PAGESIZE);
+    if (page > 0) {
+        uintptr_t lo = ((uintptr_t)base + 4 * n + (uintptr_t)page - 1) & ~((uintptr_t)page - 1);
+        uintptr_t hi = ((uintptr_t)base + 8 * n) & ~((uintptr_t)page - 1);
+        if (hi > lo)
+            madvise((void *)lo, hi - lo, MADV_DONTNEED);
+    }
+    f->xf = (float *)(void *)base;
+}
+
+int pd_factor_is_float(const pd_solver *pd) { return pd->f && pd->f->xf; }
+
+void pd_factor_float_failed(pd_solver *pd)
+{
+    if (pd->f)
+        pd->f->float_failed = 1;
 }
 
 static int factorize(pd_solver *pd, int reg_all, kiri_error *err)
@@ -989,9 +1025,9 @@ static int factorize(pd_solver *pd, int reg_all, kiri_error *err)
     double t0 = pd_now();
     int levels = serial_openmp_begin();
     /* flops from the analysis: below ~1e8 one BLAS thread is faster (measured) */
-    blas_threads(f->fl < 1e8 ? 1 : f->blas_threads);
+    int old_blas = blas_threads(f->fl < 1e8 ? 1 : f->blas_threads);
     int ok = cholmod_factorize(f->A, f->L, &f->c);
-    blas_threads(1);
+    blas_threads(old_blas);
     serial_openmp_end(levels);
     f->t_factorize += pd_now() - t0;
     pd->n_factorize++;
@@ -1027,11 +1063,8 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
     pd_precision prec = be == PD_SOLVE_KIRI ? s->precision : PD_PREC_DOUBLE;
     if (pd->structure_dirty) {
         free_numeric(f);
-        double tp = pd_now();
         if ((rc = build_pattern(pd, err)))
             return rc;
-        if (getenv("KIRI_DEBUG_TREE"))
-            fprintf(stderr, "pattern: %.3f s, nnz(K upper) %d\n", pd_now() - tp, ((int *)f->A->p)[pd->n]);
         pd->structure_dirty = 0;
         pd->values_dirty = 1;
     }
@@ -1052,22 +1085,22 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         f->ordering = ord;
         f->backend = be;
         f->fl = f->c.fl;
-        if (getenv("KIRI_DEBUG_TREE"))
-            fprintf(stderr, "analyse: %.3f s, lnz %.0f fl %.3g\n", f->t_analyse, f->c.lnz, f->c.fl);
         if (be == PD_SOLVE_KIRI && (rc = build_tree(f, err)))
             return rc;
         analysed = 1;
         pd->values_dirty = 1;
     }
     f->blas_threads = pd_threads(s->threads);
-    if (pd->values_dirty || !f->factored || prec != f->precision) {
+    if (prec == PD_PREC_AUTO)
+        prec = f->L->xsize >= PD_FLOAT_MIN_FACTOR && !f->float_failed ? PD_PREC_FLOAT : PD_PREC_DOUBLE;
+    if (pd->values_dirty || !f->factored || (f->xf && prec == PD_PREC_DOUBLE)) {
+        /* (the float copy lives in L->x: back to double means factorizing again) */
         f->factored = 0;
-        kiri_free(f->xf), f->xf = NULL;
-        if (pd->values_dirty || !f->L->is_super || !f->L->x || f->L->xtype == CHOLMOD_PATTERN) {
-            if ((rc = factorize(pd, 0, err)))
-                return rc;
-            factored = 1;
-        }
+        f->xf = NULL;
+        if ((rc = factorize(pd, 0, err)))
+            return rc;
+        factored = 1;
+        f->precision = PD_PREC_DOUBLE;
         if (be == PD_SOLVE_KIRI) {
             const cholmod_factor *L = f->L;
             const int *super = L->super, *pi = L->pi, *px = L->px;
@@ -1078,18 +1111,12 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
                     f->dinv[j] = 1 / x[px[q] + (size_t)(j - super[q]) * nr + (j - super[q])];
             }
         }
-        if (prec == PD_PREC_FLOAT) {
-            size_t nx = f->L->xsize;
-            f->xf = kiri_malloc((nx ? nx : 1) * sizeof(float));
-            if (!f->xf)
-                return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (float factor)");
-            const double *x = f->L->x;
-            for (size_t i = 0; i < nx; i++)
-                f->xf[i] = (float)x[i];
-        }
-        f->precision = prec;
         f->factored = 1;
         pd->values_dirty = 0;
+    }
+    if (prec == PD_PREC_FLOAT && !f->xf) {
+        to_float_in_place(f);
+        f->precision = PD_PREC_FLOAT;
     }
     int T = pd_threads(s->threads);
     if (be == PD_SOLVE_KIRI && f->part_threads != T && (rc = build_partition(f, T, err)))

@@ -70,6 +70,15 @@ typedef struct pd_plane {
 /* The CHOLMOD side, opaque outside solver_factor.c. */
 typedef struct pd_factor pd_factor;
 
+/* A stage's choice between one thread (0) and all (1), from timings. */
+typedef struct pd_adapt {
+    double t[2];
+    int seen[2];
+    int best; /* starts at 0: serial until parallel proves faster */
+    int last;
+    long calls;
+} pd_adapt;
+
 struct pd_solver {
     int n;
     double *x;       /* 3n current positions */
@@ -116,6 +125,7 @@ struct pd_solver {
     int aa_m;
 
     long n_analyse, n_factorize, n_iterations;
+    pd_adapt adapt_local, adapt_global;
 };
 
 /* ---- projections (solver_proj.c), each the closest point of its feasible
@@ -156,6 +166,9 @@ int pd_factor_solve(pd_solver *pd, double *r, int threads, double *rdotd, kiri_e
 /* The diagonal regularisation weight of point i in the current factor (0 if none). */
 double pd_factor_reg(const pd_solver *pd, int i);
 void pd_factor_free(pd_factor **f);
+/* A float step raised the energy: use double from the next prepare on. */
+void pd_factor_float_failed(pd_solver *pd);
+int pd_factor_is_float(const pd_solver *pd);
 /* CHOLMOD objects still allocated when the last solver called cholmod_finish (0). */
 long pd_cholmod_leaked(void);
 void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);

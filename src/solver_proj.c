@@ -630,18 +630,23 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
     acc accs[PD_MAX_THREADS];
     for (int t = 0; t < nt; t++)
         memset(&accs[t], 0, sizeof accs[t]), accs[t].maxv_id = -1;
+    int used = 1;
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
-        int t = 0;
+        /* the team may be smaller than asked (nested, dynamic): split by its size */
+        int t = 0, nthr = 1;
 #ifdef _OPENMP
         t = omp_get_thread_num();
+        nthr = omp_get_num_threads();
 #endif
+        if (t == 0)
+            used = nthr;
         double *rt = t == 0 ? r : pd->tbuf + (size_t)(t - 1) * n3;
-        local_range(pd, x, rt, t, nt, &accs[t], pd->lscratch + (size_t)t * 6 * (size_t)pd->kmax);
+        local_range(pd, x, rt, t, nthr, &accs[t], pd->lscratch + (size_t)t * 6 * (size_t)pd->kmax);
 #pragma omp barrier
-        if (nt > 1) {
-            chunk c = part(n3, t, nt);
-            for (int q = 1; q < nt; q++) {
+        if (nthr > 1) {
+            chunk c = part(n3, t, nthr);
+            for (int q = 1; q < nthr; q++) {
                 double *b = pd->tbuf + (size_t)(q - 1) * n3;
                 for (size_t i = c.lo; i < c.hi; i++) {
                     r[i] += b[i];
@@ -650,6 +655,7 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
             }
         }
     }
+    nt = used;
     memset(out, 0, sizeof *out);
     out->max_violation_id = -1;
     for (int t = 0; t < nt; t++) {

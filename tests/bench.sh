@@ -74,11 +74,11 @@ if [ -z "${KIRI_BENCH_QUICK:-}" ]; then
     echo "== speed vs accuracy (energy gap to a converged reference) =="
     "$KIRI" bench --n 32 --bending --accuracy --threads "$THREADS" --seconds 30 | tee "$OUT/accuracy_n32.md" || fail=1
     echo
-    "$KIRI" bench --n 100 --bending --accuracy --threads "$THREADS" --seconds 60 | tee "$OUT/accuracy_n100.md" || fail=1
+    "$KIRI" bench --n 100 --bending --accuracy --threads "$THREADS" --seconds 20 | tee "$OUT/accuracy_n100.md" || fail=1
     echo
     echo "== energy within equal wall-clock budgets =="
     "$KIRI" bench --n 100 --bending --budgets 0.01,0.03,0.1,0.3,1,3 --threads "$THREADS" | tee "$OUT/budgets_n100.md" || fail=1
     echo
-    "$KIRI" bench --n 316 --budgets 0.1,0.3,1,3,10 --threads "$THREADS" | tee "$OUT/budgets_n316.md" || fail=1
+    "$KIRI" bench --n 316 --budgets 0.1,0.3,1,3 --threads "$THREADS" | tee "$OUT/budgets_n316.md" || fail=1
 fi
 exit $fail

@@ -9,9 +9,14 @@
 
 #include "alloc.h"
 #include "solver.h"
+
+#include <SuiteSparse_config.h>
 #include "solver_internal.h"
 
 #include <math.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
@@ -659,6 +664,58 @@ static void test_extreme_weights(void **state)
     pd_free(&pd);
 }
 
+/* The same system from a float factor: the energy never rises but once,
+ * when the solver notices and goes back to double. */
+static void test_float_fallback(void **state)
+{
+    (void)state;
+    for (int scene = 0; scene < 2; scene++) {
+        grid g = make_grid(8, 8, 1);
+        pd_solver *pd = pd_new(g.n, g.x, NULL);
+        int k = 0;
+        for (int j = 0; j < g.ny; j++)
+            for (int i = 0; i + 1 < g.nx; i++, k++)
+                assert_true(pd_add_edge_strain(pd, GV(g, i, j), GV(g, i + 1, j),
+                                               scene ? pow(10, -8 + (k % 17)) : 1, 1, 1, NULL) >= 0);
+        for (int j = 0; j + 1 < g.ny; j++)
+            for (int i = 0; i < g.nx; i++, k++)
+                assert_true(pd_add_edge_strain(pd, GV(g, i, j), GV(g, i, j + 1),
+                                               scene ? pow(10, 8 - (k % 17)) : 1, 1, 1, NULL) >= 0);
+        add_grid_triangles(pd, &g, 0, scene ? 1e-8 : 1, 1, 1);
+        assert_true(pd_add_closeness(pd, 0, scene ? 1e8 : 10, g.x, NULL) >= 0);
+        double t[3] = {10, 10, 10};
+        assert_true(pd_add_closeness(pd, g.n - 1, 1, t, NULL) >= 0);
+        pd_settings s;
+        pd_settings_default(&s);
+        s.accel = 0;
+        s.precision = PD_PREC_FLOAT;
+        s.max_iters = 300;
+        etrace tr = {.n = 0};
+        s.progress = trace_cb;
+        s.progress_data = &tr;
+        pd_report rep;
+        assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+        int rises = 0;
+        double prev = rep.energy_start;
+        for (int q = 0; q < tr.n; q++) {
+            assert_true(isfinite(tr.e[q]));
+            if (tr.e[q] > prev + 1e-9 * fabs(prev))
+                rises++;
+            prev = tr.e[q];
+        }
+        assert_true(rises <= 1);
+        if (rises)
+            assert_int_equal(rep.precision_fallback, 1);
+        if (rep.precision_fallback)
+            assert_int_equal(rep.precision, PD_PREC_DOUBLE);
+        else
+            assert_int_equal(rep.precision, PD_PREC_FLOAT);
+        assert_true(all_finite(pd));
+        free(g.x);
+        pd_free(&pd);
+    }
+}
+
 static void test_degenerate_rest(void **state)
 {
     (void)state;
@@ -975,8 +1032,9 @@ static void test_backends_agree(void **state)
         s.backend = be[k % 4];
         s.ordering = ord[k % 4];
         s.threads = k % 2 ? 2 : 1;
+        s.precision = k == 4 ? PD_PREC_FLOAT : PD_PREC_DOUBLE;
         if (k == 4)
-            s.precision = PD_PREC_FLOAT, s.backend = PD_SOLVE_KIRI;
+            s.backend = PD_SOLVE_KIRI;
         pd_report rep;
         kiri_error err = {0};
         assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_OK);
@@ -1015,12 +1073,67 @@ static void test_parallel_solve(void **state)
         assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
         assert_true(rep.parallel_tasks >= 2);
         assert_true(rep.parallel_share > 0.5);
+        assert_true(rep.nnz_factor >= 100000); /* big enough to run in parallel */
         for (int i = 0; i < n3; i++)
             assert_true(fabs(pd_positions(pd)[i] - x1[i]) < 1e-9);
+    }
+    /* the float copy of the factor (in place), serial and parallel: the same
+     * iterates but for float rounding; then back to double */
+    for (int k = 0; k < 3; k++) {
+        assert_int_equal(pd_set_positions(pd, x0, NULL), KIRI_OK);
+        s.threads = k == 1 ? 2 : 1;
+        s.precision = k == 2 ? PD_PREC_DOUBLE : PD_PREC_FLOAT;
+        assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+        assert_int_equal(rep.precision, s.precision);
+        assert_int_equal(rep.factorized, k == 2); /* float from double in place; back needs a refactor */
+        for (int i = 0; i < n3; i++)
+            assert_true(fabs(pd_positions(pd)[i] - x1[i]) < (k == 2 ? 1e-9 : 1e-4));
     }
     free(x0);
     free(x1);
     pd_free(&pd);
+}
+
+/* Solvers in the threads of an enclosing parallel region (their own regions
+ * then get one thread): the same answers as alone. */
+static void test_nested_threads(void **state)
+{
+    (void)state;
+    static double ref[3 * 3600], got[2][3 * 3600];
+    pd_settings s;
+    pd_settings_default(&s);
+    s.accel = 0;
+    s.max_iters = 4;
+    s.tol_x = s.tol_e = 0;
+    s.threads = 2;
+    pd_report rep;
+    pd_solver *pd = pulled_sheet(60, 1);
+    assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+    memcpy(ref, pd_positions(pd), sizeof ref);
+    pd_free(&pd);
+    int ok[2] = {0, 0};
+#pragma omp parallel num_threads(2)
+    {
+#ifdef _OPENMP
+        int t = omp_get_thread_num();
+#else
+        int t = 0;
+#endif
+        if (t < 2) {
+            pd_solver *q = pulled_sheet(60, 1);
+            pd_report rq;
+            ok[t] = pd_solve(q, &s, &rq, NULL) == KIRI_OK;
+            memcpy(got[t], pd_positions(q), sizeof got[t]);
+            pd_free(&q);
+        }
+    }
+#ifdef _OPENMP
+    for (int t = 0; t < 2; t++) {
+        assert_true(ok[t]);
+        for (int i = 0; i < 3 * 3600; i++)
+            assert_true(fabs(got[t][i] - ref[i]) < 1e-9);
+    }
+#endif
 }
 
 static void test_live_changes(void **state)
@@ -1149,6 +1262,63 @@ static void test_out_of_memory(void **state)
     assert_int_equal(pd_cholmod_leaked(), 0);
 }
 
+/* CHOLMOD's own allocations failing: its error handler fills our record. */
+static long ss_budget = -1;
+static void *(*ss_malloc)(size_t);
+static void *(*ss_calloc)(size_t, size_t);
+static void *failing_malloc(size_t n)
+{
+    if (ss_budget == 0)
+        return NULL;
+    if (ss_budget > 0)
+        ss_budget--;
+    return ss_malloc(n);
+}
+static void *failing_calloc(size_t n, size_t k)
+{
+    if (ss_budget == 0)
+        return NULL;
+    if (ss_budget > 0)
+        ss_budget--;
+    return ss_calloc(n, k);
+}
+
+static void test_cholmod_out_of_memory(void **state)
+{
+    (void)state;
+    ss_malloc = SuiteSparse_config.malloc_func;
+    ss_calloc = SuiteSparse_config.calloc_func;
+    SuiteSparse_config.malloc_func = failing_malloc;
+    SuiteSparse_config.calloc_func = failing_calloc;
+    int ok = 0, cholmod_msgs = 0;
+    for (long k = 0; k < 300 && !ok; k++) {
+        pd_solver *pd = pulled_sheet(6, k % 2);
+        kiri_error err = {0};
+        pd_settings s;
+        pd_settings_default(&s);
+        s.backend = k % 3 == 2 ? PD_SOLVE_CHOLMOD_SIMPLICIAL : PD_SOLVE_KIRI;
+        pd_report rep;
+        ss_budget = k;
+        int rc = pd_solve(pd, &s, &rep, &err);
+        ss_budget = -1;
+        if (rc == KIRI_OK) {
+            ok = 1;
+        } else {
+            if (rc != KIRI_ERR_NOMEM || !strstr(err.message, "out of memory"))
+                fail_msg("k=%ld: rc %d, message '%s'", k, rc, err.message);
+            assert_int_equal(rep.stop, PD_STOP_ERROR);
+            if (strstr(err.message, "CHOLMOD out of memory: "))
+                cholmod_msgs++;
+        }
+        pd_free(&pd);
+        assert_int_equal(pd_cholmod_leaked(), 0);
+    }
+    SuiteSparse_config.malloc_func = ss_malloc;
+    SuiteSparse_config.calloc_func = ss_calloc;
+    assert_true(ok);
+    assert_true(cholmod_msgs > 0); /* the handler's own words made it through */
+}
+
 static void test_static_forces_and_planes(void **state)
 {
     (void)state;
@@ -1195,6 +1365,7 @@ int main(void)
         cmocka_unit_test(test_bending_flattens),
         cmocka_unit_test(test_hanging_strip),
         cmocka_unit_test(test_extreme_weights),
+        cmocka_unit_test(test_float_fallback),
         cmocka_unit_test(test_degenerate_rest),
         cmocka_unit_test(test_collinear_current),
         cmocka_unit_test(test_scaled_coordinates),
@@ -1205,10 +1376,16 @@ int main(void)
         cmocka_unit_test(test_accel_dynamic),
         cmocka_unit_test(test_backends_agree),
         cmocka_unit_test(test_parallel_solve),
+        cmocka_unit_test(test_nested_threads),
         cmocka_unit_test(test_live_changes),
         cmocka_unit_test(test_cancel_and_limits),
         cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_cholmod_out_of_memory),
         cmocka_unit_test(test_static_forces_and_planes),
     };
+    /* KIRI_TEST_FILTER=pattern runs some (e.g. under valgrind) */
+    const char *filter = getenv("KIRI_TEST_FILTER");
+    if (filter)
+        cmocka_set_test_filter(filter);
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
