@@ -12,12 +12,19 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_SIDES 4
+#define MAX_SELECTORS 16
+
+/* One --fix / --handle selector: a side of the rest plane, or a disc. */
+struct selector {
+    const char *side; /* NULL for a disc */
+    double u, v, r;
+};
 
 static void solve_usage_line(FILE *f)
 {
     fprintf(f, "usage: kiri solve IN.obj -o OUT.obj [--material NAME] [--fix SIDE]...\n"
-               "                  [--handle SIDE]... [--pull DX DY DZ] [--gravity G]\n"
+               "                  [--handle SIDE]... [--fix-disc U V R]... [--handle-disc U V R]...\n"
+               "                  [--pull DX DY DZ] [--gravity G]\n"
                "                  [--preset draft|normal|exact] [--iters N] [--accel on|off]\n"
                "                  [--dynamic STEPS] [--dt H] [--damping D] [--perturb A]\n");
 }
@@ -39,6 +46,9 @@ static void solve_help(FILE *f)
             "  --fix SIDE        hold the vertices on a side of the rest plane in place:\n"
             "                    left, right, bottom or top (repeatable)\n"
             "  --handle SIDE     make a side's vertices handles (repeatable)\n"
+            "  --fix-disc U V R, --handle-disc U V R\n"
+            "                    the same for the vertices within R of (U, V) in the\n"
+            "                    rest plane (repeatable)\n"
             "  --pull DX DY DZ   move every handle's target by this much\n"
             "  --gravity G       gravity of G along -z (default 0)\n"
             "  --preset P        draft, normal (default) or exact tolerances\n"
@@ -78,29 +88,30 @@ static int parse_side(const char *s)
     return !strcmp(s, "left") || !strcmp(s, "right") || !strcmp(s, "bottom") || !strcmp(s, "top");
 }
 
-/* Append the vertices of side to *list (kept as a set by a flag array). */
-static int add_side(const mesh *m, const char *side, unsigned char *mark, uint32_t *list, size_t *n,
-                    kiri_error *err)
+/* Append the vertices a selector picks to *list (kept a set by mark). */
+static int add_selection(const mesh *m, const struct selector *sel, unsigned char *mark,
+                         uint32_t *list, size_t *n, kiri_error *err)
 {
-    uint32_t *sel;
-    size_t ns;
+    uint32_t *pick;
+    size_t np;
     double tol = 1e-9 * (1 + mesh_mean_edge_rest_length(m));
-    int rc = physics_select_side(m, side, tol, &sel, &ns, err);
+    int rc = sel->side ? physics_select_side(m, sel->side, tol, &pick, &np, err)
+                       : physics_select_disc(m, sel->u, sel->v, sel->r, &pick, &np, err);
     if (rc)
         return rc;
-    for (size_t k = 0; k < ns; k++)
-        if (!mark[sel[k]]) {
-            mark[sel[k]] = 1;
-            list[(*n)++] = sel[k];
+    for (size_t k = 0; k < np; k++)
+        if (!mark[pick[k]]) {
+            mark[pick[k]] = 1;
+            list[(*n)++] = pick[k];
         }
-    kiri_free(sel);
+    kiri_free(pick);
     return KIRI_OK;
 }
 
 int cli_solve(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *mat_name = "paper";
-    const char *fix_sides[MAX_SIDES], *handle_sides[MAX_SIDES];
+    struct selector fix_sel[MAX_SELECTORS], handle_sel[MAX_SELECTORS];
     int nfix = 0, nhandle = 0, iters = -1, accel = -1, dyn_steps = 0;
     double pull[3] = {0, 0, 0}, gravity = 0, dt = 0.01, damping = 0.02, perturb = 0;
     pd_preset preset = PD_PRESET_NORMAL;
@@ -119,18 +130,27 @@ int cli_solve(int argc, char **argv)
             if (more < 1)
                 return solve_usage_error("missing name after", a);
             mat_name = argv[++i];
-        } else if (!strcmp(a, "--fix") || !strcmp(a, "--handle")) {
-            if (more < 1 || !parse_side(argv[i + 1]))
-                return solve_usage_error("expected left, right, bottom or top after", a);
-            if (a[2] == 'f') {
-                if (nfix == MAX_SIDES)
-                    return solve_usage_error("too many", a);
-                fix_sides[nfix++] = argv[++i];
+        } else if (!strcmp(a, "--fix") || !strcmp(a, "--handle") || !strcmp(a, "--fix-disc") ||
+                   !strcmp(a, "--handle-disc")) {
+            int fix = a[2] == 'f', disc = strstr(a, "-disc") != NULL;
+            struct selector sl = {NULL, 0, 0, 0};
+            if (disc) {
+                if (more < 3 || parse_double(argv[i + 1], &sl.u) ||
+                    parse_double(argv[i + 2], &sl.v) || parse_double(argv[i + 3], &sl.r) ||
+                    sl.r < 0)
+                    return solve_usage_error("expected U V R (R >= 0) after", a);
+                i += 3;
             } else {
-                if (nhandle == MAX_SIDES)
-                    return solve_usage_error("too many", a);
-                handle_sides[nhandle++] = argv[++i];
+                if (more < 1 || !parse_side(argv[i + 1]))
+                    return solve_usage_error("expected left, right, bottom or top after", a);
+                sl.side = argv[++i];
             }
+            if ((fix ? nfix : nhandle) == MAX_SELECTORS)
+                return solve_usage_error("too many", a);
+            if (fix)
+                fix_sel[nfix++] = sl;
+            else
+                handle_sel[nhandle++] = sl;
         } else if (!strcmp(a, "--pull")) {
             if (more < 3 || parse_double(argv[i + 1], &pull[0]) ||
                 parse_double(argv[i + 2], &pull[1]) || parse_double(argv[i + 3], &pull[2]))
@@ -221,10 +241,10 @@ int cli_solve(int argc, char **argv)
         goto fail;
     }
     for (int s = 0; s < nfix; s++)
-        if (add_side(&m, fix_sides[s], mark, fixed, &n_fixed, &err))
+        if (add_selection(&m, &fix_sel[s], mark, fixed, &n_fixed, &err))
             goto fail;
     for (int s = 0; s < nhandle; s++)
-        if (add_side(&m, handle_sides[s], mark + m.nv, handles, &n_handles, &err))
+        if (add_selection(&m, &handle_sel[s], mark + m.nv, handles, &n_handles, &err))
             goto fail;
 
     /* A flat sheet pulled in its plane stays in it by symmetry; a small

@@ -198,3 +198,24 @@ int physics_select_side(const mesh *m, const char *side, double tol, uint32_t **
     *n = k;
     return KIRI_OK;
 }
+
+int physics_select_disc(const mesh *m, double u, double v, double r, uint32_t **out, size_t *n,
+                        kiri_error *err)
+{
+    *out = NULL;
+    *n = 0;
+    if (!(r >= 0) || !isfinite(u) || !isfinite(v) || !isfinite(r))
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
+                              "a disc needs a finite centre and radius >= 0");
+    uint32_t *sel = kiri_malloc((m->nv ? m->nv : 1) * sizeof *sel);
+    if (!sel)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory selecting a disc");
+    size_t k = 0;
+    for (uint32_t w = 0; w < m->nv; w++)
+        if (!mesh_vertex_deleted(m, w) &&
+            hypot(m->rest[2 * (size_t)w] - u, m->rest[2 * (size_t)w + 1] - v) <= r)
+            sel[k++] = w;
+    *out = sel;
+    *n = k;
+    return KIRI_OK;
+}

@@ -59,4 +59,8 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
 int physics_select_side(const mesh *m, const char *side, double tol, uint32_t **out, size_t *n,
                         kiri_error *err);
 
+/* The vertices whose rest position lies within radius r of (u, v). */
+int physics_select_disc(const mesh *m, double u, double v, double r, uint32_t **out, size_t *n,
+                        kiri_error *err);
+
 #endif

@@ -25,6 +25,15 @@ try "slit: the top row moved up by 6"
 run info s.obj
 assert_awk 'y > 25.5 && y < 26.5' -v y="$(key bbox out.txt | awk '{print $5}')"
 
+try "a disc selector"
+run solve g.obj -o d.obj --fix-disc 10 10 1.01 --handle right --pull 1 0 0
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key fixed out.txt)" 5
+# on the cut sheet the slit doubles (9,10), (10,10) and (11,10): 8
+run solve c.obj -o d.obj --fix-disc 10 10 1.01 --handle right --pull 1 0 0
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key fixed out.txt)" 8
+
 # ---- buckling ---------------------------------------------------------------
 # A net garland pulled in its plane can lower its energy by twisting out of
 # it; the ripple of --perturb lets the solver find that, flat it cannot.

@@ -55,7 +55,16 @@ static void test_counts_and_sides(void **state)
     assert_int_equal(nt, 5);
     for (size_t k = 0; k < nl; k++)
         assert_near(m.rest[2 * left[k]], 0.0, 0);
+    /* A disc of radius 1 around an interior grid vertex: it and 4 neighbours. */
+    uint32_t *disc;
+    size_t nd;
+    assert_int_equal(physics_select_disc(&m, 2, 1, 1, &disc, &nd, NULL), KIRI_OK);
+    assert_int_equal(nd, 5);
+    for (size_t k = 0; k < nd; k++)
+        assert_true(hypot(m.rest[2 * disc[k]] - 2, m.rest[2 * disc[k] + 1] - 1) <= 1);
+    kiri_free(disc);
     kiri_error err = {0};
+    assert_int_equal(physics_select_disc(&m, 2, 1, -1, &disc, &nd, &err), KIRI_ERR_INVALID);
     uint32_t *bad;
     size_t nb;
     assert_int_equal(physics_select_side(&m, "middle", 1e-9, &bad, &nb, &err), KIRI_ERR_INVALID);
