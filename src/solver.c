@@ -178,10 +178,10 @@ void pd_free(pd_solver **pdp)
     kiri_free(pd->lscratch);
     kiri_free(pd->aa_df);
     kiri_free(pd->aa_dg);
-    kiri_free(pd->aa_fprev);
-    kiri_free(pd->aa_gprev);
-    kiri_free(pd->g);
-    kiri_free(pd->aa_x);
+    for (int k = 0; k < 2; k++) {
+        kiri_free(pd->aa_f[k]);
+        kiri_free(pd->aa_g[k]);
+    }
     kiri_free(pd);
     *pdp = NULL;
 }
@@ -677,19 +677,19 @@ static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_err
         goto nomem;
     if (accel && pd->aa_m < m) {
         kiri_free(pd->aa_df), kiri_free(pd->aa_dg);
-        pd->aa_df = kiri_malloc((size_t)m * n3 * sizeof(double));
-        pd->aa_dg = kiri_malloc((size_t)m * n3 * sizeof(double));
+        pd->aa_df = kiri_malloc((size_t)m * n3 * sizeof(float));
+        pd->aa_dg = kiri_malloc((size_t)m * n3 * sizeof(float));
         pd->aa_m = 0;
         if (!pd->aa_df || !pd->aa_dg)
             goto nomem;
         pd->aa_m = m;
     }
-    if (accel && !pd->aa_fprev) {
-        pd->aa_fprev = kiri_malloc(n3 * sizeof(double));
-        pd->aa_gprev = kiri_malloc(n3 * sizeof(double));
-        pd->g = kiri_malloc(n3 * sizeof(double));
-        pd->aa_x = kiri_malloc(n3 * sizeof(double));
-        if (!pd->aa_fprev || !pd->aa_gprev || !pd->g || !pd->aa_x)
+    for (int k = 0; accel && k < 2; k++) {
+        if (!pd->aa_f[k])
+            pd->aa_f[k] = kiri_malloc(n3 * sizeof(double));
+        if (!pd->aa_g[k])
+            pd->aa_g[k] = kiri_malloc(n3 * sizeof(double));
+        if (!pd->aa_f[k] || !pd->aa_g[k])
             goto nomem;
     }
     return KIRI_OK;
@@ -782,44 +782,63 @@ typedef struct aa_state {
     int count; /* columns held */
     int head;  /* next slot */
     int have_prev;
+    int prev;  /* which of the two f / g buffers holds the previous pair */
     double G[PD_ACCEL_MAX * PD_ACCEL_MAX]; /* dF_i . dF_j by slot */
 } aa_state;
 
-/* Push the new (f, g) pair and return the accelerated point in xout;
- * 0 when it made one, 1 when there is no history yet. */
-static int aa_step(pd_solver *pd, aa_state *st, const double *f, const double *g, double *xout, int threads)
+/* One Anderson step on the fixed-point map G(x) = x + f, f = the plain step
+ * (in r). It keeps the differences dF, dG of the last m pairs (in float: the
+ * least-squares weights need no more, and half the bytes is most of the
+ * step's cost) and the previous f and g. Writes g = x + f to a buffer and
+ * returns it; when it has history, overwrites x with the accelerated point
+ * g - dG gamma and sets *acc. One pass builds the new differences and every
+ * inner product, a second the new point. */
+static double *aa_step(pd_solver *pd, aa_state *st, double *x, const double *f, int threads, int *acc)
 {
     size_t n3 = 3 * (size_t)pd->n;
     int m = st->m;
-    (void)threads;
+    int cur = 1 - st->prev;
+    double *fn = pd->aa_f[cur], *gn = pd->aa_g[cur];
+    *acc = 0;
     if (!st->have_prev) {
-        memcpy(pd->aa_fprev, f, n3 * sizeof(double));
-        memcpy(pd->aa_gprev, g, n3 * sizeof(double));
+        for (size_t i = 0; i < n3; i++) {
+            fn[i] = f[i];
+            gn[i] = x[i] + f[i];
+        }
         st->have_prev = 1;
-        return 1;
+        st->prev = cur;
+        return gn;
     }
+    const double *fp = pd->aa_f[st->prev], *gp = pd->aa_g[st->prev];
     int slot = st->head;
-    double *df = pd->aa_df + (size_t)slot * n3, *dg = pd->aa_dg + (size_t)slot * n3;
-    double dots[2 * PD_ACCEL_MAX] = {0}; /* new . dF_j, then dF_j . f */
-    double *fp = pd->aa_fprev, *gp = pd->aa_gprev;
+    float *df = pd->aa_df + (size_t)slot * n3, *dg = pd->aa_dg + (size_t)slot * n3;
     int cnt = st->count < m ? st->count + 1 : m;
-    /* slots in use after the push: the cnt most recent, including slot */
+    /* slots in use after the push: the cnt most recent, this one first */
     int used[PD_ACCEL_MAX];
-    for (int q = 0; q < cnt; q++)
+    const float *cols[PD_ACCEL_MAX];
+    for (int q = 0; q < cnt; q++) {
         used[q] = ((slot - q) % m + m) % m;
+        cols[q] = pd->aa_df + (size_t)used[q] * n3;
+    }
+    double dots[2 * PD_ACCEL_MAX] = {0}; /* new . dF_q, then dF_q . f */
 #pragma omp parallel for num_threads(threads) reduction(+ : dots[:2 * PD_ACCEL_MAX]) if (n3 > 30000)
     for (size_t i = 0; i < n3; i++) {
-        double a = f[i] - fp[i];
+        double fi = f[i], gi = x[i] + fi;
+        float a = (float)(fi - fp[i]);
         df[i] = a;
-        dg[i] = g[i] - gp[i];
-        fp[i] = f[i];
-        gp[i] = g[i];
-        for (int q = 0; q < cnt; q++) {
-            double dj = q == 0 ? a : pd->aa_df[(size_t)used[q] * n3 + i];
-            dots[q] += a * dj;
-            dots[PD_ACCEL_MAX + q] += dj * f[i];
+        dg[i] = (float)(gi - gp[i]);
+        fn[i] = fi;
+        gn[i] = gi;
+        double ad = a;
+        dots[0] += ad * ad;
+        dots[PD_ACCEL_MAX] += ad * fi;
+        for (int q = 1; q < cnt; q++) {
+            double dj = cols[q][i];
+            dots[q] += ad * dj;
+            dots[PD_ACCEL_MAX + q] += dj * fi;
         }
     }
+    st->prev = cur;
     for (int q = 0; q < cnt; q++) {
         st->G[slot * m + used[q]] = dots[q];
         st->G[used[q] * m + slot] = dots[q];
@@ -833,15 +852,19 @@ static int aa_step(pd_solver *pd, aa_state *st, const double *f, const double *g
             Gs[p * cnt + q] = st->G[used[p] * m + used[q]];
     }
     if (small_spd_solve(Gs, b, cnt, gam))
-        return 1;
+        return gn;
+    const float *gcols[PD_ACCEL_MAX];
+    for (int q = 0; q < cnt; q++)
+        gcols[q] = pd->aa_dg + (size_t)used[q] * n3;
 #pragma omp parallel for num_threads(threads) if (n3 > 30000)
     for (size_t i = 0; i < n3; i++) {
-        double s = g[i];
+        double v = gn[i];
         for (int q = 0; q < cnt; q++)
-            s -= gam[q] * pd->aa_dg[(size_t)used[q] * n3 + i];
-        xout[i] = s;
+            v -= gam[q] * gcols[q][i];
+        x[i] = v;
     }
-    return 0;
+    *acc = 1;
+    return gn;
 }
 
 static void fill_report_common(pd_solver *pd, pd_report *rep, const pd_local_out *lo)
@@ -963,7 +986,6 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     rep.energy_start = E;
     aa_state st = {0};
     st.m = m;
-    double *xacc = pd->aa_x;
     rep.stop = PD_STOP_MAX_ITERS;
     for (int it = 0;; it++) {
         if (it >= s.max_iters) {
@@ -981,27 +1003,19 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         /* global step: r becomes the plain step d = K^-1 r, g = x + d */
         t0 = pd_now();
         int Tg = adapt_pick(&pd->adapt_global, T, adapt);
-        if ((rc = pd_factor_solve(pd, r, Tg, NULL, err)))
+        double dmax = 0; /* the plain step's largest move */
+        if ((rc = pd_factor_solve(pd, r, Tg, &dmax, err)))
             goto fail_restore;
         adapt_note(&pd->adapt_global, pd_now() - t0);
         rep.t_global += pd_now() - t0;
         /* the plain step's largest move measures convergence (an accelerated
          * step can be short without the iterate being a fixed point) */
-        double dmax = 0;
-        for (size_t i = 0; i < n3; i += 3) {
-            double d = r[i] * r[i] + r[i + 1] * r[i + 1] + r[i + 2] * r[i + 2];
-            if (d > dmax)
-                dmax = d;
-        }
-        dmax = sqrt(dmax);
-        double *g = accel ? pd->g : NULL;
+        double *g = NULL;
         int used_acc = 0;
         if (accel) {
             t0 = pd_now();
-            for (size_t i = 0; i < n3; i++)
-                g[i] = x[i] + r[i];
-            /* r holds f = g - x */
-            used_acc = aa_step(pd, &st, r, g, xacc, pd->adapt_local.best || !adapt ? T : 1) == 0;
+            /* g = x + d kept aside; x becomes the accelerated point when there is one */
+            g = aa_step(pd, &st, x, r, pd->adapt_local.best || !adapt ? T : 1, &used_acc);
             rep.t_accel += pd_now() - t0;
         }
         /* the new point: the accelerated candidate, or x + d */
@@ -1010,7 +1024,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         if (used_acc) {
             t0 = pd_now();
             Tl = adapt_pick(&pd->adapt_local, T, adapt);
-            Enew = evaluate(pd, xacc, r, Tl, &lon);
+            Enew = evaluate(pd, x, r, Tl, &lon);
             adapt_note(&pd->adapt_local, pd_now() - t0);
             rep.t_local += pd_now() - t0;
             /* the safeguard (Peng et al.): keep it only if the energy did not
@@ -1022,8 +1036,6 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
                 used_acc = 0;
                 st.count = 0;
                 st.have_prev = 0;
-            } else {
-                memcpy(x, xacc, n3 * sizeof(double));
             }
         }
         if (!used_acc) {

@@ -1130,7 +1130,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
     return KIRI_OK;
 }
 
-int pd_factor_solve(pd_solver *pd, double *r, int threads, double *rdotd, kiri_error *err)
+int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_error *err)
 {
     pd_factor *f = pd->f;
     int n = pd->n;
@@ -1143,15 +1143,17 @@ int pd_factor_solve(pd_solver *pd, double *r, int threads, double *rdotd, kiri_e
             y[3 * k] = q[0], y[3 * k + 1] = q[1], y[3 * k + 2] = q[2];
         }
         kiri_solve(f, pd_threads(threads));
-        double dot = 0;
+        double mx = 0;
         for (int k = 0; k < n; k++) {
             double *q = r + 3 * (size_t)perm[k];
             const double *z = y + 3 * k;
-            dot += q[0] * z[0] + q[1] * z[1] + q[2] * z[2];
+            double d2 = z[0] * z[0] + z[1] * z[1] + z[2] * z[2];
+            if (d2 > mx)
+                mx = d2;
             q[0] = z[0], q[1] = z[1], q[2] = z[2];
         }
-        if (rdotd)
-            *rdotd = dot;
+        if (dmax)
+            *dmax = sqrt(mx);
         return KIRI_OK;
     }
     if (!f->B) {
@@ -1169,15 +1171,18 @@ int pd_factor_solve(pd_solver *pd, double *r, int threads, double *rdotd, kiri_e
         return err ? err->status : KIRI_ERR_NUMERIC;
     }
     const double *x = f->X->x;
-    double dot = 0;
-    for (int i = 0; i < n; i++)
+    double mx = 0;
+    for (int i = 0; i < n; i++) {
+        double *q = r + 3 * (size_t)i, d2 = 0;
         for (int c = 0; c < 3; c++) {
-            double *q = r + 3 * (size_t)i + c;
-            dot += *q * x[(size_t)c * n + i];
-            *q = x[(size_t)c * n + i];
+            q[c] = x[(size_t)c * n + i];
+            d2 += q[c] * q[c];
         }
-    if (rdotd)
-        *rdotd = dot;
+        if (d2 > mx)
+            mx = d2;
+    }
+    if (dmax)
+        *dmax = sqrt(mx);
     return KIRI_OK;
 }
 

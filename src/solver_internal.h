@@ -120,8 +120,8 @@ struct pd_solver {
     double *lscratch;   /* per-thread projection scratch, threads * 6 * kmax */
     int kmax;           /* largest centred constraint (4, or the largest plane) */
     /* Anderson history */
-    double *aa_df, *aa_dg, *aa_fprev, *aa_gprev; /* m * 3n, m * 3n, 3n, 3n */
-    double *g, *aa_x;                            /* plain and accelerated points */
+    float *aa_df, *aa_dg;       /* m * 3n each: the last m differences */
+    double *aa_f[2], *aa_g[2];  /* 3n each: the previous and the new f and g */
     int aa_m;
 
     long n_analyse, n_factorize, n_iterations;
@@ -161,8 +161,9 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
 
 /* ---- the factor (solver_factor.c) ---- */
 int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
-/* Solve K d = r in place (r is 3n interleaved); *rdotd = r . d when non-NULL. */
-int pd_factor_solve(pd_solver *pd, double *r, int threads, double *rdotd, kiri_error *err);
+/* Solve K d = r in place (r is 3n interleaved); *dmax = the largest |d_i|
+ * when non-NULL. */
+int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_error *err);
 /* The diagonal regularisation weight of point i in the current factor (0 if none). */
 double pd_factor_reg(const pd_solver *pd, int i);
 void pd_factor_free(pd_factor **f);

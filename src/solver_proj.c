@@ -380,9 +380,12 @@ void pd_proj_rectangle(const double y[12], double out[12])
 /* ------------------------------------------------------------------------ */
 /* The local step. */
 
+/* Per-thread sums, each on its own cache lines (threads update them for
+ * every constraint: shared lines cost more than the parallel work). */
 typedef struct acc {
     double energy, maxv, maxe, maxc;
     pd_id maxv_id;
+    char pad[128 - 4 * sizeof(double) - sizeof(pd_id)];
 } acc;
 
 static void note_violation(acc *a, double v, pd_id id)
@@ -568,9 +571,10 @@ static chunk part(size_t n, int t, int nt)
     return c;
 }
 
-static void local_range(const pd_solver *pd, const double *x, double *r, int t, int nt, acc *a,
+static void local_range(const pd_solver *pd, const double *x, double *r, int t, int nt, acc *out,
                         double *buf)
 {
+    acc la = *out, *a = &la; /* on this thread's stack while it works */
     chunk c;
     if (pd->cnt[PD_T_CLOSE]) {
         c = part(pd->cnt[PD_T_CLOSE], t, nt);
@@ -612,6 +616,7 @@ static void local_range(const pd_solver *pd, const double *x, double *r, int t, 
                           PD_ID(PD_T_PLANE, (int)q), x, r, a, buf);
         }
     }
+    *out = la;
 }
 
 void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out)
