@@ -1082,8 +1082,21 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             break;
         }
         if (rep.rel_dx <= s.tol_x && rep.rel_de <= s.tol_e) {
-            rep.stop = PD_STOP_CONVERGED;
-            break;
+            /* x_k was a fixed point to tolerance; an accelerated x_k+1 must
+             * also lie that close to it (x_k = g - f of the pair just kept) */
+            double away = 0;
+            if (used_acc) {
+                const double *gk = pd->aa_g[st.prev], *fk = pd->aa_f[st.prev];
+                for (size_t i = 0; i < n3; i++) {
+                    double d = fabs(x[i] - (gk[i] - fk[i]));
+                    if (d > away)
+                        away = d;
+                }
+            }
+            if (away <= s.tol_x * pd->scale) {
+                rep.stop = PD_STOP_CONVERGED;
+                break;
+            }
         }
     }
     if (pd->mode == PD_DYNAMIC) {

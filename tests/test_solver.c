@@ -1141,8 +1141,10 @@ static void test_live_changes(void **state)
     (void)state;
     pd_solver *pd = pulled_sheet(8, 0);
     pd_settings s = tight(1);
+    s.tol_e = 1e-12; /* (1e-15 is the energy's rounding noise) */
     pd_report rep;
     assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+    assert_int_equal(rep.stop, PD_STOP_CONVERGED);
     assert_int_equal(rep.analysed, 1);
     assert_int_equal(rep.factorized, 1);
     long na = rep.n_analyse, nf = rep.n_factorize;
@@ -1150,6 +1152,7 @@ static void test_live_changes(void **state)
     assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
     assert_int_equal(rep.analysed, 0);
     assert_int_equal(rep.factorized, 0);
+    assert_int_equal(rep.stop, PD_STOP_CONVERGED);
     assert_true(rep.iterations <= 2);
     /* a handle target moves: no refactoring */
     pd_id handle = PD_ID(PD_T_CLOSE, 8); /* the corner, added last */
