@@ -1,0 +1,87 @@
+/* solver_factor.h - what the solver's CHOLMOD files share: the factor record
+ * (matrix, CHOLMOD factor, kiri's solve structures) and their functions. */
+#ifndef KIRI_SOLVER_FACTOR_H
+#define KIRI_SOLVER_FACTOR_H
+
+#include "solver_internal.h"
+
+#include <cholmod.h>
+
+/* From this many factor entries the automatic precision is float: the solve
+ * then reads half the bytes (below it the factor sits in cache anyway). */
+#define PD_FLOAT_MIN_FACTOR 2000000
+
+/* Below this many factor entries the solve stays serial: waking threads costs
+ * more than the work (tens of microseconds a parallel region here). */
+#define PD_PAR_MIN_FACTOR 100000
+
+/* A subtree of the supernodal elimination tree solved by one thread. */
+typedef struct pd_task {
+    int first, root; /* supernodes first..root, contiguous (postorder) */
+    int lim;         /* its last column: rows above it belong to the top part */
+    int thread;
+} pd_task;
+
+struct pd_factor {
+    cholmod_common c;
+    int started;
+    cholmod_sparse *A; /* K, upper triangle (stype 1), sorted columns */
+    cholmod_factor *L;
+    cholmod_dense *B, *X, *Y, *E; /* cholmod_solve2's input and reused workspace */
+
+    /* components of the constraint graph, for the anchoring test */
+    int *comp;
+    int ncomp;
+    double *reg; /* n: regularisation added to the diagonal */
+    int reg_components, reg_vertices, reg_all;
+
+    /* what the current analysis / factorization was made with */
+    pd_ordering ordering;
+    pd_backend backend;
+    pd_precision precision;
+    int analysed, factored;
+    double t_analyse, t_factorize;
+    double fl;        /* flops of the factorization (from the analysis) */
+    int blas_threads; /* for large factorizations */
+
+    /* kiri's supernodal solve */
+    float *xf;      /* the float copy of the factor, in L->x itself (NULL: double) */
+    int float_failed; /* a float step raised the energy: double from now on */
+    double *dinv;   /* n: 1 / L_jj */
+    double *y;      /* 3n: the permuted right-hand side, x then y then z */
+    double *ws;     /* per thread: 3 * maxesize */
+    int ws_threads;
+    int *sparent;   /* nsuper */
+    int *sfirst;    /* nsuper */
+    double *sweight;
+    int postordered;
+    /* the partition for part_threads threads */
+    int part_threads;
+    pd_task *tasks;
+    int ntasks;
+    int *top;       /* supernodes solved serially, ascending */
+    int ntop;
+    int *topmap;    /* n: index of a top column in the accumulators, -1 otherwise */
+    int *topcols;   /* ntopcols */
+    int ntopcols;
+    double *acc;    /* threads * 3 * ntopcols */
+    double share;   /* of the factor in parallel tasks */
+};
+
+/* CHOLMOD's errors in this thread go to err from now on (solver_factor.c). */
+void pd_cholmod_errors_to(kiri_error *err);
+
+/* solver_matrix.c: K's pattern (and the components of the constraint graph),
+ * then its values with the masses and the regularisation of weak components. */
+int pd_matrix_pattern(pd_solver *pd, kiri_error *err);
+int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err);
+
+/* solver_ksolve.c: kiri's supernodal solves of L L^T y = y in place (y is
+ * f->y, permuted, x y z interleaved), subtrees of the elimination tree on
+ * the threads. */
+int pd_ksolve_tree(pd_factor *f, kiri_error *err);
+int pd_ksolve_partition(pd_factor *f, int threads, kiri_error *err);
+void pd_ksolve_run(pd_factor *f, int threads);
+void pd_ksolve_free(pd_factor *f);
+
+#endif

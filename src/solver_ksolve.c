@@ -1,0 +1,399 @@
+/* solver_ksolve.c - kiri's triangular solves on a supernodal factor: the
+ * elimination tree of supernodes split into subtrees for the threads (the top
+ * separators serially), kernels for double or float values, 3 right-hand
+ * sides interleaved. Reads the factor in CHOLMOD's layout. */
+#include "solver_factor.h"
+
+#include "alloc.h"
+
+#include <string.h>
+#ifdef _OPENMP
+#include <omp.h>
+#endif
+
+void pd_ksolve_free(pd_factor *f)
+{
+    f->xf = NULL; /* lives in L->x */
+    kiri_free(f->dinv), f->dinv = NULL;
+    kiri_free(f->y), f->y = NULL;
+    kiri_free(f->ws), f->ws = NULL;
+    f->ws_threads = 0;
+    kiri_free(f->sparent), f->sparent = NULL;
+    kiri_free(f->sfirst), f->sfirst = NULL;
+    kiri_free(f->sweight), f->sweight = NULL;
+    kiri_free(f->tasks), f->tasks = NULL;
+    kiri_free(f->top), f->top = NULL;
+    kiri_free(f->topmap), f->topmap = NULL;
+    kiri_free(f->topcols), f->topcols = NULL;
+    kiri_free(f->acc), f->acc = NULL;
+    f->ntasks = f->ntop = f->ntopcols = 0;
+    f->part_threads = 0;
+}
+
+/* ------------------------------------------------------------------------ */
+/* kiri's supernodal solve: the elimination tree of supernodes, split into
+ * subtrees for the threads (the top separators are solved serially). */
+
+int pd_ksolve_tree(pd_factor *f, kiri_error *err)
+{
+    cholmod_factor *L = f->L;
+    int ns = (int)L->nsuper, n = (int)L->n;
+    const int *super = L->super, *pi = L->pi, *Ls = L->s;
+    pd_ksolve_free(f);
+    int *smap = kiri_malloc((size_t)n * sizeof(int));
+    int *cnt = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
+    f->sparent = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
+    f->sfirst = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
+    f->sweight = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(double));
+    f->y = kiri_malloc(3 * (size_t)n * sizeof(double));
+    f->dinv = kiri_malloc((size_t)n * sizeof(double));
+    f->topmap = kiri_malloc((size_t)n * sizeof(int));
+    if (!smap || !cnt || !f->sparent || !f->sfirst || !f->sweight || !f->y || !f->dinv || !f->topmap) {
+        kiri_free(smap);
+        kiri_free(cnt);
+        pd_ksolve_free(f);
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (supernodal tree)");
+    }
+    for (int s = 0; s < ns; s++)
+        for (int j = super[s]; j < super[s + 1]; j++)
+            smap[j] = s;
+    for (int s = 0; s < ns; s++) {
+        int nc = super[s + 1] - super[s], nr = pi[s + 1] - pi[s];
+        f->sparent[s] = nr > nc ? smap[Ls[pi[s] + nc]] : -1;
+        f->sfirst[s] = s;
+        f->sweight[s] = (double)nr * nc - 0.5 * (double)nc * (nc - 1);
+        cnt[s] = 1;
+    }
+    f->postordered = 1;
+    for (int s = 0; s < ns; s++) {
+        int p = f->sparent[s];
+        if (p >= 0) {
+            if (p <= s)
+                f->postordered = 0;
+            else {
+                if (f->sfirst[s] < f->sfirst[p])
+                    f->sfirst[p] = f->sfirst[s];
+                cnt[p] += cnt[s];
+            }
+        }
+    }
+    for (int s = 0; s < ns && f->postordered; s++)
+        if (s - f->sfirst[s] + 1 != cnt[s])
+            f->postordered = 0;
+    kiri_free(smap);
+    kiri_free(cnt);
+    return KIRI_OK;
+}
+
+typedef struct cand {
+    int s;
+    double w;
+} cand;
+
+static int cand_cmp(const void *a, const void *b)
+{
+    double x = ((const cand *)a)->w, y = ((const cand *)b)->w;
+    return x < y ? 1 : x > y ? -1 : 0;
+}
+
+/* Choose subtrees for T threads: split the heaviest subtree at its root
+ * until the estimated time (serial top part + the most loaded thread) stops
+ * improving; keep the best split seen. */
+int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
+{
+    cholmod_factor *L = f->L;
+    int ns = (int)L->nsuper, n = (int)L->n;
+    const int *super = L->super;
+    kiri_free(f->tasks), f->tasks = NULL;
+    kiri_free(f->top), f->top = NULL;
+    kiri_free(f->topcols), f->topcols = NULL;
+    kiri_free(f->acc), f->acc = NULL;
+    kiri_free(f->ws), f->ws = NULL;
+    f->ntasks = f->ntop = f->ntopcols = 0;
+    f->share = 0;
+    f->part_threads = T;
+    size_t wsz = 3 * (L->maxesize ? L->maxesize : 1);
+    f->ws = kiri_malloc((size_t)T * wsz * sizeof(double));
+    f->ws_threads = T;
+    if (!f->ws)
+        goto nomem;
+    if (T <= 1 || !f->postordered || ns < 2)
+        return KIRI_OK;
+    double *sub = kiri_malloc((size_t)ns * sizeof(double));
+    int *head = kiri_malloc((size_t)ns * sizeof(int)), *next = kiri_malloc((size_t)ns * sizeof(int));
+    cand *fr = kiri_malloc((size_t)ns * sizeof(cand));
+    cand *best_fr = kiri_malloc((size_t)ns * sizeof(cand));
+    char *istop = kiri_calloc((size_t)ns, 1);
+    char *best_top = kiri_calloc((size_t)ns, 1);
+    int rc = KIRI_OK;
+    if (!sub || !head || !next || !fr || !best_fr || !istop || !best_top) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        goto done;
+    }
+    double total = 0;
+    for (int s = 0; s < ns; s++)
+        head[s] = -1, sub[s] = f->sweight[s], total += f->sweight[s];
+    for (int s = 0; s < ns; s++) {
+        int p = f->sparent[s];
+        if (p >= 0) {
+            sub[p] += sub[s];
+            next[s] = head[p];
+            head[p] = s;
+        }
+    }
+    int nf = 0;
+    for (int s = 0; s < ns; s++)
+        if (f->sparent[s] < 0)
+            fr[nf++] = (cand){s, sub[s]};
+    double topw = 0, best = total;
+    int best_nf = 0;
+    for (int it = 0; it < 256 && nf > 0; it++) {
+        qsort(fr, (size_t)nf, sizeof *fr, cand_cmp);
+        double bins[PD_MAX_THREADS] = {0};
+        for (int q = 0; q < nf; q++) {
+            int b = 0;
+            for (int t = 1; t < T; t++)
+                if (bins[t] < bins[b])
+                    b = t;
+            bins[b] += fr[q].w;
+        }
+        double mx = 0;
+        for (int t = 0; t < T; t++)
+            if (bins[t] > mx)
+                mx = bins[t];
+        double cost = topw + mx;
+        if (cost < best * 0.999) {
+            best = cost;
+            best_nf = nf;
+            memcpy(best_fr, fr, (size_t)nf * sizeof *fr);
+            memcpy(best_top, istop, (size_t)ns);
+        }
+        /* split the heaviest */
+        int s = fr[0].s;
+        if (head[s] < 0)
+            break;
+        fr[0] = fr[--nf];
+        istop[s] = 1;
+        topw += f->sweight[s];
+        for (int c = head[s]; c >= 0; c = next[c])
+            fr[nf++] = (cand){c, sub[c]};
+    }
+    if (best_nf == 0)
+        goto done; /* serial is best */
+    f->tasks = kiri_malloc((size_t)best_nf * sizeof(pd_task));
+    int ntop = 0;
+    for (int s = 0; s < ns; s++)
+        ntop += best_top[s];
+    f->top = kiri_malloc((size_t)(ntop ? ntop : 1) * sizeof(int));
+    if (!f->tasks || !f->top) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        goto done;
+    }
+    /* assign (LPT again, same result as measured) */
+    double bins[PD_MAX_THREADS] = {0};
+    double par = 0;
+    for (int q = 0; q < best_nf; q++) {
+        int b = 0;
+        for (int t = 1; t < T; t++)
+            if (bins[t] < bins[b])
+                b = t;
+        bins[b] += best_fr[q].w;
+        par += best_fr[q].w;
+        int s = best_fr[q].s;
+        f->tasks[q] = (pd_task){f->sfirst[s], s, super[s + 1] - 1, b};
+    }
+    f->ntasks = best_nf;
+    f->share = total > 0 ? par / total : 0;
+    int ncols = 0;
+    for (int s = 0; s < ns; s++)
+        if (best_top[s]) {
+            f->top[f->ntop++] = s;
+            ncols += super[s + 1] - super[s];
+        }
+    f->topcols = kiri_malloc((size_t)(ncols ? ncols : 1) * sizeof(int));
+    f->acc = kiri_malloc((size_t)T * 3 * (size_t)(ncols ? ncols : 1) * sizeof(double));
+    if (!f->topcols || !f->acc) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        goto done;
+    }
+    for (int j = 0; j < n; j++)
+        f->topmap[j] = -1;
+    for (int q = 0; q < f->ntop; q++) {
+        int s = f->top[q];
+        for (int j = super[s]; j < super[s + 1]; j++) {
+            f->topmap[j] = f->ntopcols;
+            f->topcols[f->ntopcols++] = j;
+        }
+    }
+done:
+    kiri_free(sub);
+    kiri_free(head);
+    kiri_free(next);
+    kiri_free(fr);
+    kiri_free(best_fr);
+    kiri_free(istop);
+    kiri_free(best_top);
+    if (rc) {
+        kiri_free(f->tasks), f->tasks = NULL;
+        f->ntasks = 0;
+        f->ntop = 0;
+    }
+    return rc;
+nomem:
+    return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve workspace)");
+}
+
+/* The kernels, for double and float factor values. y holds the three
+ * permuted right-hand sides interleaved (x y z of a row in one cache line);
+ * dinv the inverse diagonal of L; rows above lim go to the accumulators
+ * (interleaved too). The dense parts work on local copies laid out by
+ * coordinate, so their loops vectorise. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+/* AVX2 and FMA where the machine has them (measured 15-20% faster solves). */
+#define PD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#else
+#define PD_CLONES
+#endif
+
+#define PD_KERNELS(SUF, T)                                                                          \
+    PD_CLONES static void fwd_##SUF(const cholmod_factor *L, const T *Lx, const double *dinv, int s,         \
+                          double *y, int lim, const int *topmap, double *acc, double *ws)          \
+    {                                                                                              \
+        const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;                         \
+        int k1 = super[s], nc = super[s + 1] - k1, psi = pi[s], nr = pi[s + 1] - psi, m = nr - nc; \
+        const T *X = Lx + px[s];                                                                   \
+        double *z = y + 3 * (size_t)k1;                                                            \
+        double *t0 = ws, *t1 = ws + m, *t2 = ws + 2 * m;                                           \
+        if (m)                                                                                     \
+            memset(ws, 0, 3 * (size_t)m * sizeof(double));                                        \
+        for (int jj = 0; jj < nc; jj++) {                                                          \
+            const T *col = X + (size_t)jj * nr;                                                    \
+            double id = dinv[k1 + jj];                                                             \
+            double a = z[3 * jj] * id, b = z[3 * jj + 1] * id, c = z[3 * jj + 2] * id;             \
+            z[3 * jj] = a, z[3 * jj + 1] = b, z[3 * jj + 2] = c;                                   \
+            for (int ii = jj + 1; ii < nc; ii++) {                                                 \
+                double l = col[ii];                                                                \
+                z[3 * ii] -= l * a, z[3 * ii + 1] -= l * b, z[3 * ii + 2] -= l * c;                \
+            }                                                                                      \
+            const T *off = col + nc;                                                               \
+            _Pragma("omp simd") for (int r = 0; r < m; r++)                                        \
+            {                                                                                      \
+                double l = off[r];                                                                 \
+                t0[r] += l * a, t1[r] += l * b, t2[r] += l * c;                                    \
+            }                                                                                      \
+        }                                                                                          \
+        if (m == 0)                                                                                \
+            return;                                                                                \
+        const int *rows = Ls + psi + nc;                                                           \
+        int r = 0;                                                                                 \
+        for (; r < m && rows[r] <= lim; r++) {                                                     \
+            double *q = y + 3 * (size_t)rows[r];                                                   \
+            q[0] -= t0[r], q[1] -= t1[r], q[2] -= t2[r];                                           \
+        }                                                                                          \
+        for (; r < m; r++) {                                                                       \
+            double *q = acc + 3 * (size_t)topmap[rows[r]];                                         \
+            q[0] += t0[r], q[1] += t1[r], q[2] += t2[r];                                           \
+        }                                                                                          \
+    }                                                                                              \
+    PD_CLONES static void bwd_##SUF(const cholmod_factor *L, const T *Lx, const double *dinv, int s,         \
+                          double *y, double *ws)                                                   \
+    {                                                                                              \
+        const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;                         \
+        int k1 = super[s], nc = super[s + 1] - k1, psi = pi[s], nr = pi[s + 1] - psi, m = nr - nc; \
+        const T *X = Lx + px[s];                                                                   \
+        double *g0 = ws, *g1 = ws + m, *g2 = ws + 2 * m;                                           \
+        const int *rows = Ls + psi + nc;                                                           \
+        for (int r = 0; r < m; r++) {                                                              \
+            const double *q = y + 3 * (size_t)rows[r];                                             \
+            g0[r] = q[0], g1[r] = q[1], g2[r] = q[2];                                              \
+        }                                                                                          \
+        double *z = y + 3 * (size_t)k1;                                                            \
+        for (int jj = nc - 1; jj >= 0; jj--) {                                                     \
+            const T *col = X + (size_t)jj * nr;                                                    \
+            double s0 = 0, s1 = 0, s2 = 0;                                                         \
+            const T *off = col + nc;                                                               \
+            _Pragma("omp simd reduction(+ : s0, s1, s2)") for (int r = 0; r < m; r++)              \
+            {                                                                                      \
+                double l = off[r];                                                                 \
+                s0 += l * g0[r], s1 += l * g1[r], s2 += l * g2[r];                                 \
+            }                                                                                      \
+            for (int ii = jj + 1; ii < nc; ii++) {                                                 \
+                double l = col[ii];                                                                \
+                s0 += l * z[3 * ii], s1 += l * z[3 * ii + 1], s2 += l * z[3 * ii + 2];             \
+            }                                                                                      \
+            double id = dinv[k1 + jj];                                                             \
+            z[3 * jj] = (z[3 * jj] - s0) * id;                                                     \
+            z[3 * jj + 1] = (z[3 * jj + 1] - s1) * id;                                             \
+            z[3 * jj + 2] = (z[3 * jj + 2] - s2) * id;                                             \
+        }                                                                                          \
+    }
+
+PD_KERNELS(d, double)
+PD_KERNELS(f, float)
+
+void pd_ksolve_run(pd_factor *f, int T)
+{
+    const cholmod_factor *L = f->L;
+    int n = (int)L->n, ns = (int)L->nsuper;
+    double *y = f->y;
+    const double *Lxd = L->x, *dinv = f->dinv;
+    const float *Lxf = f->xf;
+    size_t wsz = 3 * (L->maxesize ? L->maxesize : 1);
+    int nacc = f->ntopcols;
+#define FWD(s, lim, acc, ws)                                                                       \
+    (Lxf ? fwd_f(L, Lxf, dinv, s, y, lim, f->topmap, acc, ws) : fwd_d(L, Lxd, dinv, s, y, lim, f->topmap, acc, ws))
+#define BWD(s, ws) (Lxf ? bwd_f(L, Lxf, dinv, s, y, ws) : bwd_d(L, Lxd, dinv, s, y, ws))
+    if (f->ntasks == 0 || T <= 1 || T != f->part_threads || L->xsize < PD_PAR_MIN_FACTOR) {
+        for (int s = 0; s < ns; s++)
+            FWD(s, n, NULL, f->ws);
+        for (int s = ns - 1; s >= 0; s--)
+            BWD(s, f->ws);
+        return;
+    }
+    memset(f->acc, 0, (size_t)T * 3 * (size_t)nacc * sizeof(double));
+#pragma omp parallel num_threads(T)
+    {
+        /* the team may be smaller than asked (nested, dynamic): tasks go round it */
+        int t = 0, nthr = 1;
+#ifdef _OPENMP
+        t = omp_get_thread_num();
+        nthr = omp_get_num_threads();
+#endif
+        double *ws = f->ws + (size_t)t * wsz, *acc = f->acc + (size_t)t * 3 * (size_t)nacc;
+        for (int q = 0; q < f->ntasks; q++) {
+            if (f->tasks[q].thread % nthr != t)
+                continue;
+            for (int s = f->tasks[q].first; s <= f->tasks[q].root; s++)
+                FWD(s, f->tasks[q].lim, acc, ws);
+        }
+    }
+    for (int q = 0; q < nacc; q++) {
+        double *yj = y + 3 * (size_t)f->topcols[q];
+        for (int t = 0; t < T; t++) {
+            const double *acc = f->acc + (size_t)t * 3 * (size_t)nacc + 3 * (size_t)q;
+            yj[0] -= acc[0], yj[1] -= acc[1], yj[2] -= acc[2];
+        }
+    }
+    for (int q = 0; q < f->ntop; q++)
+        FWD(f->top[q], n, NULL, f->ws);
+    for (int q = f->ntop - 1; q >= 0; q--)
+        BWD(f->top[q], f->ws);
+#pragma omp parallel num_threads(T)
+    {
+        int t = 0, nthr = 1;
+#ifdef _OPENMP
+        t = omp_get_thread_num();
+        nthr = omp_get_num_threads();
+#endif
+        double *ws = f->ws + (size_t)t * wsz;
+        for (int q = 0; q < f->ntasks; q++) {
+            if (f->tasks[q].thread % nthr != t)
+                continue;
+            for (int s = f->tasks[q].root; s >= f->tasks[q].first; s--)
+                BWD(s, ws);
+        }
+    }
+#undef FWD
+#undef BWD
+}
+
