@@ -369,12 +369,15 @@ int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_er
     cholmod_err = err;
     if (f->backend == PD_SOLVE_KIRI) {
         double *y = f->y;
+        int T = pd_threads(threads), par = T > 1 && n > 20000;
+#pragma omp parallel for num_threads(T) if (par)
         for (int k = 0; k < n; k++) {
             const double *q = r + 3 * (size_t)perm[k];
             y[3 * k] = q[0], y[3 * k + 1] = q[1], y[3 * k + 2] = q[2];
         }
-        pd_ksolve_run(f, pd_threads(threads));
+        pd_ksolve_run(f, T);
         double mx = 0;
+#pragma omp parallel for num_threads(T) if (par) reduction(max : mx)
         for (int k = 0; k < n; k++) {
             double *q = r + 3 * (size_t)perm[k];
             const double *z = y + 3 * k;
