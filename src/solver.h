@@ -69,7 +69,7 @@ typedef enum pd_precision {
                            the residual, so the fixed point is still the exact
                            one, and a float step that raises the energy sends
                            the solver back to double */
-    PD_PREC_AUTO = 2    /* float for large factors (PD_FLOAT_MIN_FACTOR entries), else double */
+    PD_PREC_AUTO = 2    /* the default: float for factors of 2M entries and more, else double */
 } pd_precision;
 
 /* Called after every iteration with the energy at the new positions; return
@@ -78,7 +78,7 @@ typedef int (*pd_progress_fn)(void *data, int iteration, double energy, double s
 
 typedef struct pd_settings {
     int max_iters;         /* global steps at most (default 1000) */
-    double tol_x;          /* converged when the largest vertex move of an iteration is
+    double tol_x;          /* converged when the largest vertex move of a plain step is
                               below tol_x times the rest bounding-box diagonal (1e-6) ... */
     double tol_e;          /* ... and the energy's relative change below tol_e (1e-9) */
     double max_seconds;    /* 0: no time limit */
