@@ -1,8 +1,3 @@
-# NOTE (temporary, while several engineers share this working tree today):
-#  - commit only your own files, by path (never `git add -A`, `git add .`, `git commit -a`,
-#    `git stash`, `git reset`); other people's files are work in progress.
-#  - the session ends hard at 19:35 UTC: have your work committed and `make check` green by 19:05.
-#  - read /work/shared/DESIGN.md and STYLE.md; library never prints/exits (src/error.h, src/alloc.h).
 # kiri - plain GNU Makefile. `make`, `make test`, `make check`, `make bench`,
 # `make fuzz`, `make deps`, `make install PREFIX=...`, `make format`, `make clean`.
 

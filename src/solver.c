@@ -635,7 +635,10 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             rep.stop = PD_STOP_CANCELLED;
             break;
         }
-        if (rep.rel_dx <= s.tol_x && rep.rel_de <= s.tol_e) {
+        /* The energy test is relative; at an energy that is rounding noise
+         * (a sheet already at rest) its relative change is noise too, so a
+         * step that moves nothing measurable (a thousandth of tol_x) passes. */
+        if (rep.rel_dx <= s.tol_x && (rep.rel_de <= s.tol_e || rep.rel_dx <= 1e-3 * s.tol_x)) {
             /* x_k was a fixed point to tolerance; an accelerated x_k+1 must
              * also lie that close to it (x_k = g - f of the pair just kept) */
             double away = 0;

@@ -208,6 +208,9 @@ static void test_unanchored(void **state)
     pd_report rep;
     solve_static(pd, &rep);
     assert_true(rep.regularised);
+    /* Already at rest: it says so at once instead of iterating on noise. */
+    assert_int_equal(rep.stop, PD_STOP_CONVERGED);
+    assert_true(rep.iterations < 10);
     const double *x = pd_positions(pd);
     for (size_t v = 0; v < m.nv; v++)
         for (int k = 0; k < 3; k++)
