@@ -14,6 +14,9 @@ int cli_cut(int argc, char **argv);
 int cli_bench(int argc, char **argv);
 int cli_solve(int argc, char **argv);
 
+/* A whole argument as a finite number: 0, or -1 (nothing stored). */
+int cli_parse_double(const char *s, double *out);
+
 /* Print "kiri: <formatted error>" to stderr. */
 void cli_print_error(const kiri_error *err);
 

@@ -58,16 +58,6 @@ static int cut_usage_error(const char *msg, const char *arg)
     return CLI_USAGE;
 }
 
-/* A whole argument as a finite number >= 0. */
-static int parse_nonneg(const char *s, double *v)
-{
-    char *end;
-    double d = strtod(s, &end);
-    if (end == s || *end || !isfinite(d) || d < 0)
-        return -1;
-    *v = d;
-    return 0;
-}
 
 /* "--name VALUE" or "--name=VALUE": 1 matched (value in *val, *i advanced),
  * 0 not this option, -1 value missing. */
@@ -139,7 +129,7 @@ int cli_cut(int argc, char **argv)
             }
         }
         if (target) {
-            if (parse_nonneg(val, target) ||
+            if (cli_parse_double(val, target) || *target < 0 ||
                 (target == &o.tolerance && !(*target > 0))) {
                 fprintf(stderr, "kiri cut: %s wants a number %s, not '%s'\n", name,
                         target == &o.tolerance ? "> 0" : ">= 0", val);

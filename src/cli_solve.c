@@ -73,16 +73,6 @@ static int solve_usage_error(const char *msg, const char *arg)
     return CLI_USAGE;
 }
 
-static int parse_double(const char *s, double *v)
-{
-    char *end;
-    double d = strtod(s, &end);
-    if (end == s || *end || !isfinite(d))
-        return -1;
-    *v = d;
-    return 0;
-}
-
 static int parse_side(const char *s)
 {
     return !strcmp(s, "left") || !strcmp(s, "right") || !strcmp(s, "bottom") || !strcmp(s, "top");
@@ -135,8 +125,8 @@ int cli_solve(int argc, char **argv)
             int fix = a[2] == 'f', disc = strstr(a, "-disc") != NULL;
             struct selector sl = {NULL, 0, 0, 0};
             if (disc) {
-                if (more < 3 || parse_double(argv[i + 1], &sl.u) ||
-                    parse_double(argv[i + 2], &sl.v) || parse_double(argv[i + 3], &sl.r) ||
+                if (more < 3 || cli_parse_double(argv[i + 1], &sl.u) ||
+                    cli_parse_double(argv[i + 2], &sl.v) || cli_parse_double(argv[i + 3], &sl.r) ||
                     sl.r < 0)
                     return solve_usage_error("expected U V R (R >= 0) after", a);
                 i += 3;
@@ -152,14 +142,14 @@ int cli_solve(int argc, char **argv)
             else
                 handle_sel[nhandle++] = sl;
         } else if (!strcmp(a, "--pull")) {
-            if (more < 3 || parse_double(argv[i + 1], &pull[0]) ||
-                parse_double(argv[i + 2], &pull[1]) || parse_double(argv[i + 3], &pull[2]))
+            if (more < 3 || cli_parse_double(argv[i + 1], &pull[0]) ||
+                cli_parse_double(argv[i + 2], &pull[1]) || cli_parse_double(argv[i + 3], &pull[2]))
                 return solve_usage_error("expected three numbers after", a);
             i += 3;
         } else if (!strcmp(a, "--gravity") || !strcmp(a, "--dt") || !strcmp(a, "--damping") ||
                    !strcmp(a, "--perturb")) {
             double v;
-            if (more < 1 || parse_double(argv[i + 1], &v))
+            if (more < 1 || cli_parse_double(argv[i + 1], &v))
                 return solve_usage_error("expected a number after", a);
             if (!strcmp(a, "--gravity"))
                 gravity = v;

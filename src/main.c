@@ -2,7 +2,9 @@
  * Every subcommand lives in its own cli_<name>.c. */
 #include "cli.h"
 
+#include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 #define KIRI_VERSION "0.1.0"
@@ -22,6 +24,16 @@ static const struct command commands[] = {
      "give a sheet a material, hold and pull it, solve"},
     {"bench", cli_bench, "bench --n N [--bending] ...", "one case of the solver benchmark"},
 };
+
+int cli_parse_double(const char *s, double *out)
+{
+    char *end;
+    double d = strtod(s, &end);
+    if (end == s || *end || !isfinite(d))
+        return -1;
+    *out = d;
+    return 0;
+}
 
 void cli_print_error(const kiri_error *err)
 {
