@@ -106,20 +106,17 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
         }
     }
     for (uint32_t f = 0; f < m->nf; f++) {
-        size_t deg = mesh_face_degree(m, f);
         int corner[64];
-        size_t n = 0;
+        size_t deg = 0;
         MESH_FOR_FACE_HE(m, f, h)
         {
-            if (n < 64)
-                corner[n] = (int)m->he_to[m->he_prev[h]];
-            n++;
+            if (deg < 64)
+                corner[deg] = (int)m->he_to[m->he_prev[h]];
+            deg++;
         }
+        /* Degenerate rest triangles are the solver's to disable (relative to
+         * the sheet's size); only faces too large to fan here are skipped. */
         if (deg > 64) {
-            c.skipped++;
-            continue;
-        }
-        if (fabs(mesh_face_rest_area(m, f)) < 1e-14) {
             c.skipped++;
             continue;
         }

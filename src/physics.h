@@ -37,7 +37,7 @@ typedef struct physics_anchor {
 /* What physics_build made, for reports and later live edits. */
 typedef struct physics_counts {
     size_t edges, triangles, areas, bends, creases, rects, fixed, handles;
-    size_t skipped; /* faces or edges left out as degenerate (zero rest measure) */
+    size_t skipped; /* faces of more than 64 corners, left out */
 } physics_counts;
 
 /* A solver for m (which must be compact: vertex i of the solver is vertex i

@@ -96,6 +96,22 @@ static void test_counts_and_sides(void **state)
     kiri_free(left);
     kiri_free(top);
     mesh_free(&m);
+
+    /* A sheet a nanometre across keeps every constraint: degeneracy is
+     * judged relative to the sheet's size, not by an absolute area. */
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 4, 3, NULL), KIRI_OK);
+    for (size_t i = 0; i < 2 * m.nv; i++)
+        m.rest[i] *= 1e-9;
+    for (size_t i = 0; i < 3 * m.nv; i++)
+        m.x[i] *= 1e-9;
+    pd = physics_build(&m, physics_material_find("paper"), NULL, NULL, 0, NULL, 0, NULL, NULL, &c,
+                       &err);
+    assert_non_null(pd);
+    assert_int_equal(c.triangles, 24);
+    assert_int_equal(c.skipped, 0);
+    pd_free(&pd);
+    mesh_free(&m);
 }
 
 /* A slit along the middle row of a 10 x 10 grid, pulled open across it. */
