@@ -6,6 +6,8 @@
 
 #include "error.h"
 
+#include <stdio.h>
+
 enum { CLI_OK = 0, CLI_BAD_INPUT = 1, CLI_USAGE = 2 };
 
 int cli_gen(int argc, char **argv);
@@ -16,6 +18,10 @@ int cli_solve(int argc, char **argv);
 
 /* A whole argument as a finite number: 0, or -1 (nothing stored). */
 int cli_parse_double(const char *s, double *out);
+
+/* "kiri CMD: msg [arg]" and the command's usage line on stderr; returns
+ * CLI_USAGE. */
+int cli_usage_error(const char *cmd, void (*usage_line)(FILE *), const char *msg, const char *arg);
 
 /* Print "kiri: <formatted error>" to stderr. */
 void cli_print_error(const kiri_error *err);

@@ -53,9 +53,7 @@ static void cut_help(FILE *f)
 
 static int cut_usage_error(const char *msg, const char *arg)
 {
-    fprintf(stderr, "kiri cut: %s%s%s\n", msg, arg ? " " : "", arg ? arg : "");
-    cut_usage_line(stderr);
-    return CLI_USAGE;
+    return cli_usage_error("cut", cut_usage_line, msg, arg);
 }
 
 

@@ -68,9 +68,7 @@ static void solve_help(FILE *f)
 
 static int solve_usage_error(const char *msg, const char *arg)
 {
-    fprintf(stderr, "kiri solve: %s%s%s\n", msg, arg ? " " : "", arg ? arg : "");
-    solve_usage_line(stderr);
-    return CLI_USAGE;
+    return cli_usage_error("solve", solve_usage_line, msg, arg);
 }
 
 static int parse_side(const char *s)

@@ -35,6 +35,13 @@ int cli_parse_double(const char *s, double *out)
     return 0;
 }
 
+int cli_usage_error(const char *cmd, void (*usage_line)(FILE *), const char *msg, const char *arg)
+{
+    fprintf(stderr, "kiri %s: %s%s%s\n", cmd, msg, arg ? " " : "", arg ? arg : "");
+    usage_line(stderr);
+    return CLI_USAGE;
+}
+
 void cli_print_error(const kiri_error *err)
 {
     char buf[1200];
