@@ -1,9 +1,90 @@
 /* alloc.c - malloc wrappers with overflow checks and test failure injection.
- * Every allocation the library makes goes through here. */
+ * Every allocation the library makes goes through here, CHOLMOD's too.
+ *
+ * Blocks of KIRI_BIG bytes and more are mapped directly and advised as
+ * transparent huge pages: on this kind of virtual machine a first touch of
+ * a 4 KB page costs about 12 us (46 MB of factor: 0.15 s, against 0.02 s in
+ * 2 MB pages, measured with a scratch program), and the solver's arrays are
+ * touched once per analysis. A small table remembers the mapped blocks so
+ * that kiri_free and realloc know them. */
 #include "alloc.h"
 
+#include <pthread.h>
+#include <stdatomic.h>
 #include <stdint.h>
 #include <stdlib.h>
+#include <string.h>
+#include <sys/mman.h>
+
+/* Under AddressSanitizer every block stays with malloc, where ASan sees it. */
+#if defined(__SANITIZE_ADDRESS__)
+#define KIRI_BIG SIZE_MAX
+#else
+#define KIRI_BIG ((size_t)2 << 20)
+#endif
+#define BIG_SLOTS 1024
+
+typedef struct big_block {
+    void *p;
+    void *map;
+    size_t len; /* of the mapping */
+    size_t size; /* asked for */
+} big_block;
+
+static big_block big[BIG_SLOTS];
+static atomic_int big_live;
+static pthread_mutex_t big_lock = PTHREAD_MUTEX_INITIALIZER;
+
+/* A mapped block of size bytes aligned to 2 MB (so that it can sit in huge
+ * pages), zero-filled; NULL when mapping fails or the table is full (the
+ * caller falls back to malloc). */
+static void *big_alloc(size_t size)
+{
+    size_t align = KIRI_BIG;
+    if (size > SIZE_MAX - 2 * align)
+        return NULL;
+    size_t len = (size + 2 * align - 1) & ~(align - 1);
+    pthread_mutex_lock(&big_lock);
+    int slot = -1;
+    for (int i = 0; i < BIG_SLOTS && slot < 0; i++)
+        if (!big[i].p)
+            slot = i;
+    void *p = NULL;
+    if (slot >= 0) {
+        void *m = mmap(NULL, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+        if (m != MAP_FAILED) {
+            p = (void *)(((uintptr_t)m + align - 1) & ~(uintptr_t)(align - 1));
+#ifdef MADV_HUGEPAGE
+            madvise(p, size, MADV_HUGEPAGE);
+#endif
+            big[slot] = (big_block){p, m, len, size};
+            atomic_fetch_add(&big_live, 1);
+        }
+    }
+    pthread_mutex_unlock(&big_lock);
+    return p;
+}
+
+/* The size of a mapped block p, or 0 (not one); with release, unmaps it. */
+static size_t big_find(void *p, int release)
+{
+    if (!p || atomic_load(&big_live) == 0)
+        return 0;
+    size_t size = 0;
+    pthread_mutex_lock(&big_lock);
+    for (int i = 0; i < BIG_SLOTS; i++)
+        if (big[i].p == p) {
+            size = big[i].size;
+            if (release) {
+                munmap(big[i].map, big[i].len);
+                big[i] = (big_block){0};
+                atomic_fetch_sub(&big_live, 1);
+            }
+            break;
+        }
+    pthread_mutex_unlock(&big_lock);
+    return size;
+}
 
 static long fail_after = -1;
 static long alloc_count;
@@ -28,7 +109,8 @@ void *kiri_malloc(size_t size)
 {
     if (should_fail())
         return NULL;
-    return malloc(size ? size : 1);
+    void *p = size >= KIRI_BIG ? big_alloc(size) : NULL;
+    return p ? p : malloc(size ? size : 1);
 }
 
 void *kiri_calloc(size_t n, size_t size)
@@ -37,7 +119,8 @@ void *kiri_calloc(size_t n, size_t size)
         return NULL;
     if (should_fail())
         return NULL;
-    return calloc(n ? n : 1, size ? size : 1);
+    void *p = n * size >= KIRI_BIG ? big_alloc(n * size) : NULL; /* mappings come zeroed */
+    return p ? p : calloc(n ? n : 1, size ? size : 1);
 }
 
 void *kiri_realloc_array(void *p, size_t n, size_t size)
@@ -47,10 +130,25 @@ void *kiri_realloc_array(void *p, size_t n, size_t size)
     if (should_fail())
         return NULL;
     size_t bytes = n * size;
+    size_t old = big_find(p, 0);
+    if (old || (!p && bytes >= KIRI_BIG)) {
+        void *q = bytes >= KIRI_BIG ? big_alloc(bytes) : NULL;
+        if (!q && !(q = malloc(bytes ? bytes : 1)))
+            return NULL;
+        if (p) {
+            memcpy(q, p, old < bytes ? old : bytes);
+            big_find(p, 1);
+        }
+        return q;
+    }
     return realloc(p, bytes ? bytes : 1);
 }
 
-void kiri_free(void *p) { free(p); }
+void kiri_free(void *p)
+{
+    if (!big_find(p, 1))
+        free(p);
+}
 
 int kiri_grow(void **p, size_t *cap, size_t need, size_t elem)
 {
