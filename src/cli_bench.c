@@ -13,7 +13,7 @@ static void bench_usage(FILE *f)
 {
     fprintf(f,
             "usage: kiri bench --n N [--bending] [--accel on|off] [--threads T] [--iters K] [--csv FILE]\n"
-            "                  [--ordering auto|amd|metis|nesdis] [--backend kiri|cholmod-super|cholmod-simplicial]\n"
+            "                  [--ordering auto|amd|metis|nesdis|geometric] [--backend kiri|cholmod-super|cholmod-simplicial]\n"
             "                  [--precision auto|double|float] [--no-header]\n"
             "       kiri bench --n N [--bending] --accuracy [--seconds S] [--threads T]\n"
             "       kiri bench --n N [--bending] --budgets S1,S2,... [--threads T]\n\n"
@@ -196,8 +196,10 @@ int cli_bench(int argc, char **argv)
                 c.ordering = PD_ORDER_METIS;
             else if (!strcmp(v, "nesdis"))
                 c.ordering = PD_ORDER_NESDIS;
+            else if (!strcmp(v, "geometric"))
+                c.ordering = PD_ORDER_GEOMETRIC;
             else {
-                fprintf(stderr, "kiri: unknown ordering '%s' (auto, amd, metis, nesdis)\n", v);
+                fprintf(stderr, "kiri: unknown ordering '%s' (auto, amd, metis, nesdis, geometric)\n", v);
                 return CLI_USAGE;
             }
         } else if (!strcmp(a, "--backend")) {

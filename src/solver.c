@@ -70,6 +70,7 @@ const char *pd_ordering_name(pd_ordering o)
     case PD_ORDER_AMD: return "amd";
     case PD_ORDER_METIS: return "metis";
     case PD_ORDER_NESDIS: return "nesdis";
+    case PD_ORDER_GEOMETRIC: return "geometric";
     }
     return "?";
 }

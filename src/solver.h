@@ -44,15 +44,19 @@ typedef enum pd_stop {
 } pd_stop;
 
 typedef enum pd_ordering {
-    PD_ORDER_AUTO = 0, /* AMD for small systems, METIS above PD_METIS_MIN_N */
+    PD_ORDER_AUTO = 0, /* AMD for small systems, geometric from PD_GEOMETRIC_MIN_N */
     PD_ORDER_AMD = 1,
     PD_ORDER_METIS = 2,
-    PD_ORDER_NESDIS = 3 /* CHOLMOD's nested dissection (METIS + CAMD) */
+    PD_ORDER_NESDIS = 3, /* CHOLMOD's nested dissection (METIS + CAMD) */
+    PD_ORDER_GEOMETRIC = 4 /* kiri's nested dissection by coordinate bisection
+                              of the rest positions (solver_order.c) */
 } pd_ordering;
 
-/* Below this many points the automatic ordering is AMD: METIS's smaller
- * factor does not repay its slower analysis there (measured, see README). */
-#define PD_METIS_MIN_N 20000
+/* From this many points the automatic ordering is geometric nested
+ * dissection: on the comparison sheet at N=316 its factor is METIS's size
+ * (4.03M entries, AMD's 4.75M) for a tenth of METIS's analysis time; below
+ * it AMD's factor is as small and its analysis as quick (see README). */
+#define PD_GEOMETRIC_MIN_N 5000
 
 typedef enum pd_backend {
     PD_SOLVE_AUTO = 0,            /* the kiri supernodal solve */
