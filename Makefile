@@ -31,7 +31,7 @@ endif
 CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
 CFLAGS   += -std=c11 $(WARN) $(OPT) $(SANFLAGS) -pthread -fopenmp -MMD -MP
 LDFLAGS  += $(SANFLAGS) -pthread -fopenmp
-LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -lm
+LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -llapack -lblas -lm
 
 # The library is every src/*.c but the command-line front end (main.c, cli_*.c).
 CLI_SRC  := src/main.c $(wildcard src/cli_*.c)

@@ -5,8 +5,10 @@
 #include "solver_factor.h"
 
 #include "alloc.h"
+#include "solver_order.h"
 
 #include <dlfcn.h>
+#include <pthread.h>
 #include <stdint.h>
 #include <sys/mman.h>
 #include <unistd.h>
@@ -67,8 +69,27 @@ static void cholmod_handler(int status, const char *file, int line, const char *
                    base ? base + 1 : file ? file : "?", line);
 }
 
+/* CHOLMOD allocates through kiri's allocator: its factor then sits in huge
+ * pages like kiri's arrays (alloc.c), and failure injection reaches it. */
+static void *ss_malloc(size_t n) { return kiri_malloc(n); }
+static void *ss_calloc(size_t n, size_t size) { return kiri_calloc(n, size); }
+static void *ss_realloc(void *p, size_t n) { return kiri_realloc_array(p, n, 1); }
+static void ss_free(void *p) { kiri_free(p); }
+
+static void route_allocations(void)
+{
+    if (SuiteSparse_config.malloc_func != malloc) /* the program installed its own */
+        return;
+    SuiteSparse_config.malloc_func = ss_malloc;
+    SuiteSparse_config.calloc_func = ss_calloc;
+    SuiteSparse_config.realloc_func = ss_realloc;
+    SuiteSparse_config.free_func = ss_free;
+}
+
 static int factor_new(pd_solver *pd, kiri_error *err)
 {
+    static pthread_once_t once = PTHREAD_ONCE_INIT;
+    pthread_once(&once, route_allocations);
     pd_factor *f = kiri_calloc(1, sizeof *f);
     if (!f)
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver factor)");
@@ -92,6 +113,7 @@ static void free_numeric(pd_factor *f)
     cholmod_free_dense(&f->Y, &f->c);
     cholmod_free_dense(&f->E, &f->c);
     pd_ksolve_free(f);
+    pd_chol_free(f);
     f->analysed = f->factored = 0;
 }
 
@@ -121,6 +143,7 @@ static int set_ordering(pd_factor *f, pd_ordering o)
     switch (o) {
     case PD_ORDER_METIS: f->c.method[0].ordering = CHOLMOD_METIS; break;
     case PD_ORDER_NESDIS: f->c.method[0].ordering = CHOLMOD_NESDIS; break;
+    case PD_ORDER_GEOMETRIC: f->c.method[0].ordering = CHOLMOD_GIVEN; break;
     default: f->c.method[0].ordering = CHOLMOD_AMD; break;
     }
     return 0;
@@ -257,7 +280,13 @@ static int factorize(pd_solver *pd, int reg_all, kiri_error *err)
     int levels = serial_openmp_begin();
     /* flops from the analysis: below ~1e8 one BLAS thread is faster (measured) */
     int old_blas = blas_threads(f->fl < 1e8 ? 1 : f->blas_threads);
-    int ok = cholmod_factorize(f->A, f->L, &f->c);
+    int ok = 1;
+    if (f->chol_ready) {
+        if (pd_chol_factorize(f, err))
+            ok = 0;
+    } else {
+        ok = cholmod_factorize(f->A, f->L, &f->c);
+    }
     blas_threads(old_blas);
     serial_openmp_end(levels);
     f->t_factorize += pd_now() - t0;
@@ -290,7 +319,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
     pd_backend be = s->backend == PD_SOLVE_AUTO ? PD_SOLVE_KIRI : s->backend;
     pd_ordering ord = s->ordering;
     if (ord == PD_ORDER_AUTO)
-        ord = pd->n < PD_METIS_MIN_N ? PD_ORDER_AMD : PD_ORDER_METIS;
+        ord = pd->n < PD_GEOMETRIC_MIN_N ? PD_ORDER_AMD : PD_ORDER_GEOMETRIC;
     pd_precision prec = be == PD_SOLVE_KIRI ? s->precision : PD_PREC_DOUBLE;
     if (pd->structure_dirty) {
         free_numeric(f);
@@ -304,7 +333,19 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         set_ordering(f, ord);
         f->c.supernodal = be == PD_SOLVE_CHOLMOD_SIMPLICIAL ? CHOLMOD_SIMPLICIAL : CHOLMOD_SUPERNODAL;
         double t0 = pd_now();
-        f->L = cholmod_analyze(f->A, &f->c);
+        if (ord == PD_ORDER_GEOMETRIC) {
+            int *perm = kiri_malloc((size_t)pd->n * sizeof *perm);
+            if (!perm)
+                return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
+            if ((rc = pd_order_geometric(pd->n, f->A->p, f->A->i, pd->rest, perm, err))) {
+                kiri_free(perm);
+                return rc;
+            }
+            f->L = cholmod_analyze_p(f->A, perm, NULL, 0, &f->c);
+            kiri_free(perm);
+        } else {
+            f->L = cholmod_analyze(f->A, &f->c);
+        }
         f->t_analyse = pd_now() - t0;
         pd->n_analyse++;
         if (!f->L) {
@@ -316,7 +357,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         f->ordering = ord;
         f->backend = be;
         f->fl = f->c.fl;
-        if (be == PD_SOLVE_KIRI && (rc = pd_ksolve_tree(f, err)))
+        if (be == PD_SOLVE_KIRI && ((rc = pd_ksolve_tree(f, err)) || (rc = pd_chol_analyse(f, err))))
             return rc;
         analysed = 1;
         pd->values_dirty = 1;

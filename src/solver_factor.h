@@ -66,6 +66,15 @@ struct pd_factor {
     int ntopcols;
     double *acc;    /* threads * 3 * ntopcols */
     double share;   /* of the factor in parallel tasks */
+
+    /* kiri's multifrontal factorization (solver_chol.c) */
+    int chol_ready;   /* the structures below match L */
+    int *cp, *ci, *cq; /* K's lower triangle in factor order: rows, and positions in A->x */
+    int *kid_p, *kid;  /* children of each supernode */
+    size_t *uoff;      /* where each supernode's update matrix sits on the stack */
+    double *stack;
+    size_t stack_size; /* doubles */
+    int *map;          /* n: a row's position in the current front */
 };
 
 /* CHOLMOD's errors in this thread go to err from now on (solver_factor.c). */
@@ -83,5 +92,13 @@ int pd_ksolve_tree(pd_factor *f, kiri_error *err);
 int pd_ksolve_partition(pd_factor *f, int threads, kiri_error *err);
 void pd_ksolve_run(pd_factor *f, int threads);
 void pd_ksolve_free(pd_factor *f);
+
+/* solver_chol.c: kiri's multifrontal numeric factorization into L (which
+ * must be supernodal and postordered; otherwise analyse leaves chol_ready 0
+ * and CHOLMOD factorizes). analyse after every cholmod_analyze and
+ * pd_ksolve_tree; factorize sets L->minor to n or the failed column. */
+int pd_chol_analyse(pd_factor *f, kiri_error *err);
+int pd_chol_factorize(pd_factor *f, kiri_error *err);
+void pd_chol_free(pd_factor *f);
 
 #endif
