@@ -37,13 +37,18 @@ static pthread_mutex_t big_lock = PTHREAD_MUTEX_INITIALIZER;
 
 /* A mapped block of size bytes aligned to 2 MB (so that it can sit in huge
  * pages), zero-filled; NULL when mapping fails or the table is full (the
- * caller falls back to malloc). */
-static void *big_alloc(size_t size)
+ * caller falls back to malloc). With populate, the pages are faulted in by
+ * one call before returning: one trap for the block instead of one per page
+ * (46 MB: 5 ms instead of 70 ms touched in huge pages, 166 ms in 4 KB ones;
+ * scratch program, this machine). Growth leaves it off, so the spare
+ * capacity of a growing array costs no memory. */
+static void *big_alloc(size_t size, int populate)
 {
-    size_t align = KIRI_BIG;
+    size_t align = (size_t)2 << 20;
     if (size > SIZE_MAX - 2 * align)
         return NULL;
-    size_t len = (size + 2 * align - 1) & ~(align - 1);
+    size_t whole = (size + align - 1) & ~(align - 1); /* in whole huge pages */
+    size_t len = whole + align;
     pthread_mutex_lock(&big_lock);
     int slot = -1;
     for (int i = 0; i < BIG_SLOTS && slot < 0; i++)
@@ -55,7 +60,11 @@ static void *big_alloc(size_t size)
         if (m != MAP_FAILED) {
             p = (void *)(((uintptr_t)m + align - 1) & ~(uintptr_t)(align - 1));
 #ifdef MADV_HUGEPAGE
-            madvise(p, size, MADV_HUGEPAGE);
+            madvise(p, whole, MADV_HUGEPAGE);
+#endif
+#ifdef MADV_POPULATE_WRITE
+            if (populate)
+                madvise(p, whole, MADV_POPULATE_WRITE); /* (older kernels: EINVAL, harmless) */
 #endif
             big[slot] = (big_block){p, m, len, size};
             atomic_fetch_add(&big_live, 1);
@@ -109,7 +118,7 @@ void *kiri_malloc(size_t size)
 {
     if (should_fail())
         return NULL;
-    void *p = size >= KIRI_BIG ? big_alloc(size) : NULL;
+    void *p = size >= KIRI_BIG ? big_alloc(size, 1) : NULL;
     return p ? p : malloc(size ? size : 1);
 }
 
@@ -119,7 +128,7 @@ void *kiri_calloc(size_t n, size_t size)
         return NULL;
     if (should_fail())
         return NULL;
-    void *p = n * size >= KIRI_BIG ? big_alloc(n * size) : NULL; /* mappings come zeroed */
+    void *p = n * size >= KIRI_BIG ? big_alloc(n * size, 1) : NULL; /* mappings come zeroed */
     return p ? p : calloc(n ? n : 1, size ? size : 1);
 }
 
@@ -132,7 +141,7 @@ void *kiri_realloc_array(void *p, size_t n, size_t size)
     size_t bytes = n * size;
     size_t old = big_find(p, 0);
     if (old || (!p && bytes >= KIRI_BIG)) {
-        void *q = bytes >= KIRI_BIG ? big_alloc(bytes) : NULL;
+        void *q = bytes >= KIRI_BIG ? big_alloc(bytes, 0) : NULL;
         if (!q && !(q = malloc(bytes ? bytes : 1)))
             return NULL;
         if (p) {

@@ -27,6 +27,9 @@
 void dpotrf_(const char *uplo, const int *n, double *a, const int *lda, int *info);
 void dtrsm_(const char *side, const char *uplo, const char *transa, const char *diag, const int *m,
             const int *n, const double *alpha, const double *a, const int *lda, double *b, const int *ldb);
+void dgemm_(const char *ta, const char *tb, const int *m, const int *n, const int *k, const double *alpha,
+            const double *a, const int *lda, const double *b, const int *ldb, const double *beta, double *c,
+            const int *ldc);
 void dsyrk_(const char *uplo, const char *trans, const int *n, const int *k, const double *alpha,
             const double *a, const int *lda, const double *beta, double *c, const int *ldc);
 
@@ -38,9 +41,12 @@ void pd_chol_free(pd_factor *f)
     kiri_free(f->kid_p), f->kid_p = NULL;
     kiri_free(f->kid), f->kid = NULL;
     kiri_free(f->stack), f->stack = NULL;
-    kiri_free(f->uoff), f->uoff = NULL;
     kiri_free(f->map), f->map = NULL;
+    kiri_free(f->uptr), f->uptr = NULL;
+    kiri_free(f->arena_off), f->arena_off = NULL;
+    pd_split_free(&f->csplit);
     f->stack_size = 0;
+    f->chol_threads = 0;
     f->chol_ready = 0;
 }
 
@@ -67,9 +73,9 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
     f->cq = kiri_malloc((nz ? nz : 1) * sizeof *f->cq);
     f->kid_p = kiri_calloc((size_t)ns + 1, sizeof *f->kid_p);
     f->kid = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->kid);
-    f->uoff = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->uoff);
-    f->map = kiri_malloc((size_t)n * sizeof *f->map);
-    if (!iperm || !f->cp || !f->ci || !f->cq || !f->kid_p || !f->kid || !f->uoff || !f->map) {
+    f->uptr = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->uptr);
+    f->map = kiri_malloc((size_t)n * sizeof *f->map); /* scratch here; per thread later */
+    if (!iperm || !f->cp || !f->ci || !f->cq || !f->kid_p || !f->kid || !f->uptr || !f->map) {
         kiri_free(iperm);
         pd_chol_free(f);
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization)");
@@ -105,26 +111,129 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
     for (int s = 0; s < ns; s++)
         if (f->sparent[s] >= 0)
             f->kid[f->map[f->sparent[s]]++] = s;
-    /* the update-matrix stack's peak, by running the pushes and pops */
+    kiri_free(f->map), f->map = NULL;
+    f->chol_ready = 1;
+    return KIRI_OK;
+}
+
+static int member(const char *in, int s, int want) { return !in || (in[s] != 0) == want; }
+
+/* The peak of an update-matrix stack over supernodes first..last (those
+ * with in[s] == want; in NULL: all), children outside the set not on it. */
+static size_t stack_peak(const pd_factor *f, int first, int last, const char *in, int want)
+{
+    const cholmod_factor *L = f->L;
     size_t top = 0, peak = 0;
-    for (int s = 0; s < ns; s++) {
+    for (int s = first; s <= last; s++) {
+        if (!member(in, s, want))
+            continue;
         size_t base = top;
         for (int q = f->kid_p[s]; q < f->kid_p[s + 1]; q++)
-            base -= upd_size(L, f->kid[q]);
+            if (member(in, f->kid[q], want))
+                base -= upd_size(L, f->kid[q]);
         size_t u = upd_size(L, s);
         if (top + u > peak)
             peak = top + u;
         top = base + u;
     }
-    f->stack_size = peak;
-    f->chol_ready = 1;
-    return KIRI_OK;
+    return peak;
 }
 
-/* Supernode s: assemble, factor, leave its update matrix on the stack at
- * *top. Returns 0, or the 1-based column of s where K is not positive
- * definite. */
-static int front(pd_factor *f, int s, double *stack, size_t *top, int *map, int *rel)
+/* The subtrees for T threads (weighted by the flops of their fronts), each
+ * with its own stack, and a stack for the separators above them. */
+static int plan(pd_factor *f, int T, kiri_error *err)
+{
+    const cholmod_factor *L = f->L;
+    const int *super = L->super, *pi = L->pi;
+    int ns = (int)L->nsuper, n = (int)L->n;
+    pd_split_free(&f->csplit);
+    kiri_free(f->stack), f->stack = NULL;
+    kiri_free(f->map), f->map = NULL;
+    kiri_free(f->arena_off), f->arena_off = NULL;
+    f->chol_threads = 0;
+    int rc = KIRI_OK;
+    double *w = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *w);
+    if (!w)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization plan)");
+    for (int s = 0; s < ns; s++) {
+        double nc = super[s + 1] - super[s], m = pi[s + 1] - pi[s] - nc;
+        w[s] = nc * nc * nc / 3 + m * nc * nc + m * m * nc + m * m; /* potrf, trsm, syrk, extend-add */
+    }
+    if (T > 1 && (rc = pd_tree_split(ns, f->sparent, w, T, &f->csplit, err)))
+        goto out;
+    int na = f->csplit.n + 1; /* the subtrees' stacks, then the top's */
+    f->arena_off = kiri_malloc((size_t)(na + 1) * sizeof *f->arena_off);
+    if (!f->arena_off) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization plan)");
+        goto out;
+    }
+    size_t total = 0;
+    for (int q = 0; q < f->csplit.n; q++) {
+        int r = f->csplit.root[q];
+        f->arena_off[q] = total;
+        total += stack_peak(f, f->sfirst[r], r, NULL, 0);
+    }
+    f->arena_off[na - 1] = total;
+    total += f->csplit.n ? stack_peak(f, 0, ns - 1, f->csplit.istop, 1) : stack_peak(f, 0, ns - 1, NULL, 0);
+    f->arena_off[na] = total;
+    f->stack_size = total;
+    int nt = f->csplit.n ? T : 1;
+    f->stack = kiri_malloc((total ? total : 1) * sizeof *f->stack);
+    f->map = kiri_malloc((size_t)nt * ((size_t)n + L->maxesize + 1) * sizeof *f->map);
+    if (!f->stack || !f->map) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization stack)");
+        goto out;
+    }
+    f->chol_threads = T;
+out:
+    kiri_free(w);
+    return rc;
+}
+
+/* L21 = A21 L11^-T and U -= L21 L21^T for a front of nr rows and nc
+ * columns; with par, on two threads: the rows of the solve in halves, and
+ * the update in a block split so both do the same work (rows a.. against
+ * all: syrk of the lower-right part on one, syrk of the upper-left plus the
+ * gemm below it on the other; a = 0.29 m equalises them). */
+static void dense_update(double *X, int nr, int nc, int m, double *U, int par)
+{
+    const double one = 1, mone = -1;
+    double *B = X + nc;
+    if (!par) {
+        dtrsm_("R", "L", "T", "N", &m, &nc, &one, X, &nr, B, &nr);
+        dsyrk_("L", "N", &m, &nc, &mone, B, &nr, &one, U, &m);
+        return;
+    }
+    int h = m / 2, a = (int)(0.29 * m), ma = m - a;
+#pragma omp parallel num_threads(2)
+    {
+        int t = 0, nthr = 1;
+#ifdef _OPENMP
+        t = omp_get_thread_num();
+        nthr = omp_get_num_threads();
+#endif
+        if (nthr < 2) {
+            dtrsm_("R", "L", "T", "N", &m, &nc, &one, X, &nr, B, &nr);
+            dsyrk_("L", "N", &m, &nc, &mone, B, &nr, &one, U, &m);
+        } else {
+            int r0 = t ? h : 0, rm = t ? m - h : h;
+            dtrsm_("R", "L", "T", "N", &rm, &nc, &one, X, &nr, B + r0, &nr);
+#pragma omp barrier
+            if (t == 0) {
+                dsyrk_("L", "N", &a, &nc, &mone, B, &nr, &one, U, &m);
+                dgemm_("N", "T", &ma, &a, &nc, &mone, B + a, &nr, B, &nr, &one, U + a, &m);
+            } else {
+                dsyrk_("L", "N", &ma, &nc, &mone, B + a, &nr, &one, U + a + (size_t)a * m, &m);
+            }
+        }
+    }
+}
+
+/* Supernode s: assemble, factor, leave its update matrix on the stack
+ * (arena, *top doubles used). Children on this stack are popped; those on
+ * other stacks (the roots of subtrees done by threads) are read in place.
+ * Returns 0, or the 1-based column of s where K is not positive definite. */
+static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int *rel, int par)
 {
     cholmod_factor *L = f->L;
     const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;
@@ -135,9 +244,9 @@ static int front(pd_factor *f, int s, double *stack, size_t *top, int *map, int 
     for (int i = 0; i < nr; i++)
         map[rows[i]] = i;
     memset(X, 0, (size_t)nr * nc * sizeof *X);
-    double *U = stack + *top;
-    if (m)
-        memset(U, 0, (size_t)m * m * sizeof *U);
+    double *U = arena + *top;
+    for (int j = 0; j < m; j++) /* the lower triangle is all that is read */
+        memset(U + (size_t)j * m + j, 0, (size_t)(m - j) * sizeof *U);
     for (int j = 0; j < nc; j++) {
         double *col = X + (size_t)j * nr;
         for (int q = f->cp[k0 + j]; q < f->cp[k0 + j + 1]; q++)
@@ -149,9 +258,9 @@ static int front(pd_factor *f, int s, double *stack, size_t *top, int *map, int 
         int c = f->kid[q];
         int cnc = super[c + 1] - super[c], mc = pi[c + 1] - pi[c] - cnc;
         const int *crows = Ls + pi[c] + cnc;
-        const double *Uc = stack + f->uoff[c];
-        if (f->uoff[c] < base)
-            base = f->uoff[c];
+        const double *Uc = f->uptr[c];
+        if (Uc >= arena && Uc < arena + *top && (size_t)(Uc - arena) < base)
+            base = (size_t)(Uc - arena);
         for (int i = 0; i < mc; i++)
             rel[i] = map[crows[i]];
         for (int jj = 0; jj < mc; jj++) {
@@ -167,13 +276,11 @@ static int front(pd_factor *f, int s, double *stack, size_t *top, int *map, int 
     if (info)
         return info;
     if (m) {
-        const double one = 1, mone = -1;
-        dtrsm_("R", "L", "T", "N", &m, &nc, &one, X, &nr, X + nc, &nr);
-        dsyrk_("L", "N", &m, &nc, &mone, X + nc, &nr, &one, U, &m);
+        dense_update(X, nr, nc, m, U, par && (double)m * m * nc > 4e6);
         /* pop the children, push U */
         if (base != *top)
-            memmove(stack + base, U, (size_t)m * m * sizeof *U);
-        f->uoff[s] = base;
+            memmove(arena + base, U, (size_t)m * m * sizeof *U);
+        f->uptr[s] = arena + base;
         *top = base + (size_t)m * m;
     } else {
         *top = base;
@@ -181,30 +288,64 @@ static int front(pd_factor *f, int s, double *stack, size_t *top, int *map, int 
     return 0;
 }
 
-int pd_chol_factorize(pd_factor *f, kiri_error *err)
+int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err)
 {
     cholmod_factor *L = f->L;
+    int rc;
     if (L->xtype == CHOLMOD_PATTERN &&
         !cholmod_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, L, &f->c))
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factor values)");
-    if (!f->stack) {
-        f->stack = kiri_malloc((f->stack_size ? f->stack_size : 1) * sizeof *f->stack);
-        if (!f->stack)
-            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization stack)");
-    }
-    int *rel = kiri_malloc((L->maxesize ? L->maxesize : 1) * sizeof *rel);
-    if (!rel)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization)");
-    int ns = (int)L->nsuper;
-    size_t top = 0;
+    int T = threads < 1 ? 1 : threads;
+    if (L->xsize < PD_PAR_MIN_FACTOR)
+        T = 1; /* waking threads costs more than the work */
+    if (f->chol_threads != T && (rc = plan(f, T, err)))
+        return rc;
+    const int *super = L->super;
+    int ns = (int)L->nsuper, n = (int)L->n, nsub = f->csplit.n;
+    size_t mapsz = (size_t)n + L->maxesize + 1;
+    int bad = n; /* the smallest failed column */
     L->minor = L->n;
-    for (int s = 0; s < ns; s++) {
-        int info = front(f, s, f->stack, &top, f->map, rel);
-        if (info) {
-            L->minor = (size_t)(((int *)L->super)[s] + info - 1);
-            break;
+    if (nsub) {
+#pragma omp parallel num_threads(T)
+        {
+            int t = 0, nthr = 1;
+#ifdef _OPENMP
+            t = omp_get_thread_num();
+            nthr = omp_get_num_threads();
+#endif
+            int *map = f->map + (size_t)t * mapsz, *rel = map + n;
+            for (int q = 0; q < nsub; q++) {
+                if (f->csplit.thread[q] % nthr != t)
+                    continue;
+                int r = f->csplit.root[q];
+                double *arena = f->stack + f->arena_off[q];
+                size_t top = 0;
+                for (int s = f->sfirst[r]; s <= r; s++) {
+                    int info = front(f, s, arena, &top, map, rel, 0);
+                    if (info) {
+#pragma omp critical(kiri_chol_minor)
+                        if (super[s] + info - 1 < bad)
+                            bad = super[s] + info - 1;
+                        break;
+                    }
+                }
+            }
         }
     }
-    kiri_free(rel);
+    if (bad == n) {
+        double *arena = f->stack + f->arena_off[nsub];
+        size_t top = 0;
+        for (int s = 0; s < ns; s++) {
+            if (nsub && !f->csplit.istop[s])
+                continue;
+            int info = front(f, s, arena, &top, f->map, f->map + n, T > 1);
+            if (info) {
+                bad = super[s] + info - 1;
+                break;
+            }
+        }
+    }
+    if (bad < n)
+        L->minor = (size_t)bad;
     return KIRI_OK;
 }

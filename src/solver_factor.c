@@ -76,8 +76,11 @@ static void *ss_calloc(size_t n, size_t size) { return kiri_calloc(n, size); }
 static void *ss_realloc(void *p, size_t n) { return kiri_realloc_array(p, n, 1); }
 static void ss_free(void *p) { kiri_free(p); }
 
-static void route_allocations(void)
+static void blas_single_thread(void);
+
+static void library_setup(void)
 {
+    blas_single_thread();
     if (SuiteSparse_config.malloc_func != malloc) /* the program installed its own */
         return;
     SuiteSparse_config.malloc_func = ss_malloc;
@@ -89,7 +92,7 @@ static void route_allocations(void)
 static int factor_new(pd_solver *pd, kiri_error *err)
 {
     static pthread_once_t once = PTHREAD_ONCE_INIT;
-    pthread_once(&once, route_allocations);
+    pthread_once(&once, library_setup);
     pd_factor *f = kiri_calloc(1, sizeof *f);
     if (!f)
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver factor)");
@@ -210,27 +213,32 @@ static void serial_openmp_end(int levels)
 #endif
 }
 
-/* OpenBLAS's threads spin (sched_yield) for a while after every call they
- * take part in; for a small factorization that costs more than it saves and
- * steals the core the iterations need. Found at run time: any BLAS works. */
-typedef void (*blas_set_fn)(int);
-typedef int (*blas_get_fn)(void);
-
-/* Set OpenBLAS's thread count (when it is the BLAS); returns the old one. */
-static int blas_threads(int n)
+/* OpenBLAS's threads spin (sched_yield) for about 0.1 s after every call
+ * they take part in, and after every change of their number: on 2 cores
+ * that halved the speed of the iterations that followed (N=100: 1.2 ms
+ * against 0.6). kiri's factorization runs its own threads, so the BLAS
+ * gets one, once, for the whole process (kiri's command line asks for it
+ * before OpenBLAS starts, see main.c). Found at run time: any BLAS works. */
+static void blas_single_thread(void)
 {
-    blas_set_fn set;
-    blas_get_fn get;
+    void (*set)(int);
+    int (*get)(void);
     void *a = dlsym(RTLD_DEFAULT, "openblas_set_num_threads");
     void *b = dlsym(RTLD_DEFAULT, "openblas_get_num_threads");
     if (!a || !b)
-        return 0;
+        return;
     memcpy(&set, &a, sizeof set);
     memcpy(&get, &b, sizeof get);
-    int old = get();
-    if (n > 0)
-        set(n);
-    return old;
+    if (get() != 1) /* setting it even to 1 starts the thread pool */
+        set(1);
+    /* and its idle workers spin for their first 0.13 s: end them (OpenBLAS
+     * starts them again if a call ever asks for more threads) */
+    void *c = dlsym(RTLD_DEFAULT, "blas_thread_shutdown_");
+    if (c) {
+        int (*shutdown)(void);
+        memcpy(&shutdown, &c, sizeof shutdown);
+        shutdown();
+    }
 }
 
 /* The float32 copy of the factor for the per-iteration solves, written over
@@ -277,18 +285,15 @@ static int factorize(pd_solver *pd, int reg_all, kiri_error *err)
         return rc;
     cholmod_err = err;
     double t0 = pd_now();
-    int levels = serial_openmp_begin();
-    /* flops from the analysis: below ~1e8 one BLAS thread is faster (measured) */
-    int old_blas = blas_threads(f->fl < 1e8 ? 1 : f->blas_threads);
     int ok = 1;
     if (f->chol_ready) {
-        if (pd_chol_factorize(f, err))
+        if (pd_chol_factorize(f, f->threads, err))
             ok = 0;
     } else {
+        int levels = serial_openmp_begin();
         ok = cholmod_factorize(f->A, f->L, &f->c);
+        serial_openmp_end(levels);
     }
-    blas_threads(old_blas);
-    serial_openmp_end(levels);
     f->t_factorize += pd_now() - t0;
     pd->n_factorize++;
     if (!ok || f->c.status < 0) {
@@ -362,7 +367,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         analysed = 1;
         pd->values_dirty = 1;
     }
-    f->blas_threads = pd_threads(s->threads);
+    f->threads = pd_threads(s->threads);
     if (prec == PD_PREC_AUTO)
         prec = f->L->xsize >= PD_FLOAT_MIN_FACTOR && !f->float_failed ? PD_PREC_FLOAT : PD_PREC_DOUBLE;
     if (pd->values_dirty || !f->factored || (f->xf && prec == PD_PREC_DOUBLE)) {

@@ -22,6 +22,15 @@ typedef struct pd_task {
     int thread;
 } pd_task;
 
+/* Subtrees of a postordered tree chosen for parallel work (pd_tree_split). */
+typedef struct pd_split {
+    int n;          /* subtrees; 0: serial is best */
+    int *root;      /* n: their roots */
+    int *thread;    /* n: the thread each goes to */
+    char *istop;    /* per node: above the subtrees, done after them */
+    double share;   /* of the weight in the subtrees */
+} pd_split;
+
 struct pd_factor {
     cholmod_common c;
     int started;
@@ -42,7 +51,7 @@ struct pd_factor {
     int analysed, factored;
     double t_analyse, t_factorize;
     double fl;        /* flops of the factorization (from the analysis) */
-    int blas_threads; /* for large factorizations */
+    int threads;      /* for the factorization */
 
     /* kiri's supernodal solve */
     float *xf;      /* the float copy of the factor, in L->x itself (NULL: double) */
@@ -71,10 +80,13 @@ struct pd_factor {
     int chol_ready;   /* the structures below match L */
     int *cp, *ci, *cq; /* K's lower triangle in factor order: rows, and positions in A->x */
     int *kid_p, *kid;  /* children of each supernode */
-    size_t *uoff;      /* where each supernode's update matrix sits on the stack */
-    double *stack;
+    double **uptr;     /* where each supernode's update matrix sits */
+    double *stack;     /* the stacks of the update matrices, one per subtree and the top's */
+    size_t *arena_off; /* where each of those stacks starts in it */
     size_t stack_size; /* doubles */
-    int *map;          /* n: a row's position in the current front */
+    int *map;          /* per thread: n for a row's place in the front, then maxesize */
+    pd_split csplit;   /* subtrees factored in parallel */
+    int chol_threads;  /* what the plan above was made for (0: none yet) */
 };
 
 /* CHOLMOD's errors in this thread go to err from now on (solver_factor.c). */
@@ -90,6 +102,10 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err);
  * the threads. */
 int pd_ksolve_tree(pd_factor *f, kiri_error *err);
 int pd_ksolve_partition(pd_factor *f, int threads, kiri_error *err);
+/* Split a postordered tree (ns nodes, parents sparent, node weights w) for T
+ * threads; out is empty (n = 0) when serial is best. */
+int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *out, kiri_error *err);
+void pd_split_free(pd_split *sp);
 void pd_ksolve_run(pd_factor *f, int threads);
 void pd_ksolve_free(pd_factor *f);
 
@@ -98,7 +114,7 @@ void pd_ksolve_free(pd_factor *f);
  * and CHOLMOD factorizes). analyse after every cholmod_analyze and
  * pd_ksolve_tree; factorize sets L->minor to n or the failed column. */
 int pd_chol_analyse(pd_factor *f, kiri_error *err);
-int pd_chol_factorize(pd_factor *f, kiri_error *err);
+int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err);
 void pd_chol_free(pd_factor *f);
 
 #endif

@@ -98,43 +98,28 @@ static int cand_cmp(const void *a, const void *b)
 
 /* Choose subtrees for T threads: split the heaviest subtree at its root
  * until the estimated time (serial top part + the most loaded thread) stops
- * improving; keep the best split seen. */
-int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
+ * improving; keep the best split seen. The tree must be postordered. */
+int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *out, kiri_error *err)
 {
-    cholmod_factor *L = f->L;
-    int ns = (int)L->nsuper, n = (int)L->n;
-    const int *super = L->super;
-    kiri_free(f->tasks), f->tasks = NULL;
-    kiri_free(f->top), f->top = NULL;
-    kiri_free(f->topcols), f->topcols = NULL;
-    kiri_free(f->acc), f->acc = NULL;
-    kiri_free(f->ws), f->ws = NULL;
-    f->ntasks = f->ntop = f->ntopcols = 0;
-    f->share = 0;
-    f->part_threads = T;
-    size_t wsz = 3 * (L->maxesize ? L->maxesize : 1);
-    f->ws = kiri_malloc((size_t)T * wsz * sizeof(double));
-    f->ws_threads = T;
-    if (!f->ws)
-        goto nomem;
-    if (T <= 1 || !f->postordered || ns < 2)
+    memset(out, 0, sizeof *out);
+    if (T <= 1 || ns < 2)
         return KIRI_OK;
     double *sub = kiri_malloc((size_t)ns * sizeof(double));
     int *head = kiri_malloc((size_t)ns * sizeof(int)), *next = kiri_malloc((size_t)ns * sizeof(int));
     cand *fr = kiri_malloc((size_t)ns * sizeof(cand));
     cand *best_fr = kiri_malloc((size_t)ns * sizeof(cand));
     char *istop = kiri_calloc((size_t)ns, 1);
-    char *best_top = kiri_calloc((size_t)ns, 1);
+    out->istop = kiri_calloc((size_t)ns, 1);
     int rc = KIRI_OK;
-    if (!sub || !head || !next || !fr || !best_fr || !istop || !best_top) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+    if (!sub || !head || !next || !fr || !best_fr || !istop || !out->istop) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (tree partition)");
         goto done;
     }
     double total = 0;
     for (int s = 0; s < ns; s++)
-        head[s] = -1, sub[s] = f->sweight[s], total += f->sweight[s];
+        head[s] = -1, sub[s] = w[s], total += w[s];
     for (int s = 0; s < ns; s++) {
-        int p = f->sparent[s];
+        int p = sparent[s];
         if (p >= 0) {
             sub[p] += sub[s];
             next[s] = head[p];
@@ -143,7 +128,7 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
     }
     int nf = 0;
     for (int s = 0; s < ns; s++)
-        if (f->sparent[s] < 0)
+        if (sparent[s] < 0)
             fr[nf++] = (cand){s, sub[s]};
     double topw = 0, best = total;
     int best_nf = 0;
@@ -166,7 +151,7 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
             best = cost;
             best_nf = nf;
             memcpy(best_fr, fr, (size_t)nf * sizeof *fr);
-            memcpy(best_top, istop, (size_t)ns);
+            memcpy(out->istop, istop, (size_t)ns);
         }
         /* split the heaviest */
         int s = fr[0].s;
@@ -174,24 +159,20 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
             break;
         fr[0] = fr[--nf];
         istop[s] = 1;
-        topw += f->sweight[s];
+        topw += w[s];
         for (int c = head[s]; c >= 0; c = next[c])
             fr[nf++] = (cand){c, sub[c]};
     }
     if (best_nf == 0)
         goto done; /* serial is best */
-    f->tasks = kiri_malloc((size_t)best_nf * sizeof(pd_task));
-    int ntop = 0;
-    for (int s = 0; s < ns; s++)
-        ntop += best_top[s];
-    f->top = kiri_malloc((size_t)(ntop ? ntop : 1) * sizeof(int));
-    if (!f->tasks || !f->top) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+    out->root = kiri_malloc((size_t)best_nf * sizeof(int));
+    out->thread = kiri_malloc((size_t)best_nf * sizeof(int));
+    if (!out->root || !out->thread) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (tree partition)");
         goto done;
     }
     /* assign (LPT again, same result as measured) */
-    double bins[PD_MAX_THREADS] = {0};
-    double par = 0;
+    double bins[PD_MAX_THREADS] = {0}, par = 0;
     for (int q = 0; q < best_nf; q++) {
         int b = 0;
         for (int t = 1; t < T; t++)
@@ -199,14 +180,74 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
                 b = t;
         bins[b] += best_fr[q].w;
         par += best_fr[q].w;
-        int s = best_fr[q].s;
-        f->tasks[q] = (pd_task){f->sfirst[s], s, super[s + 1] - 1, b};
+        out->root[q] = best_fr[q].s;
+        out->thread[q] = b;
     }
-    f->ntasks = best_nf;
-    f->share = total > 0 ? par / total : 0;
+    out->n = best_nf;
+    out->share = total > 0 ? par / total : 0;
+done:
+    kiri_free(sub);
+    kiri_free(head);
+    kiri_free(next);
+    kiri_free(fr);
+    kiri_free(best_fr);
+    kiri_free(istop);
+    if (rc || out->n == 0)
+        pd_split_free(out);
+    return rc;
+}
+
+void pd_split_free(pd_split *sp)
+{
+    kiri_free(sp->istop);
+    kiri_free(sp->root);
+    kiri_free(sp->thread);
+    memset(sp, 0, sizeof *sp);
+}
+
+/* The solve's partition: subtrees weighted by their factor entries. */
+int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
+{
+    cholmod_factor *L = f->L;
+    int ns = (int)L->nsuper, n = (int)L->n;
+    const int *super = L->super;
+    kiri_free(f->tasks), f->tasks = NULL;
+    kiri_free(f->top), f->top = NULL;
+    kiri_free(f->topcols), f->topcols = NULL;
+    kiri_free(f->acc), f->acc = NULL;
+    kiri_free(f->ws), f->ws = NULL;
+    f->ntasks = f->ntop = f->ntopcols = 0;
+    f->share = 0;
+    f->part_threads = T;
+    size_t wsz = 3 * (L->maxesize ? L->maxesize : 1);
+    f->ws = kiri_malloc((size_t)T * wsz * sizeof(double));
+    f->ws_threads = T;
+    if (!f->ws)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve workspace)");
+    if (T <= 1 || !f->postordered || ns < 2)
+        return KIRI_OK;
+    pd_split sp;
+    int rc = pd_tree_split(ns, f->sparent, f->sweight, T, &sp, err);
+    if (rc || sp.n == 0)
+        return rc;
+    int ntop = 0;
+    for (int s = 0; s < ns; s++)
+        ntop += sp.istop[s];
+    f->tasks = kiri_malloc((size_t)sp.n * sizeof(pd_task));
+    f->top = kiri_malloc((size_t)(ntop ? ntop : 1) * sizeof(int));
+    if (!f->tasks || !f->top) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        goto done;
+    }
+    for (int q = 0; q < sp.n; q++) {
+        int s = sp.root[q];
+        f->tasks[q] = (pd_task){f->sfirst[s], s, super[s + 1] - 1, sp.thread[q]};
+    }
+    f->ntasks = sp.n;
+    f->share = sp.share;
     int ncols = 0;
     for (int s = 0; s < ns; s++)
-        if (best_top[s]) {
+        if (sp.istop[s]) {
             f->top[f->ntop++] = s;
             ncols += super[s + 1] - super[s];
         }
@@ -226,21 +267,13 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
         }
     }
 done:
-    kiri_free(sub);
-    kiri_free(head);
-    kiri_free(next);
-    kiri_free(fr);
-    kiri_free(best_fr);
-    kiri_free(istop);
-    kiri_free(best_top);
+    pd_split_free(&sp);
     if (rc) {
         kiri_free(f->tasks), f->tasks = NULL;
         f->ntasks = 0;
         f->ntop = 0;
     }
     return rc;
-nomem:
-    return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve workspace)");
 }
 
 /* The kernels, for double and float factor values. y holds the three
