@@ -6,6 +6,7 @@
 
 #include "alloc.h"
 #include "solver_order.h"
+#include "solver_symbolic.h"
 
 #include <dlfcn.h>
 #include <pthread.h>
@@ -346,7 +347,10 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
                 kiri_free(perm);
                 return rc;
             }
-            f->L = cholmod_analyze_p(f->A, perm, NULL, 0, &f->c);
+            /* kiri's solve and factorization take its own symbolic analysis;
+             * CHOLMOD's backends keep CHOLMOD's */
+            f->L = be == PD_SOLVE_KIRI ? pd_symbolic(f->A, perm, &f->c, err)
+                                       : cholmod_analyze_p(f->A, perm, NULL, 0, &f->c);
             kiri_free(perm);
         } else {
             f->L = cholmod_analyze(f->A, &f->c);

@@ -10,6 +10,7 @@
 
 #include "solver.h"
 #include "solver_order.h"
+#include "solver_symbolic.h"
 
 #include <cholmod.h>
 #include <math.h>
@@ -194,6 +195,131 @@ static void test_order_any_input(void **state)
     }
 }
 
+/* ---- the symbolic analysis ---- */
+
+/* Its factor's layout is CHOLMOD's, it holds every entry of P A P^T, its
+ * supernodes' rows are sorted, and its size is CHOLMOD's to a few percent. */
+static void check_symbolic(const pattern *g, const int *perm)
+{
+    cholmod_common c;
+    cholmod_start(&c);
+    cholmod_sparse A = {0};
+    A.nrow = A.ncol = (size_t)g->n;
+    A.nzmax = (size_t)g->p[g->n];
+    A.p = g->p;
+    A.i = g->i;
+    A.stype = 1;
+    A.itype = CHOLMOD_INT;
+    A.xtype = CHOLMOD_PATTERN;
+    A.dtype = CHOLMOD_DOUBLE;
+    A.sorted = 1;
+    A.packed = 1;
+    kiri_error err = {0};
+    long count0 = (long)c.malloc_count;
+    cholmod_factor *L = pd_symbolic(&A, perm, &c, &err);
+    if (!L)
+        fail_msg("pd_symbolic: %s", err.message);
+    int n = g->n, ns = (int)L->nsuper;
+    const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s, *P = L->Perm;
+    assert_true(L->is_super && L->is_ll);
+    assert_int_equal(super[0], 0);
+    assert_int_equal(super[ns], n);
+    assert_int_equal(pi[0], 0);
+    assert_int_equal(px[0], 0);
+    assert_permutation(P, n);
+    int *iperm = malloc((size_t)n * sizeof(int)), *sup = malloc((size_t)n * sizeof(int));
+    for (int k = 0; k < n; k++)
+        iperm[P[k]] = k;
+    for (int s = 0; s < ns; s++) {
+        int nc = super[s + 1] - super[s], nr = pi[s + 1] - pi[s];
+        assert_true(nc >= 1 && nr >= nc);
+        assert_int_equal(px[s + 1] - px[s], nr * nc);
+        for (int r = 0; r < nr; r++) {
+            if (r < nc)
+                assert_int_equal(Ls[pi[s] + r], super[s] + r);
+            else
+                assert_true(Ls[pi[s] + r] > Ls[pi[s] + r - 1]);
+        }
+        for (int j = super[s]; j < super[s + 1]; j++)
+            sup[j] = s;
+    }
+    /* every entry of the permuted matrix is in its column's supernode */
+    for (int j = 0; j < n; j++)
+        for (int q = g->p[j]; q < g->p[j + 1]; q++) {
+            int a = iperm[g->i[q]], b = iperm[j], lo = a < b ? a : b, hi = a < b ? b : a, s = sup[lo], found = 0;
+            for (int r = pi[s]; r < pi[s + 1] && !found; r++)
+                found = Ls[r] == hi;
+            assert_true(found);
+        }
+    double a = (double)L->xsize, trap = 0; /* the blocks, and their lower trapezoids */
+    for (int s = 0; s < ns; s++) {
+        double nc = super[s + 1] - super[s], nr = pi[s + 1] - pi[s];
+        trap += nr * nc - nc * (nc - 1) / 2;
+    }
+    cholmod_free_factor(&L, &c);
+    assert_int_equal((long)c.malloc_count, count0); /* all of it was in the factor */
+    /* the same ordering through CHOLMOD: the same size within the relaxation */
+    c.nmethods = 1;
+    c.method[0].ordering = CHOLMOD_GIVEN;
+    c.supernodal = CHOLMOD_SUPERNODAL;
+    cholmod_factor *R = cholmod_analyze_p(&A, (int *)perm, NULL, 0, &c);
+    assert_non_null(R);
+    double b = R->is_super ? (double)R->xsize : INFINITY;
+    cholmod_free_factor(&R, &c);
+    /* the exact fill: the supernodes must hold at least that (relaxation
+     * only adds zeros), and no more than CHOLMOD's relaxed ones do */
+    c.supernodal = CHOLMOD_SIMPLICIAL;
+    R = cholmod_analyze_p(&A, (int *)perm, NULL, 0, &c);
+    assert_non_null(R);
+    double exact = c.lnz;
+    cholmod_free_factor(&R, &c);
+    if (!(trap >= exact && a <= 1.05 * b + 64))
+        fail_msg("n %d: factor of %.0f entries (%.0f lower), exact fill %.0f, CHOLMOD's supernodes %.0f", n, a,
+                 trap, exact, b);
+    cholmod_finish(&c);
+    assert_int_equal(c.malloc_count, 0);
+    free(iperm);
+    free(sup);
+}
+
+static void test_symbolic_structure(void **state)
+{
+    (void)state;
+    pattern g = grid(37, 29);
+    int *perm = malloc((size_t)g.n * sizeof(int));
+    assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, perm, NULL), KIRI_OK);
+    check_symbolic(&g, perm);
+    for (int k = 0; k < g.n; k++) /* the natural order too (banded) */
+        perm[k] = k;
+    check_symbolic(&g, perm);
+    free(perm);
+    pattern_free(&g);
+    for (int trial = 0; trial < 30; trial++) {
+        int n = 1 + (int)(urand() * 250), ne = (int)(urand() * 2.5 * n);
+        int *e = malloc((2 * (size_t)ne + 2) * sizeof(int));
+        for (int k = 0; k < 2 * ne; k++)
+            e[k] = (int)(urand() * n);
+        pattern h = from_edges(n, e, ne);
+        for (int v = 0; v < 3 * n; v++)
+            h.x[v] = urand();
+        int *p = malloc((size_t)n * sizeof(int));
+        if (trial % 2) {
+            assert_int_equal(pd_order_geometric(n, h.p, h.i, h.x, p, NULL), KIRI_OK);
+        } else {
+            for (int k = 0; k < n; k++)
+                p[k] = k;
+            for (int k = n - 1; k > 0; k--) { /* a random order */
+                int q = (int)(urand() * (k + 1)), t = p[k];
+                p[k] = p[q], p[q] = t;
+            }
+        }
+        check_symbolic(&h, p);
+        free(p);
+        free(e);
+        pattern_free(&h);
+    }
+}
+
 /* ---- through the solver: the multifrontal factor against CHOLMOD's ---- */
 
 static pd_solver *sheet(int N, int bending, int anchored)
@@ -264,7 +390,7 @@ static void test_multifrontal_matches_cholmod(void **state)
     (void)state;
     const pd_ordering ords[3] = {PD_ORDER_GEOMETRIC, PD_ORDER_AMD, PD_ORDER_METIS};
     for (int c = 0; c < 6; c++) {
-        int N = c < 3 ? 23 : 41, bending = c % 2, anchored = c != 4;
+        int N = c < 3 ? 23 : 71, bending = c % 2, anchored = c != 4; /* 71: factors of 1e5+ entries, run on threads */
         pd_ordering o = ords[c % 3];
         double *ref = run(N, bending, anchored, o, PD_SOLVE_CHOLMOD_SIMPLICIAL, 1, 3);
         for (int t = 1; t <= 2; t++) {
@@ -280,12 +406,63 @@ static void test_multifrontal_matches_cholmod(void **state)
     }
 }
 
+/* Random constraint graphs (pieces, isolated points, coincident points):
+ * kiri's analysis and factorization give CHOLMOD's step. */
+static void test_factor_random_graphs(void **state)
+{
+    (void)state;
+    for (int trial = 0; trial < 24; trial++) {
+        int n = 2 + (int)(urand() * 300), ne = (int)(urand() * 3 * n);
+        double *x = malloc(3 * (size_t)n * sizeof(double));
+        for (int v = 0; v < 3 * n; v++)
+            x[v] = trial % 5 == 0 ? 0.5 * floor(4 * urand()) : urand();
+        int *e = malloc((2 * (size_t)ne + 2) * sizeof(int));
+        for (int k = 0; k < 2 * ne; k++)
+            e[k] = (int)(urand() * n);
+        double *res[2];
+        for (int b = 0; b < 2; b++) {
+            pd_solver *pd = pd_new(n, x, NULL);
+            assert_non_null(pd);
+            for (int k = 0; k < ne; k++)
+                if (e[2 * k] != e[2 * k + 1])
+                    assert_true(pd_add_edge_strain(pd, e[2 * k], e[2 * k + 1], 1 + (k % 7), 0.9, 1.1, NULL) >= 0);
+            double t[3] = {x[0] + 1, x[1], x[2] - 1};
+            if (trial % 3)
+                assert_true(pd_add_closeness(pd, 0, 50, t, NULL) >= 0);
+            pd_settings s;
+            pd_settings_default(&s);
+            s.accel = 0;
+            s.max_iters = 2;
+            s.tol_x = s.tol_e = 0;
+            s.precision = PD_PREC_DOUBLE;
+            s.ordering = b ? PD_ORDER_AMD : PD_ORDER_GEOMETRIC;
+            s.backend = b ? PD_SOLVE_CHOLMOD_SIMPLICIAL : PD_SOLVE_KIRI;
+            kiri_error err = {0};
+            pd_report rep;
+            if (pd_solve(pd, &s, &rep, &err) != KIRI_OK)
+                fail_msg("trial %d: %s", trial, err.message);
+            res[b] = malloc(3 * (size_t)n * sizeof(double));
+            memcpy(res[b], pd_positions(pd), 3 * (size_t)n * sizeof(double));
+            pd_free(&pd);
+        }
+        for (int v = 0; v < 3 * n; v++)
+            if (!(fabs(res[0][v] - res[1][v]) <= 1e-7))
+                fail_msg("trial %d (n %d): coordinate %d differs, %g vs %g", trial, n, v, res[0][v], res[1][v]);
+        free(res[0]);
+        free(res[1]);
+        free(e);
+        free(x);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_order_sheet_fill),
         cmocka_unit_test(test_order_any_input),
+        cmocka_unit_test(test_symbolic_structure),
         cmocka_unit_test(test_multifrontal_matches_cholmod),
+        cmocka_unit_test(test_factor_random_graphs),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
