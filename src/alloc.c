@@ -5,8 +5,11 @@
  * transparent huge pages: on this kind of virtual machine a first touch of
  * a 4 KB page costs about 12 us (46 MB of factor: 0.15 s, against 0.02 s in
  * 2 MB pages, measured with a scratch program), and the solver's arrays are
- * touched once per analysis. A small table remembers the mapped blocks so
- * that kiri_free and realloc know them. */
+ * touched once per analysis. From 256 KB on (a point-sized array of a
+ * 100k-point sheet is 400 KB) the rounding to whole 2 MB pages costs less
+ * than the faults it saves: N=316 analysis 0.13 s -> 0.10 s, peak memory
+ * 103 -> 119 MB (`kiri bench --n 316`). A small table remembers the mapped
+ * blocks so that kiri_free and realloc know them. */
 #include "alloc.h"
 
 #include <pthread.h>
@@ -20,7 +23,7 @@
 #if defined(__SANITIZE_ADDRESS__)
 #define KIRI_BIG SIZE_MAX
 #else
-#define KIRI_BIG ((size_t)2 << 20)
+#define KIRI_BIG ((size_t)256 << 10)
 #endif
 #define BIG_SLOTS 1024
 
