@@ -5,7 +5,9 @@
 
 #include "alloc.h"
 
+#include <limits.h>
 #include <math.h>
+#include <stdint.h>
 #include <string.h>
 
 /* ------------------------------------------------------------------------ */
@@ -29,6 +31,12 @@ static void tri_block(const pd_tri *t, double *blk)
             blk[3 * a + b] = s2 * (co[0][a] * co[0][b] + co[1][a] * co[1][b]);
 }
 
+/* Which constraints add to K: for_each_block and the pattern's walk both ask
+ * these, so that the pattern always holds every block's entries. */
+static int edge_active(const pd_edge *e) { return e->rest > 0; }
+static int tri_active(const pd_tri *t) { return t->sa > 0; }
+static int bend_active(const pd_bend *b) { return b->sc > 0; }
+
 static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *scratch)
 {
     double blk[16];
@@ -38,7 +46,7 @@ static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *
     }
     for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
         const pd_edge *e = &pd->edge[c];
-        if (!(e->rest > 0))
+        if (!edge_active(e))
             continue;
         double w = e->sw * e->sw / e->rest;
         blk[0] = w, blk[1] = -w, blk[2] = -w, blk[3] = w;
@@ -47,7 +55,7 @@ static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *
     for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
         const pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
         for (size_t c = 0; c < pd->cnt[ty]; c++) {
-            if (!(arr[c].sa > 0))
+            if (!tri_active(&arr[c]))
                 continue;
             tri_block(&arr[c], blk);
             fn(ctx, arr[c].v, 3, blk);
@@ -55,7 +63,7 @@ static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *
     }
     for (size_t c = 0; c < pd->cnt[PD_T_BEND]; c++) {
         const pd_bend *b = &pd->bend[c];
-        if (!(b->sc > 0))
+        if (!bend_active(b))
             continue;
         double s2 = b->sw * b->sw * b->sc * b->sc;
         for (int a = 0; a < 4; a++)
@@ -84,14 +92,88 @@ static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *
     }
 }
 
-/* Pattern: count, then fill, the rows of each column's upper part. */
-typedef struct pattern_ctx {
-    int *cnt;  /* n + 1 */
-    int *rows; /* fill position per column in the second pass */
-    int *pos;
-    int pass;
-    int *uf; /* union-find parents */
-} pattern_ctx;
+/* Pattern: the pairs counted per column, then written, in one scratch block,
+ * sorted and compacted in place, copied into A; the components from A.
+ * Blocks from 2 MB come mapped in populated huge pages (alloc.c), where a
+ * first touch costs a small part of what 4 KB pages cost on this kind of
+ * machine (about 12 us each): scratch of a few hundred KB is cheaper
+ * rounded up to one. */
+#define MATRIX_BIG ((size_t)2 << 20)
+#define MATRIX_ROUND_FROM ((size_t)256 << 10)
+
+static size_t big_round(size_t bytes)
+{
+    return bytes >= MATRIX_ROUND_FROM && bytes < MATRIX_BIG ? MATRIX_BIG : bytes;
+}
+
+/* One vertex pair of a constraint, i != j, as entry (min, max) of the strict
+ * upper part: with rows NULL counted in col[max + 1], otherwise written at
+ * rows[col[max]++]. */
+static inline void pattern_pair(int i, int j, int *col, int *rows)
+{
+    if (i == j)
+        return;
+    if (i > j) {
+        int t = i;
+        i = j;
+        j = t;
+    }
+    if (rows)
+        rows[col[j]++] = i;
+    else
+        col[j + 1]++;
+}
+
+static inline void pattern_set(const int32_t *v, int k, int *col, int *rows)
+{
+    for (int a = 0; a < k; a++)
+        for (int b = a + 1; b < k; b++)
+            pattern_pair(v[a], v[b], col, rows);
+}
+
+/* The vertex pairs of the constraints for_each_block visits (closeness has
+ * none), without their blocks and without a call per constraint. */
+static void pattern_pass(const pd_solver *pd, int *col, int *rows)
+{
+    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
+        const pd_edge *e = &pd->edge[c];
+        if (edge_active(e))
+            pattern_pair(e->v[0], e->v[1], col, rows);
+    }
+    for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
+        const pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
+        for (size_t c = 0; c < pd->cnt[ty]; c++)
+            if (tri_active(&arr[c]))
+                pattern_set(arr[c].v, 3, col, rows);
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_BEND]; c++)
+        if (bend_active(&pd->bend[c]))
+            pattern_set(pd->bend[c].v, 4, col, rows);
+    for (int ty = PD_T_RECT; ty <= PD_T_PARA; ty++) {
+        const pd_quad *arr = ty == PD_T_RECT ? pd->rect : pd->para;
+        for (size_t c = 0; c < pd->cnt[ty]; c++)
+            pattern_set(arr[c].v, 4, col, rows);
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_PLANE]; c++)
+        pattern_set(pd->plane_v + pd->plane[c].first, pd->plane[c].count, col, rows);
+}
+
+/* At most how many pairs pattern_pass yields (every constraint counted as
+ * active), or SIZE_MAX from INT_MAX on. */
+static size_t pattern_bound(const pd_solver *pd)
+{
+    size_t b = pd->cnt[PD_T_EDGE];
+    size_t ntri = pd->cnt[PD_T_TRI] + pd->cnt[PD_T_AREA];
+    size_t nquad = pd->cnt[PD_T_BEND] + pd->cnt[PD_T_RECT] + pd->cnt[PD_T_PARA];
+    if (ntri > (size_t)INT_MAX || nquad > (size_t)INT_MAX)
+        return SIZE_MAX;
+    b += 3 * ntri + 6 * nquad;
+    for (size_t c = 0; c < pd->cnt[PD_T_PLANE] && b <= (size_t)INT_MAX; c++) {
+        size_t k = (size_t)pd->plane[c].count;
+        b += k > 1 ? k * (k - 1) / 2 : 0;
+    }
+    return b > (size_t)INT_MAX ? SIZE_MAX : b;
+}
 
 static int uf_find(int *uf, int a)
 {
@@ -100,30 +182,6 @@ static int uf_find(int *uf, int a)
         a = uf[a];
     }
     return a;
-}
-
-static void pattern_fn(void *vctx, const int32_t *v, int k, const double *blk)
-{
-    (void)blk;
-    pattern_ctx *ctx = vctx;
-    for (int a = 0; a < k; a++)
-        for (int b = 0; b < k; b++) {
-            int i = v[a], j = v[b];
-            if (i >= j)
-                continue; /* strictly upper here; the diagonal is added for all */
-            if (ctx->pass == 0)
-                ctx->cnt[j]++;
-            else
-                ctx->rows[ctx->pos[j]++] = i;
-        }
-    if (ctx->pass == 0 && k > 1) {
-        int r0 = uf_find(ctx->uf, v[0]);
-        for (int a = 1; a < k; a++) {
-            int ra = uf_find(ctx->uf, v[a]);
-            if (ra != r0)
-                ctx->uf[ra] = r0;
-        }
-    }
 }
 
 static void isort(int *a, int n)
@@ -138,66 +196,80 @@ static void isort(int *a, int n)
     }
 }
 
+/* The components of the pattern's graph into comp: union-find on the
+ * columns, a root always the smallest point of its set (a column's own point
+ * is still alone when its column comes: it appears only in later columns),
+ * so parent <= child and one ascending pass numbers the components by their
+ * smallest point in place. Returns their count. */
+static int pattern_components(int n, const int *Ap, const int *Ai, int *comp)
+{
+    for (int j = 0; j < n; j++) {
+        int r = j;
+        comp[j] = j;
+        for (int p = Ap[j]; p < Ap[j + 1] - 1; p++) { /* the diagonal last */
+            int ri = uf_find(comp, Ai[p]);
+            if (ri < r)
+                comp[r] = ri, r = ri;
+            else if (ri > r)
+                comp[ri] = r;
+        }
+    }
+    int nc = 0;
+    for (int i = 0; i < n; i++)
+        comp[i] = comp[i] == i ? nc++ : comp[comp[i]];
+    return nc;
+}
+
 int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
 {
     pd_factor *f = pd->f;
     int n = pd->n;
     int rc = KIRI_OK;
-    pattern_ctx ctx = {0};
-    double *scratch = NULL;
-    int *rows = NULL;
-    ctx.cnt = kiri_calloc((size_t)n + 1, sizeof(int));
-    ctx.pos = kiri_malloc(((size_t)n + 1) * sizeof(int));
-    ctx.uf = kiri_malloc((size_t)n * sizeof(int));
-    scratch = kiri_malloc((size_t)pd->kmax * (size_t)pd->kmax * sizeof(double));
+    int *col = NULL;
     kiri_free(f->comp);
     f->comp = kiri_malloc((size_t)n * sizeof(int));
     kiri_free(f->reg);
     f->reg = kiri_calloc((size_t)n, sizeof(double));
-    if (!ctx.cnt || !ctx.pos || !ctx.uf || !scratch || !f->comp || !f->reg) {
+    if (!f->comp || !f->reg) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix pattern)");
         goto out;
     }
-    for (int i = 0; i < n; i++)
-        ctx.uf[i] = i;
-    ctx.pass = 0;
-    for_each_block(pd, pattern_fn, &ctx, scratch);
-    /* column starts with room for the diagonal */
-    size_t total = 0;
-    for (int j = 0; j < n; j++) {
-        size_t c = (size_t)ctx.cnt[j] + 1;
-        ctx.pos[j] = (int)total;
-        total += c;
-        if (total > (size_t)2147483647) {
-            rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "matrix too large for 32-bit indices");
-            goto out;
-        }
+    /* one block: column starts (n + 1), then the rows with room for the
+     * diagonal of each column */
+    size_t bound = pattern_bound(pd);
+    if (bound == SIZE_MAX || bound + (size_t)n > (size_t)INT_MAX) {
+        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "matrix too large for 32-bit indices");
+        goto out;
     }
-    ctx.pos[n] = (int)total;
-    rows = kiri_malloc(total * sizeof(int));
-    if (!rows) {
+    size_t ints = (size_t)n + 1 + bound + (size_t)n;
+    col = kiri_malloc(big_round(ints * sizeof(int)));
+    if (!col) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix pattern)");
         goto out;
     }
-    int *start = ctx.cnt; /* reuse: start of each column */
-    for (int j = 0; j <= n; j++)
-        start[j] = ctx.pos[j];
-    ctx.rows = rows;
-    ctx.pass = 1;
-    for_each_block(pd, pattern_fn, &ctx, scratch);
-    /* diagonal last, then sort and drop duplicates per column */
-    size_t nnz = 0;
+    int *rows = col + n + 1;
+    memset(col, 0, ((size_t)n + 1) * sizeof(int));
+    pattern_pass(pd, col, NULL);
+    /* col[j] = where column j starts, each with one more for its diagonal */
+    for (int j = 0; j < n; j++)
+        col[j + 1] += col[j] + 1;
+    pattern_pass(pd, col, rows);
+    /* now col[j] is the end of column j's rows, the diagonal's place: sort,
+     * drop duplicates and close with the diagonal, compacting in place (a
+     * column never grows), col[j] becoming the compacted start */
+    int q = 0, a = 0;
     for (int j = 0; j < n; j++) {
-        int a = start[j], b = ctx.pos[j];
-        rows[b] = j;
+        int b = col[j];
         isort(rows + a, b - a);
-        int m = 0;
-        for (int p = a; p <= b; p++)
-            if (m == 0 || rows[a + m - 1] != rows[p])
-                rows[a + m++] = rows[p];
-        ctx.pos[j] = m; /* count */
-        nnz += (size_t)m;
+        col[j] = q;
+        for (int p = a; p < b; p++)
+            if (q == col[j] || rows[q - 1] != rows[p])
+                rows[q++] = rows[p];
+        rows[q++] = j;
+        a = b + 1;
     }
+    col[n] = q;
+    size_t nnz = (size_t)q;
     pd_cholmod_errors_to(err);
     cholmod_free_sparse(&f->A, &f->c);
     f->A = cholmod_allocate_sparse((size_t)n, (size_t)n, nnz, 1, 1, 1, CHOLMOD_REAL, &f->c);
@@ -205,31 +277,11 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (CHOLMOD matrix)");
         goto out;
     }
-    int *Ap = f->A->p, *Ai = f->A->i;
-    size_t q = 0;
-    for (int j = 0; j < n; j++) {
-        Ap[j] = (int)q;
-        memcpy(Ai + q, rows + start[j], (size_t)ctx.pos[j] * sizeof(int));
-        q += (size_t)ctx.pos[j];
-    }
-    Ap[n] = (int)q;
-    /* components */
-    int nc = 0;
-    for (int i = 0; i < n; i++)
-        f->comp[i] = -1;
-    for (int i = 0; i < n; i++) {
-        int r = uf_find(ctx.uf, i);
-        if (f->comp[r] < 0)
-            f->comp[r] = nc++;
-        f->comp[i] = f->comp[r];
-    }
-    f->ncomp = nc;
+    memcpy(f->A->p, col, ((size_t)n + 1) * sizeof(int));
+    memcpy(f->A->i, rows, nnz * sizeof(int));
+    f->ncomp = pattern_components(n, col, rows, f->comp);
 out:
-    kiri_free(ctx.cnt);
-    kiri_free(ctx.pos);
-    kiri_free(ctx.uf);
-    kiri_free(scratch);
-    kiri_free(rows);
+    kiri_free(col);
     return rc;
 }
 
