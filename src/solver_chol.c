@@ -155,10 +155,15 @@ static int plan(pd_factor *f, int T, kiri_error *err)
     double *w = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *w);
     if (!w)
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization plan)");
+    double flops = 0;
     for (int s = 0; s < ns; s++) {
         double nc = super[s + 1] - super[s], m = pi[s + 1] - pi[s] - nc;
         w[s] = nc * nc * nc / 3 + m * nc * nc + m * m * nc + m * m; /* potrf, trsm, syrk, extend-add */
+        flops += w[s];
     }
+    f->chol_threads = T; /* what was asked; the plan may use fewer */
+    if (flops < PD_PAR_MIN_FLOPS)
+        T = 1;
     if (T > 1 && (rc = pd_tree_split(ns, f->sparent, w, T, &f->csplit, err)))
         goto out;
     int na = f->csplit.n + 1; /* the subtrees' stacks, then the top's */
@@ -180,12 +185,14 @@ static int plan(pd_factor *f, int T, kiri_error *err)
     int nt = f->csplit.n ? T : 1;
     f->stack = kiri_malloc((total ? total : 1) * sizeof *f->stack);
     f->map = kiri_malloc((size_t)nt * ((size_t)n + L->maxesize + 1) * sizeof *f->map);
+    f->chol_par = T > 1;
     if (!f->stack || !f->map) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization stack)");
         goto out;
     }
-    f->chol_threads = T;
 out:
+    if (rc)
+        f->chol_threads = 0;
     kiri_free(w);
     return rc;
 }
@@ -296,10 +303,10 @@ int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err)
         !cholmod_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, L, &f->c))
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factor values)");
     int T = threads < 1 ? 1 : threads;
-    if (L->xsize < PD_PAR_MIN_FACTOR)
-        T = 1; /* waking threads costs more than the work */
     if (f->chol_threads != T && (rc = plan(f, T, err)))
         return rc;
+    if (!f->chol_par)
+        T = 1;
     const int *super = L->super;
     int ns = (int)L->nsuper, n = (int)L->n, nsub = f->csplit.n;
     size_t mapsz = (size_t)n + L->maxesize + 1;

@@ -365,7 +365,6 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         }
         f->ordering = ord;
         f->backend = be;
-        f->fl = f->c.fl;
         if (be == PD_SOLVE_KIRI && ((rc = pd_ksolve_tree(f, err)) || (rc = pd_chol_analyse(f, err))))
             return rc;
         analysed = 1;

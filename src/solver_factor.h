@@ -15,6 +15,11 @@
  * more than the work (tens of microseconds a parallel region here). */
 #define PD_PAR_MIN_FACTOR 100000
 
+/* Below this many flops the factorization stays serial (N=100 sheet, 1.7e7
+ * flops: 4 ms on one thread, 10-17 ms on two; N=316, 5.8e8: 45 ms on one,
+ * 31-52 on two; `kiri bench --threads 1|2`). */
+#define PD_PAR_MIN_FLOPS 1e8
+
 /* A subtree of the supernodal elimination tree solved by one thread. */
 typedef struct pd_task {
     int first, root; /* supernodes first..root, contiguous (postorder) */
@@ -50,7 +55,6 @@ struct pd_factor {
     pd_precision precision;
     int analysed, factored;
     double t_analyse, t_factorize;
-    double fl;        /* flops of the factorization (from the analysis) */
     int threads;      /* for the factorization */
 
     /* kiri's supernodal solve */
@@ -87,6 +91,7 @@ struct pd_factor {
     int *map;          /* per thread: n for a row's place in the front, then maxesize */
     pd_split csplit;   /* subtrees factored in parallel */
     int chol_threads;  /* what the plan above was made for (0: none yet) */
+    int chol_par;      /* it runs on threads (enough flops) */
 };
 
 /* CHOLMOD's errors in this thread go to err from now on (solver_factor.c). */
