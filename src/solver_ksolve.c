@@ -132,8 +132,9 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
             fr[nf++] = (cand){s, sub[s]};
     double topw = 0, best = total;
     int best_nf = 0;
+    qsort(fr, (size_t)nf, sizeof *fr, cand_cmp);
     for (int it = 0; it < 256 && nf > 0; it++) {
-        qsort(fr, (size_t)nf, sizeof *fr, cand_cmp);
+        /* fr is sorted heaviest first: LPT onto the bins */
         double bins[PD_MAX_THREADS] = {0};
         for (int q = 0; q < nf; q++) {
             int b = 0;
@@ -153,15 +154,21 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
             memcpy(best_fr, fr, (size_t)nf * sizeof *fr);
             memcpy(out->istop, istop, (size_t)ns);
         }
-        /* split the heaviest */
+        /* split the heaviest: its children go in at their places */
         int s = fr[0].s;
         if (head[s] < 0)
             break;
-        fr[0] = fr[--nf];
+        memmove(fr, fr + 1, (size_t)(--nf) * sizeof *fr);
         istop[s] = 1;
         topw += w[s];
-        for (int c = head[s]; c >= 0; c = next[c])
-            fr[nf++] = (cand){c, sub[c]};
+        for (int c = head[s]; c >= 0; c = next[c]) {
+            int at = nf++;
+            while (at > 0 && fr[at - 1].w < sub[c]) {
+                fr[at] = fr[at - 1];
+                at--;
+            }
+            fr[at] = (cand){c, sub[c]};
+        }
     }
     if (best_nf == 0)
         goto done; /* serial is best */
