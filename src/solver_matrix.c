@@ -93,18 +93,7 @@ static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *
 }
 
 /* Pattern: the pairs counted per column, then written, in one scratch block,
- * sorted and compacted in place, copied into A; the components from A.
- * Blocks from 2 MB come mapped in populated huge pages (alloc.c), where a
- * first touch costs a small part of what 4 KB pages cost on this kind of
- * machine (about 12 us each): scratch of a few hundred KB is cheaper
- * rounded up to one. */
-#define MATRIX_BIG ((size_t)2 << 20)
-#define MATRIX_ROUND_FROM ((size_t)256 << 10)
-
-static size_t big_round(size_t bytes)
-{
-    return bytes >= MATRIX_ROUND_FROM && bytes < MATRIX_BIG ? MATRIX_BIG : bytes;
-}
+ * sorted and compacted in place, copied into A; the components from A. */
 
 /* One vertex pair of a constraint, i != j, as entry (min, max) of the strict
  * upper part: with rows NULL counted in col[max + 1], otherwise written at
@@ -242,7 +231,7 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
         goto out;
     }
     size_t ints = (size_t)n + 1 + bound + (size_t)n;
-    col = kiri_malloc(big_round(ints * sizeof(int)));
+    col = kiri_malloc(ints * sizeof(int));
     if (!col) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix pattern)");
         goto out;

@@ -10,17 +10,26 @@
  * cut across it is a separator of about sqrt(n) points, as good as a graph
  * partitioner finds, and the split costs a median and a scan of the edges
  * instead of a multilevel partition: METIS's analysis of a 316 x 316 sheet
- * takes about half a second, this a few hundredths. */
+ * takes about half a second, this about a hundredth (the medians by radix
+ * selection, the halves on two threads). */
 #include "solver_order.h"
 
 #include "alloc.h"
 
 #include <math.h>
+#include <stdatomic.h>
+#include <stdint.h>
 #include <string.h>
 
 /* Subsets this small are ordered as they come: their fill is bounded by
  * their size squared, and a supernode wants them together anyway. */
 #define ORDER_LEAF 8
+
+/* Subsets from this size split their halves between OpenMP tasks (a task
+ * costs microseconds, a subset this size some hundred), and from this many
+ * points the threads are woken at all. */
+#define ORDER_TASK_MIN 4096
+#define ORDER_PAR_MIN 20000
 
 /* A point of the subset being split: its coordinates travel with it, so
  * the scans over a subset read memory in order (float is plenty to choose
@@ -30,14 +39,31 @@ typedef struct opt {
     int v;
 } opt;
 
+typedef struct obox {
+    float lo[3], hi[3];
+} obox;
+
+/* The halves of a split work on disjoint ranges of the buffers below, at
+ * the same offsets, so they can run at once; labels are the one thing a
+ * split reads outside its range (its points' neighbours), hence atomic, and
+ * a label from another split never equals one of this split's, so what a
+ * split decides does not depend on the others' timing. */
 typedef struct order_ctx {
     const int *adjp, *adj; /* full adjacency (both triangles), CSR */
-    int *label;            /* per point: 2 stamp + half, for the subset of that stamp */
-    int stamp;             /* one per split, so labels never need clearing */
-    unsigned char *slot;   /* per subset slot: bit 0 its half, bit 1 touches the other */
-    opt *tmp;              /* n scratch */
+    atomic_uint *label;    /* per point: 4 stamp + its class (below), for the split of that stamp */
+    atomic_uint stamp;     /* one per split, so labels never need clearing */
+    unsigned char *slot;   /* per subset slot: its class, bit 2 touches the other half */
+    opt *buf[2];           /* a subset in one, the scratch for its split in the other */
+    int *perm;
     float reach[3];        /* the longest edge's extent along each axis */
 } order_ctx;
+
+/* A point's class against the cut value: bit 0 at or above it, bit 1
+ * above it (a NaN coordinate: neither). Which half a class is in depends
+ * on where the ties go: bit 0 when they go up, bit 1 when down. */
+#define CLS_GE 1u
+#define CLS_GT 2u
+#define CLS_TOUCH 4u
 
 /* Reorders s[0..m) so that the k-th smallest coordinate sits at s[k], those
  * below it before and those above after (Hoare's selection). */
@@ -71,47 +97,170 @@ static void select_kth(opt *s, int m, int k, int axis)
     }
 }
 
-/* Orders s[0..m) in place: afterwards s lists the subset in elimination
- * order. Recursion depth is about log2(m): the halves are near equal. */
-static void dissect(order_ctx *c, opt *s, int m)
+/* A float's bits as an unsigned that orders like the float (negative
+ * ones reversed below the positive ones), and back. */
+static uint32_t okey(float f)
 {
-    if (m <= ORDER_LEAF)
-        return;
-    float lx = INFINITY, ly = INFINITY, lz = INFINITY, hx = -INFINITY, hy = -INFINITY, hz = -INFINITY;
-    for (int i = 0; i < m; i++) {
-        const float *p = s[i].c;
-        lx = p[0] < lx ? p[0] : lx, hx = p[0] > hx ? p[0] : hx;
-        ly = p[1] < ly ? p[1] : ly, hy = p[1] > hy ? p[1] : hy;
-        lz = p[2] < lz ? p[2] : lz, hz = p[2] > hz ? p[2] : hz;
+    uint32_t u;
+    memcpy(&u, &f, sizeof u);
+    return u ^ (u >> 31 ? 0xffffffffu : 0x80000000u);
+}
+
+static float okey_value(uint32_t u)
+{
+    u ^= u >> 31 ? 0x80000000u : 0xffffffffu;
+    float f;
+    memcpy(&f, &u, sizeof f);
+    return f;
+}
+
+/* The k-th smallest of a[0..m), reordering them (Hoare's selection). */
+static uint32_t select_key(uint32_t *a, int m, int k)
+{
+    int lo = 0, hi = m - 1;
+    while (hi > lo) {
+        uint32_t x = a[lo], y = a[lo + (hi - lo) / 2], z = a[hi];
+        uint32_t p = x < y ? (y < z ? y : (x < z ? z : x)) : (x < z ? x : (y < z ? z : y));
+        int i = lo, j = hi;
+        while (i <= j) {
+            while (a[i] < p)
+                i++;
+            while (a[j] > p)
+                j--;
+            if (i <= j) {
+                uint32_t t = a[i];
+                a[i] = a[j];
+                a[j] = t;
+                i++;
+                j--;
+            }
+        }
+        if (k <= j)
+            hi = j;
+        else if (k >= i)
+            lo = i;
+        else
+            break;
     }
-    float lo[3] = {lx, ly, lz}, hi[3] = {hx, hy, hz};
+    return a[k];
+}
+
+/* Radix selection from this many points (the split's scratch, 4 words a
+ * point, then holds the histogram too); smaller subsets use select_kth,
+ * which keeps the orders of inputs this small what they always were. */
+#define ORDER_RADIX_MIN 1024
+#define ORDER_DIGIT 2048 /* histogram of 11 bits */
+
+/* The value of the k-th smallest coordinate `axis` of s[0..m), m at least
+ * ORDER_RADIX_MIN, s left as it is (the halves keep its order), by radix
+ * selection on the keys above: a histogram of the top 11 bits, the keys of
+ * the k-th's bucket kept, then the next 11 bits and the last 10 among
+ * those, every pass free of the branches that Hoare's selection
+ * mispredicts about every other comparison (few keys left: select_key).
+ * w holds m + ORDER_DIGIT words. */
+static float select_value(const opt *s, int m, int k, int axis, uint32_t *w)
+{
+    uint32_t *cand = w + ORDER_DIGIT, *hist = w;
+    int nc = 0;
+    memset(hist, 0, ORDER_DIGIT * sizeof *hist);
+    for (int i = 0; i < m; i++)
+        hist[okey(s[i].c[axis]) >> 21]++;
+    uint32_t b = 0;
+    while ((int)hist[b] <= k)
+        k -= (int)hist[b++];
+    for (int i = 0; i < m; i++) {
+        uint32_t u = okey(s[i].c[axis]);
+        cand[nc] = u;
+        nc += u >> 21 == b;
+    }
+    for (int shift = 10;; shift -= 10) {
+        if (nc < ORDER_RADIX_MIN)
+            return okey_value(select_key(cand, nc, k));
+        uint32_t mask = shift ? ORDER_DIGIT - 1 : 1023;
+        memset(hist, 0, ORDER_DIGIT * sizeof *hist);
+        for (int i = 0; i < nc; i++)
+            hist[(cand[i] >> shift) & mask]++;
+        for (b = 0; (int)hist[b] <= k; b++)
+            k -= (int)hist[b];
+        if (!shift) /* the keys left share all the bits above */
+            return okey_value((cand[0] & ~mask) | b);
+        int n2 = 0;
+        for (int i = 0; i < nc; i++) {
+            uint32_t u = cand[i];
+            cand[n2] = u;
+            n2 += ((u >> shift) & mask) == b;
+        }
+        nc = n2;
+    }
+}
+
+static void box_add(obox *b, const float *p)
+{
+    for (int a = 0; a < 3; a++) {
+        b->lo[a] = p[a] < b->lo[a] ? p[a] : b->lo[a];
+        b->hi[a] = p[a] > b->hi[a] ? p[a] : b->hi[a];
+    }
+}
+
+static const obox box_empty = {{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
+
+/* Orders the subset buf[side][off..off+m) with bounding box bx: writes its
+ * elimination order to perm[off..off+m). Recursion depth is about log2(m):
+ * the halves are near equal. */
+static void dissect(order_ctx *c, int side, int off, int m, obox bx)
+{
+    opt *s = c->buf[side] + off;
+    int *perm = c->perm + off;
+    if (m <= ORDER_LEAF) {
+        for (int i = 0; i < m; i++)
+            perm[i] = s[i].v;
+        return;
+    }
     int axis = 0;
     for (int a = 1; a < 3; a++)
-        if (hi[a] - lo[a] > hi[axis] - lo[axis])
+        if (bx.hi[a] - bx.lo[a] > bx.hi[axis] - bx.lo[axis])
             axis = a;
+    unsigned char *slot = c->slot + off;
+    unsigned base = 4 * (atomic_fetch_add_explicit(&c->stamp, 1, memory_order_relaxed) + 1);
     /* Split at the median's value, not its index: points on a grid line
      * share a coordinate, and splitting a line between the halves would make
-     * the separator zigzag along it. */
-    int h = m / 2, n_lo = 0, n_le = 0;
+     * the separator zigzag along it. One pass classifies, labels and counts. */
+    int h = m / 2, n_lo = 0, n_le = 0, n_ge = 0, n_gt = 0;
     float med = 0;
-    if (hi[axis] > lo[axis]) {
-        select_kth(s, m, h, axis);
-        med = s[h].c[axis];
-        for (int i = 0; i < m; i++) {
-            n_lo += s[i].c[axis] < med;
-            n_le += s[i].c[axis] <= med;
+    int shift = 0; /* the half of a class: (class >> shift) & 1 */
+    int mode = 0;
+    if (bx.hi[axis] > bx.lo[axis]) {
+        if (m < ORDER_RADIX_MIN) {
+            select_kth(s, m, h, axis);
+            med = s[h].c[axis];
+        } else {
+            med = select_value(s, m, h, axis, (uint32_t *)(c->buf[!side] + off));
         }
+        for (int i = 0; i < m; i++) {
+            float v = s[i].c[axis];
+            unsigned k = (v >= med ? CLS_GE : 0) | (v > med ? CLS_GT : 0);
+            n_lo += v < med;
+            n_le += v <= med;
+            n_ge += (int)(k & CLS_GE);
+            n_gt += (int)(k >> 1);
+            slot[i] = (unsigned char)k;
+            atomic_store_explicit(&c->label[s[i].v], base + k, memory_order_relaxed);
+        }
+        /* ties go to the side that keeps both halves non-empty and nearer
+         * equal */
+        mode = n_lo > 0 && (n_le == m || h - n_lo <= n_le - h) ? 1 : n_le < m && n_le > 0 ? 2 : 0;
+        shift = mode == 2;
     }
-    /* ties go to the side that keeps both halves non-empty and nearer equal;
-     * coincident points have no widest coordinate: any halves will do, the
-     * separator still comes from the edges */
-    int mode = n_lo > 0 && (n_le == m || h - n_lo <= n_le - h) ? 1 : n_le < m && n_le > 0 ? 2 : 0;
-    int base = 2 * ++c->stamp;
-    for (int i = 0; i < m; i++) {
-        float v = s[i].c[axis];
-        int sv = mode == 1 ? v >= med : mode == 2 ? v > med : i >= h;
-        c->slot[i] = (unsigned char)sv;
-        c->label[s[i].v] = base + sv;
+    int size1 = mode == 1 ? n_ge : n_gt;
+    if (mode == 0) {
+        /* coincident points have no widest coordinate: any halves will do,
+         * the separator still comes from the edges */
+        for (int i = 0; i < m; i++) {
+            unsigned k = i >= h ? CLS_GE | CLS_GT : 0;
+            slot[i] = (unsigned char)k;
+            atomic_store_explicit(&c->label[s[i].v], base + k, memory_order_relaxed);
+        }
+        size1 = m - h;
     }
     /* The separator: the points of one half with a neighbour in the other;
      * of the two halves' boundaries the smaller. Only a point within the
@@ -123,61 +272,108 @@ static void dissect(order_ctx *c, opt *s, int m)
     for (int i = 0; i < m; i++) {
         if (!(fabsf(s[i].c[axis] - med) <= reach))
             continue;
-        int v = s[i].v, sv = c->slot[i], other = base + !sv;
-        for (int q = c->adjp[v]; q < c->adjp[v + 1]; q++)
-            if (c->label[c->adj[q]] == other) {
-                c->slot[i] |= 2;
+        int v = s[i].v;
+        unsigned sv = ((unsigned)slot[i] >> shift) & 1;
+        for (int q = c->adjp[v]; q < c->adjp[v + 1]; q++) {
+            unsigned l = atomic_load_explicit(&c->label[c->adj[q]], memory_order_relaxed);
+            if ((l & ~3u) == base && ((l >> shift) & 1) != sv) {
+                slot[i] |= CLS_TOUCH;
                 nb[sv]++;
                 break;
             }
+        }
     }
-    /* s becomes [half 0 without separator][half 1 without separator][separator] */
-    unsigned char sep = (unsigned char)(2 | (nb[0] <= nb[1] ? 0 : 1));
-    opt *t = c->tmp;
-    int n0 = 0, n1 = 0;
-    for (int i = 0; i < m; i++) {
-        unsigned char f = c->slot[i];
-        n0 += f != sep && !(f & 1);
-        n1 += f != sep && (f & 1);
-    }
+    /* the other buffer becomes [half 0 without separator][half 1 without
+     * separator][separator], the separator's order written out, the halves'
+     * boxes taken on the way */
+    unsigned sh = nb[0] <= nb[1] ? 0 : 1; /* the separator's half */
+    int n1 = size1 - (sh ? nb[1] : 0), n0 = m - size1 - (sh ? 0 : nb[0]);
+    opt *t = c->buf[!side] + off;
+    /* (the boxes in scalars: kept in registers) */
+    float lx0 = INFINITY, ly0 = INFINITY, lz0 = INFINITY, hx0 = -INFINITY, hy0 = -INFINITY, hz0 = -INFINITY;
+    float lx1 = INFINITY, ly1 = INFINITY, lz1 = INFINITY, hx1 = -INFINITY, hy1 = -INFINITY, hz1 = -INFINITY;
     int p0 = 0, p1 = n0, ps = n0 + n1;
     for (int i = 0; i < m; i++) {
-        unsigned char f = c->slot[i];
-        if (f == sep)
-            t[ps++] = s[i];
-        else if (f & 1)
+        unsigned k = slot[i], hf = (k >> shift) & 1;
+        const float *p = s[i].c;
+        if ((k & CLS_TOUCH) && hf == sh) {
+            perm[ps++] = s[i].v;
+        } else if (hf) {
+            lx1 = p[0] < lx1 ? p[0] : lx1, hx1 = p[0] > hx1 ? p[0] : hx1;
+            ly1 = p[1] < ly1 ? p[1] : ly1, hy1 = p[1] > hy1 ? p[1] : hy1;
+            lz1 = p[2] < lz1 ? p[2] : lz1, hz1 = p[2] > hz1 ? p[2] : hz1;
             t[p1++] = s[i];
-        else
+        } else {
+            lx0 = p[0] < lx0 ? p[0] : lx0, hx0 = p[0] > hx0 ? p[0] : hx0;
+            ly0 = p[1] < ly0 ? p[1] : ly0, hy0 = p[1] > hy0 ? p[1] : hy0;
+            lz0 = p[2] < lz0 ? p[2] : lz0, hz0 = p[2] > hz0 ? p[2] : hz0;
             t[p0++] = s[i];
+        }
     }
-    memcpy(s, t, (size_t)m * sizeof *s);
-    dissect(c, s, n0);
-    dissect(c, s + n0, n1);
+    obox b0 = {{lx0, ly0, lz0}, {hx0, hy0, hz0}}, b1 = {{lx1, ly1, lz1}, {hx1, hy1, hz1}};
+    if (n0 >= ORDER_TASK_MIN && n1 >= ORDER_TASK_MIN) {
+#pragma omp task default(none) firstprivate(c, side, off, n0, b0)
+        dissect(c, !side, off, n0, b0);
+    } else {
+        dissect(c, !side, off, n0, b0);
+    }
+    dissect(c, !side, off + n0, n1, b1);
+}
+
+/* Where a part of count elements of elem bytes starts in a block of *size
+ * bytes so far (aligned to 64), *size grown past it (SIZE_MAX on overflow). */
+static size_t block_part(size_t *size, size_t count, size_t elem)
+{
+    size_t at = (*size + 63) & ~(size_t)63;
+    if (at < *size || (elem && count > (SIZE_MAX - at) / elem)) {
+        *size = SIZE_MAX;
+        return 0;
+    }
+    *size = at + count * elem;
+    return at;
 }
 
 int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int *perm, kiri_error *err)
 {
-    int rc = KIRI_OK;
     if (n < 1)
         return KIRI_OK;
-    int *adjp = kiri_calloc((size_t)n + 1, sizeof *adjp);
-    int *adj = NULL;
-    opt *pts = kiri_malloc(2 * (size_t)n * sizeof *pts);
-    int *label = kiri_calloc((size_t)n, sizeof *label);
-    unsigned char *slot = kiri_malloc((size_t)n);
-    size_t nz = (size_t)Ap[n];
-    if (!adjp || !pts || !label || !slot || !(adj = kiri_malloc((2 * nz + 1) * sizeof *adj))) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
-        goto out;
+    /* one zeroed block, not five: each block's fresh pages are faulted in
+     * (alloc.c) */
+    size_t nz = (size_t)Ap[n], size = 0;
+    size_t o_adjp = block_part(&size, (size_t)n + 1, sizeof(int));
+    size_t o_label = block_part(&size, (size_t)n, sizeof(atomic_uint));
+    size_t o_pts = block_part(&size, 2 * (size_t)n, sizeof(opt));
+    size_t o_adj = block_part(&size, 2 * nz + 1, sizeof(int));
+    size_t o_slot = block_part(&size, (size_t)n, 1);
+    char *blk = size == SIZE_MAX ? NULL : kiri_calloc(1, size);
+    if (!blk)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
+    int *adjp = (int *)(blk + o_adjp), *adj = (int *)(blk + o_adj);
+    opt *pts = (opt *)(blk + o_pts);
+    order_ctx c = {adjp, adj, (atomic_uint *)(blk + o_label), 0, (unsigned char *)(blk + o_slot),
+                   {pts, pts + n}, perm, {0, 0, 0}};
+    obox bx = box_empty;
+    for (int i = 0; i < n; i++) {
+        const double *p = x + 3 * (size_t)i;
+        pts[i] = (opt){{(float)p[0], (float)p[1], (float)p[2]}, i};
+        box_add(&bx, pts[i].c);
     }
-    /* the upper triangle's pattern, both ways, without the diagonal */
+    /* the upper triangle's pattern, both ways, without the diagonal; the
+     * longest edge's extent on the way */
     for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++)
-            if (Ai[q] != j)
-                adjp[Ai[q] + 1]++, adjp[j + 1]++;
+        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
+            int i = Ai[q];
+            if (i == j)
+                continue;
+            adjp[i + 1]++, adjp[j + 1]++;
+            for (int a = 0; a < 3; a++) {
+                float d = fabsf(pts[j].c[a] - pts[i].c[a]);
+                c.reach[a] = d > c.reach[a] ? d : c.reach[a];
+            }
+        }
     for (int j = 0; j < n; j++)
         adjp[j + 1] += adjp[j];
-    int *fill = perm; /* as scratch until the end */
+    int *fill = perm; /* as scratch until dissect writes it */
     memcpy(fill, adjp, (size_t)n * sizeof *fill);
     for (int j = 0; j < n; j++)
         for (int q = Ap[j]; q < Ap[j + 1]; q++)
@@ -185,25 +381,9 @@ int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int
                 adj[fill[Ai[q]]++] = j;
                 adj[fill[j]++] = Ai[q];
             }
-    for (int i = 0; i < n; i++) {
-        const double *p = x + 3 * (size_t)i;
-        pts[i] = (opt){{(float)p[0], (float)p[1], (float)p[2]}, i};
-    }
-    order_ctx c = {adjp, adj, label, 0, slot, pts + n, {0, 0, 0}};
-    for (int j = 0; j < n; j++)
-        for (int q = adjp[j]; q < adjp[j + 1]; q++)
-            for (int a = 0; a < 3; a++) {
-                float d = fabsf(pts[j].c[a] - pts[adj[q]].c[a]);
-                c.reach[a] = d > c.reach[a] ? d : c.reach[a];
-            }
-    dissect(&c, pts, n);
-    for (int i = 0; i < n; i++)
-        perm[i] = pts[i].v;
-out:
-    kiri_free(adjp);
-    kiri_free(adj);
-    kiri_free(pts);
-    kiri_free(label);
-    kiri_free(slot);
-    return rc;
+#pragma omp parallel if (n >= ORDER_PAR_MIN) default(none) shared(c, bx, n)
+#pragma omp single
+    dissect(&c, 0, 0, n, bx);
+    kiri_free(blk);
+    return KIRI_OK;
 }
