@@ -56,6 +56,7 @@ typedef struct order_ctx {
     opt *buf[2];           /* a subset in one, the scratch for its split in the other */
     int *perm;
     float reach[3];        /* the longest edge's extent along each axis */
+    int stable;            /* medians without moving the points (select_value) */
 } order_ctx;
 
 /* A point's class against the cut value: bit 0 at or above it, bit 1
@@ -146,22 +147,28 @@ static uint32_t select_key(uint32_t *a, int m, int k)
 }
 
 /* Radix selection from this many points (the split's scratch, 4 words a
- * point, then holds the histogram too); smaller subsets use select_kth,
- * which keeps the orders of inputs this small what they always were. */
+ * point, then holds the histogram too). Inputs smaller than this are split
+ * with select_kth throughout, which keeps their orders what they always
+ * were (they take microseconds either way). */
 #define ORDER_RADIX_MIN 1024
 #define ORDER_DIGIT 2048 /* histogram of 11 bits */
 
-/* The value of the k-th smallest coordinate `axis` of s[0..m), m at least
- * ORDER_RADIX_MIN, s left as it is (the halves keep its order), by radix
+/* The value of the k-th smallest coordinate `axis` of s[0..m), s left as
+ * it is (the halves keep its order). From ORDER_RADIX_MIN points by radix
  * selection on the keys above: a histogram of the top 11 bits, the keys of
  * the k-th's bucket kept, then the next 11 bits and the last 10 among
  * those, every pass free of the branches that Hoare's selection
- * mispredicts about every other comparison (few keys left: select_key).
- * w holds m + ORDER_DIGIT words. */
+ * mispredicts about every other comparison; fewer keys by select_key on
+ * a copy. w holds 4m words. */
 static float select_value(const opt *s, int m, int k, int axis, uint32_t *w)
 {
     uint32_t *cand = w + ORDER_DIGIT, *hist = w;
     int nc = 0;
+    if (m < ORDER_RADIX_MIN) {
+        for (int i = 0; i < m; i++)
+            w[i] = okey(s[i].c[axis]);
+        return okey_value(select_key(w, m, k));
+    }
     memset(hist, 0, ORDER_DIGIT * sizeof *hist);
     for (int i = 0; i < m; i++)
         hist[okey(s[i].c[axis]) >> 21]++;
@@ -230,11 +237,11 @@ static void dissect(order_ctx *c, int side, int off, int m, obox bx)
     int shift = 0; /* the half of a class: (class >> shift) & 1 */
     int mode = 0;
     if (bx.hi[axis] > bx.lo[axis]) {
-        if (m < ORDER_RADIX_MIN) {
+        if (c->stable) {
+            med = select_value(s, m, h, axis, (uint32_t *)(c->buf[!side] + off));
+        } else {
             select_kth(s, m, h, axis);
             med = s[h].c[axis];
-        } else {
-            med = select_value(s, m, h, axis, (uint32_t *)(c->buf[!side] + off));
         }
         for (int i = 0; i < m; i++) {
             float v = s[i].c[axis];
@@ -351,7 +358,7 @@ int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int
     int *adjp = (int *)(blk + o_adjp), *adj = (int *)(blk + o_adj);
     opt *pts = (opt *)(blk + o_pts);
     order_ctx c = {adjp, adj, (atomic_uint *)(blk + o_label), 0, (unsigned char *)(blk + o_slot),
-                   {pts, pts + n}, perm, {0, 0, 0}};
+                   {pts, pts + n}, perm, {0, 0, 0}, n >= ORDER_RADIX_MIN};
     obox bx = box_empty;
     for (int i = 0; i < n; i++) {
         const double *p = x + 3 * (size_t)i;
