@@ -14,8 +14,9 @@
  *   counts for sparse Cholesky factorization"; as presented in Davis 2006,
  *   "Direct Methods for Sparse Linear Systems", ch. 4);
  * - fundamental supernodes, then relaxed amalgamation with CHOLMOD's default
- *   rule (merge a child into its parent while small or nearly dense: at most
- *   4 columns always, 16 with 80 % zeros, 48 with 10 %, any with 5 %);
+ *   rule (merge a child into the supernode right after it, its parent, while
+ *   the result is small or nearly dense: at most 4 columns always, 16 with
+ *   under 80 % zeros, 48 with under 10 %, any with under 5 %);
  * - each supernode's rows by walking, for every row in turn, its subtree in
  *   the supernodal tree, so the lists come out sorted without a sort. */
 #include "solver_symbolic.h"
@@ -246,13 +247,14 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     for (int s = 0; s < nf; s++)
         grp[s] = s, gfirst[s] = s;
     for (int s = nf - 2; s >= 0; s--) {
-        int p = sparent[s];
-        if (p < 0)
+        /* only into the next one (s + 1, whose group starts there), as
+         * CHOLMOD does: a child further down the parent's group would also
+         * be contiguous, but measured a larger factor */
+        if (sparent[s] != s + 1)
             continue;
+        int p = s + 1;
         while (grp[p] != p)
             p = grp[p];
-        if (gfirst[p] != s + 1)
-            continue; /* not contiguous */
         double c1 = sfirst[s + 1] - sfirst[s], c2 = sfirst[p + 1] - sfirst[gfirst[p]];
         double cols = c1 + c2, rows = c1 + snrow[p];
         double size = cols * rows - cols * (cols - 1) / 2;

@@ -77,7 +77,7 @@ static pattern from_edges(int n, const int *e, int ne)
 /* The comparison sheet's graph: nx x ny points, cells split along (i,j)-(i+1,j+1). */
 static pattern grid(int nx, int ny)
 {
-    int *e = malloc(6 * (size_t)nx * ny * sizeof(int)), ne = 0;
+    int *e = calloc(6 * (size_t)nx * ny, sizeof(int)), ne = 0;
     for (int j = 0; j < ny; j++)
         for (int i = 0; i < nx; i++) {
             int v = j * nx + i;
@@ -325,7 +325,7 @@ static void test_symbolic_structure(void **state)
 static pd_solver *sheet(int N, int bending, int anchored)
 {
     int n = N * N;
-    double *x = malloc(3 * (size_t)n * sizeof(double));
+    double *x = calloc(3 * (size_t)n, sizeof(double));
     for (int j = 0; j < N; j++)
         for (int i = 0; i < N; i++) {
             double *p = x + 3 * (j * N + i);
