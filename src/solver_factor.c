@@ -343,7 +343,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
             int *perm = kiri_malloc((size_t)pd->n * sizeof *perm);
             if (!perm)
                 return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
-            if ((rc = pd_order_geometric(pd->n, f->A->p, f->A->i, pd->rest, perm, err))) {
+            if ((rc = pd_order_geometric(pd->n, f->A->p, f->A->i, pd->rest, pd_threads(s->threads), perm, err))) {
                 kiri_free(perm);
                 return rc;
             }

@@ -340,7 +340,8 @@ static size_t block_part(size_t *size, size_t count, size_t elem)
     return at;
 }
 
-int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int *perm, kiri_error *err)
+int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int threads, int *perm,
+                       kiri_error *err)
 {
     if (n < 1)
         return KIRI_OK;
@@ -388,7 +389,8 @@ int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int
                 adj[fill[Ai[q]]++] = j;
                 adj[fill[j]++] = Ai[q];
             }
-#pragma omp parallel if (n >= ORDER_PAR_MIN) default(none) shared(c, bx, n)
+#pragma omp parallel num_threads(threads > 0 ? threads : 1) if (n >= ORDER_PAR_MIN && threads > 1) \
+    default(none) shared(c, bx, n)
 #pragma omp single
     dissect(&c, 0, 0, n, bx);
     kiri_free(blk);

@@ -9,7 +9,10 @@
  * upper triangle is the compressed columns Ap (n + 1), Ai (rows, the diagonal
  * may be present), the points at x (3n). perm[k] is the k-th point
  * eliminated; a permutation for any input, good when x embeds the graph
- * (a sheet's rest positions). Returns KIRI_OK or KIRI_ERR_NOMEM. */
-int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int *perm, kiri_error *err);
+ * (a sheet's rest positions). Large halves are ordered on up to `threads`
+ * threads; the result does not depend on how many. Returns KIRI_OK or
+ * KIRI_ERR_NOMEM. */
+int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int threads, int *perm,
+                       kiri_error *err);
 
 #endif

@@ -155,7 +155,7 @@ static void test_order_sheet_fill(void **state)
                 p[2] = 0.7 * p[1], p[1] *= 0.7;
         }
         int *perm = malloc((size_t)g.n * sizeof(int));
-        assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, perm, NULL), KIRI_OK);
+        assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 2, perm, NULL), KIRI_OK);
         assert_permutation(perm, g.n);
         double geo = factor_nnz(&g, perm), amd = factor_nnz(&g, NULL);
         /* Nested dissection matches minimum degree on a grid this size when
@@ -168,6 +168,23 @@ static void test_order_sheet_fill(void **state)
         free(perm);
         pattern_free(&g);
     }
+}
+
+/* The halves run on threads above a size: the order must not depend on it. */
+static void test_order_deterministic(void **state)
+{
+    (void)state;
+    pattern g = grid(170, 130);
+    int *p1 = malloc((size_t)g.n * sizeof(int)), *p2 = malloc((size_t)g.n * sizeof(int));
+    for (int round = 0; round < 3; round++) {
+        assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 1, p1, NULL), KIRI_OK);
+        assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 2, p2, NULL), KIRI_OK);
+        assert_permutation(p1, g.n);
+        assert_memory_equal(p1, p2, (size_t)g.n * sizeof(int));
+    }
+    free(p1);
+    free(p2);
+    pattern_free(&g);
 }
 
 static void test_order_any_input(void **state)
@@ -187,7 +204,7 @@ static void test_order_any_input(void **state)
                                  : trial % 4 == 2 ? floor(4 * r) : r;
             }
         int *perm = malloc((size_t)n * sizeof(int));
-        assert_int_equal(pd_order_geometric(n, g.p, g.i, g.x, perm, NULL), KIRI_OK);
+        assert_int_equal(pd_order_geometric(n, g.p, g.i, g.x, 1 + trial % 2, perm, NULL), KIRI_OK);
         assert_permutation(perm, n);
         free(perm);
         free(e);
@@ -287,7 +304,7 @@ static void test_symbolic_structure(void **state)
     (void)state;
     pattern g = grid(37, 29);
     int *perm = malloc((size_t)g.n * sizeof(int));
-    assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, perm, NULL), KIRI_OK);
+    assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 2, perm, NULL), KIRI_OK);
     check_symbolic(&g, perm);
     for (int k = 0; k < g.n; k++) /* the natural order too (banded) */
         perm[k] = k;
@@ -304,7 +321,7 @@ static void test_symbolic_structure(void **state)
             h.x[v] = urand();
         int *p = malloc((size_t)n * sizeof(int));
         if (trial % 2) {
-            assert_int_equal(pd_order_geometric(n, h.p, h.i, h.x, p, NULL), KIRI_OK);
+            assert_int_equal(pd_order_geometric(n, h.p, h.i, h.x, 2, p, NULL), KIRI_OK);
         } else {
             for (int k = 0; k < n; k++)
                 p[k] = k;
@@ -459,6 +476,7 @@ int main(void)
 {
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_order_sheet_fill),
+        cmocka_unit_test(test_order_deterministic),
         cmocka_unit_test(test_order_any_input),
         cmocka_unit_test(test_symbolic_structure),
         cmocka_unit_test(test_multifrontal_matches_cholmod),
