@@ -18,6 +18,7 @@
 
 #include "alloc.h"
 
+#include <math.h>
 #include <string.h>
 #ifdef _OPENMP
 #include <omp.h>
@@ -44,6 +45,7 @@ void pd_chol_free(pd_factor *f)
     kiri_free(f->map), f->map = NULL;
     kiri_free(f->uptr), f->uptr = NULL;
     kiri_free(f->arena_off), f->arena_off = NULL;
+    kiri_free(f->fbuf), f->fbuf = NULL;
     pd_split_free(&f->csplit);
     f->stack_size = 0;
     f->chol_threads = 0;
@@ -240,14 +242,22 @@ static void dense_update(double *X, int nr, int nc, int m, double *U, int par)
  * (arena, *top doubles used). Children on this stack are popped; those on
  * other stacks (the roots of subtrees done by threads) are read in place.
  * Returns 0, or the 1-based column of s where K is not positive definite. */
-static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int *rel, int par)
+/* The per-thread results of the fronts: the smallest pivot relative to its
+ * diagonal entry of K (tiny: singular in all but rounding). */
+typedef struct front_out {
+    double min_pivot;
+} front_out;
+
+static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int *rel, int par, double *xbuf,
+                 front_out *out)
 {
     cholmod_factor *L = f->L;
     const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;
     const double *Ax = f->A->x;
     int k0 = super[s], nc = super[s + 1] - k0, nr = pi[s + 1] - pi[s], m = nr - nc;
     const int *rows = Ls + pi[s];
-    double *X = (double *)L->x + px[s];
+    /* in float mode the front is built in xbuf and only its float copy kept */
+    double *X = xbuf ? xbuf : (double *)L->x + px[s];
     for (int i = 0; i < nr; i++)
         map[rows[i]] = i;
     memset(X, 0, (size_t)nr * nc * sizeof *X);
@@ -282,8 +292,22 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
     dpotrf_("L", &nc, X, &nr, &info);
     if (info)
         return info;
-    if (m) {
+    const int *Ap = f->A->p, *Perm = L->Perm;
+    for (int j = 0; j < nc; j++) {
+        double d = X[(size_t)j * nr + j], k = Ax[Ap[Perm[k0 + j] + 1] - 1]; /* K's diagonal: last in its column */
+        double r = k > 0 ? d * d / k : 0;
+        if (r < out->min_pivot)
+            out->min_pivot = r;
+        f->dinv[k0 + j] = 1 / d;
+    }
+    if (m)
         dense_update(X, nr, nc, m, U, par && (double)m * m * nc > 4e6);
+    if (xbuf) {
+        float *xf = f->xf + px[s];
+        for (size_t q = 0; q < (size_t)nr * nc; q++)
+            xf[q] = (float)X[q];
+    }
+    if (m) {
         /* pop the children, push U */
         if (base != *top)
             memmove(arena + base, U, (size_t)m * m * sizeof *U);
@@ -295,25 +319,67 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
     return 0;
 }
 
-int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err)
+/* The largest front (rows x columns) among supernodes s with in[s] == want
+ * (in NULL: all). */
+static size_t max_front(const cholmod_factor *L, const char *in, int want)
+{
+    const int *super = L->super, *pi = L->pi;
+    size_t mx = 1;
+    for (int s = 0; s < (int)L->nsuper; s++)
+        if (member(in, s, want)) {
+            size_t sz = (size_t)(pi[s + 1] - pi[s]) * (size_t)(super[s + 1] - super[s]);
+            mx = sz > mx ? sz : mx;
+        }
+    return mx;
+}
+
+static void release_work(pd_factor *f)
+{
+    kiri_free(f->stack), f->stack = NULL;
+    kiri_free(f->map), f->map = NULL;
+    kiri_free(f->fbuf), f->fbuf = NULL;
+    f->chol_threads = 0; /* planned again next time */
+}
+
+int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err)
 {
     cholmod_factor *L = f->L;
     int rc;
-    if (L->xtype == CHOLMOD_PATTERN &&
-        !cholmod_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, L, &f->c))
+    if (f->xf_own)
+        kiri_free(f->xf);
+    f->xf = NULL;
+    f->xf_own = 0;
+    if (want_float) {
+        /* no double factor at all: each front's float copy goes straight here */
+        if (L->xtype != CHOLMOD_PATTERN && !cholmod_change_factor(CHOLMOD_PATTERN, 1, 1, 1, 1, L, &f->c))
+            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factor values)");
+        f->xf = kiri_malloc((L->xsize ? L->xsize : 1) * sizeof *f->xf);
+        if (!f->xf)
+            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (float factor)");
+        f->xf_own = 1;
+    } else if (L->xtype == CHOLMOD_PATTERN && !cholmod_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, L, &f->c)) {
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factor values)");
+    }
     int T = threads < 1 ? 1 : threads;
     if (f->chol_threads != T && (rc = plan(f, T, err)))
-        return rc;
+        goto fail;
     if (!f->chol_par)
         T = 1;
     const int *super = L->super;
     int ns = (int)L->nsuper, n = (int)L->n, nsub = f->csplit.n;
     size_t mapsz = (size_t)n + L->maxesize + 1;
+    /* float mode: a front buffer per thread for the subtrees, one for the top */
+    size_t fsub = nsub ? max_front(L, f->csplit.istop, 0) : 0;
+    size_t ftop = nsub ? max_front(L, f->csplit.istop, 1) : max_front(L, NULL, 0);
+    if (want_float && !(f->fbuf = kiri_malloc(((size_t)T * fsub + ftop) * sizeof *f->fbuf))) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization fronts)");
+        goto fail;
+    }
     int bad = n; /* the smallest failed column */
+    double min_pivot = INFINITY;
     L->minor = L->n;
     if (nsub) {
-#pragma omp parallel num_threads(T)
+#pragma omp parallel num_threads(T) reduction(min : min_pivot)
         {
             int t = 0, nthr = 1;
 #ifdef _OPENMP
@@ -321,6 +387,8 @@ int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err)
             nthr = omp_get_num_threads();
 #endif
             int *map = f->map + (size_t)t * mapsz, *rel = map + n;
+            double *xbuf = want_float ? f->fbuf + ftop + (size_t)t * fsub : NULL;
+            front_out out = {INFINITY};
             for (int q = 0; q < nsub; q++) {
                 if (f->csplit.thread[q] % nthr != t)
                     continue;
@@ -328,7 +396,7 @@ int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err)
                 double *arena = f->stack + f->arena_off[q];
                 size_t top = 0;
                 for (int s = f->sfirst[r]; s <= r; s++) {
-                    int info = front(f, s, arena, &top, map, rel, 0);
+                    int info = front(f, s, arena, &top, map, rel, 0, xbuf, &out);
                     if (info) {
 #pragma omp critical(kiri_chol_minor)
                         if (super[s] + info - 1 < bad)
@@ -337,22 +405,36 @@ int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err)
                     }
                 }
             }
+            min_pivot = out.min_pivot;
         }
     }
     if (bad == n) {
         double *arena = f->stack + f->arena_off[nsub];
         size_t top = 0;
+        front_out out = {min_pivot};
         for (int s = 0; s < ns; s++) {
             if (nsub && !f->csplit.istop[s])
                 continue;
-            int info = front(f, s, arena, &top, f->map, f->map + n, T > 1);
+            int info = front(f, s, arena, &top, f->map, f->map + n, T > 1, want_float ? f->fbuf : NULL, &out);
             if (info) {
                 bad = super[s] + info - 1;
                 break;
             }
         }
+        min_pivot = out.min_pivot;
     }
     if (bad < n)
         L->minor = (size_t)bad;
+    f->min_pivot = min_pivot;
+    /* the stacks and front buffers only live through a factorization: the
+     * iterations get their memory (N=1000: 92 MB) */
+    release_work(f);
     return KIRI_OK;
+fail:
+    release_work(f);
+    if (f->xf_own)
+        kiri_free(f->xf);
+    f->xf = NULL;
+    f->xf_own = 0;
+    return rc;
 }

@@ -92,6 +92,9 @@ struct pd_factor {
     pd_split csplit;   /* subtrees factored in parallel */
     int chol_threads;  /* what the plan above was made for (0: none yet) */
     int chol_par;      /* it runs on threads (enough flops) */
+    double *fbuf;      /* float mode: the fronts' double buffers, per thread */
+    double min_pivot;  /* of the last factorization: smallest L_jj^2 / K_jj */
+    int xf_own;        /* xf is its own block (kiri's float mode), not in L->x */
 };
 
 /* CHOLMOD's errors in this thread go to err from now on (solver_factor.c). */
@@ -117,9 +120,11 @@ void pd_ksolve_free(pd_factor *f);
 /* solver_chol.c: kiri's multifrontal numeric factorization into L (which
  * must be supernodal and postordered; otherwise analyse leaves chol_ready 0
  * and CHOLMOD factorizes). analyse after every cholmod_analyze and
- * pd_ksolve_tree; factorize sets L->minor to n or the failed column. */
+ * pd_ksolve_tree; factorize sets L->minor to n or the failed column, fills
+ * dinv and min_pivot, and with want_float keeps only a float factor in xf
+ * (L stays symbolic). */
 int pd_chol_analyse(pd_factor *f, kiri_error *err);
-int pd_chol_factorize(pd_factor *f, int threads, kiri_error *err);
+int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err);
 void pd_chol_free(pd_factor *f);
 
 #endif

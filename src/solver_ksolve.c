@@ -13,7 +13,10 @@
 
 void pd_ksolve_free(pd_factor *f)
 {
-    f->xf = NULL; /* lives in L->x */
+    if (f->xf_own)
+        kiri_free(f->xf);
+    f->xf = NULL; /* else it lives in L->x */
+    f->xf_own = 0;
     kiri_free(f->dinv), f->dinv = NULL;
     kiri_free(f->y), f->y = NULL;
     kiri_free(f->ws), f->ws = NULL;

@@ -375,7 +375,8 @@ static pd_solver *sheet(int N, int bending, int anchored)
 }
 
 /* A few plain iterations from the same start: positions after each backend. */
-static double *run(int N, int bending, int anchored, pd_ordering o, pd_backend b, int threads, int iters)
+static double *run_p(int N, int bending, int anchored, pd_ordering o, pd_backend b, int threads, int iters,
+                     pd_precision prec)
 {
     rng_state = 0x9E3779B97F4A7C15ull;
     pd_solver *pd = sheet(N, bending, anchored);
@@ -386,13 +387,14 @@ static double *run(int N, int bending, int anchored, pd_ordering o, pd_backend b
     s.tol_x = s.tol_e = 0;
     s.ordering = o;
     s.backend = b;
-    s.precision = PD_PREC_DOUBLE;
+    s.precision = prec;
     s.threads = threads;
     pd_report rep;
     kiri_error err = {0};
     if (pd_solve(pd, &s, &rep, &err) != KIRI_OK)
         fail_msg("solve failed: %s", err.message);
     assert_int_equal(rep.iterations, iters);
+    assert_int_equal(rep.precision, prec);
     assert_int_equal(rep.ordering, o);
     assert_int_equal(rep.regularised, !anchored);
     size_t n3 = 3 * (size_t)pd_count(pd);
@@ -400,6 +402,11 @@ static double *run(int N, int bending, int anchored, pd_ordering o, pd_backend b
     memcpy(x, pd_positions(pd), n3 * sizeof(double));
     pd_free(&pd);
     return x;
+}
+
+static double *run(int N, int bending, int anchored, pd_ordering o, pd_backend b, int threads, int iters)
+{
+    return run_p(N, bending, anchored, o, b, threads, iters, PD_PREC_DOUBLE);
 }
 
 static void test_multifrontal_matches_cholmod(void **state)
@@ -417,6 +424,15 @@ static void test_multifrontal_matches_cholmod(void **state)
                 worst = fmax(worst, fabs(x[i] - ref[i]));
             if (!(worst <= 1e-9 * N))
                 fail_msg("case %d, %d threads: kiri and CHOLMOD differ by %g", c, t, worst);
+            free(x);
+            /* the float factor, written straight from the fronts: the same
+             * steps to float's precision */
+            x = run_p(N, bending, anchored, o, PD_SOLVE_KIRI, t, 3, PD_PREC_FLOAT);
+            worst = 0;
+            for (int i = 0; i < 3 * N * N; i++)
+                worst = fmax(worst, fabs(x[i] - ref[i]));
+            if (!(worst <= 1e-4 * N))
+                fail_msg("case %d, %d threads: kiri's float factor and CHOLMOD differ by %g", c, t, worst);
             free(x);
         }
         free(ref);
