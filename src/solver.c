@@ -514,10 +514,9 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
                             s.tol_x, s.tol_e);
         goto fail;
     }
-    /* factor first: the iteration's scratch (and Anderson's history) need
-     * not coexist with the factorization's peak, when the double factor and
-     * its update stacks are all live (N=1000: 998 MB peak -> 982 with
-     * acceleration, `kiri bench --n 1000 --accel on`) */
+    /* factor first: the iteration's scratch (and Anderson's history) then
+     * never coexists with the factorization's own peak (its update stacks
+     * and front buffers, freed when it ends) */
     if ((rc = pd_factor_prepare(pd, &s, &rep, err)))
         goto fail;
     if ((rc = ensure_scratch(pd, T, accel, m, err)))
