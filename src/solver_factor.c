@@ -365,8 +365,10 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         }
         f->ordering = ord;
         f->backend = be;
-        if (be == PD_SOLVE_KIRI && ((rc = pd_ksolve_tree(f, err)) || (rc = pd_chol_analyse(f, err))))
+        if (be == PD_SOLVE_KIRI && ((rc = pd_ksolve_tree(f, err)) || (rc = pd_chol_analyse(f, err)))) {
+            free_numeric(f); /* a half-built analysis must not be taken for done next time */
             return rc;
+        }
         analysed = 1;
         pd->values_dirty = 1;
     }
@@ -405,8 +407,10 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         f->precision = PD_PREC_FLOAT;
     }
     int T = pd_threads(s->threads);
-    if (be == PD_SOLVE_KIRI && f->part_threads != T && (rc = pd_ksolve_partition(f, T, err)))
+    if (be == PD_SOLVE_KIRI && f->part_threads != T && (rc = pd_ksolve_partition(f, T, err))) {
+        f->part_threads = 0; /* partitioned again next time */
         return rc;
+    }
     if (rep) {
         rep->analysed = analysed;
         rep->factorized = factored;

@@ -8,7 +8,9 @@
 #include <stdint.h>
 #include <cmocka.h>
 
+#include "alloc.h"
 #include "solver.h"
+#include "solver_internal.h"
 #include "solver_order.h"
 #include "solver_symbolic.h"
 
@@ -488,6 +490,45 @@ static void test_factor_random_graphs(void **state)
     }
 }
 
+/* Every allocation of the geometric path (ordering, symbolic analysis,
+ * multifrontal factorization in double and float, on threads) failing in
+ * turn: an out-of-memory error, nothing leaked, and the solver still works
+ * once memory is back. */
+static void test_factor_out_of_memory(void **state)
+{
+    (void)state;
+    int ok = 0;
+    for (long k = 0; k < 2000 && !ok; k++) {
+        rng_state = 0x9E3779B97F4A7C15ull;
+        pd_solver *pd = sheet(14, 1, 1);
+        pd_settings s;
+        pd_settings_default(&s);
+        s.ordering = PD_ORDER_GEOMETRIC;
+        s.precision = k % 2 ? PD_PREC_FLOAT : PD_PREC_DOUBLE;
+        s.threads = 2;
+        s.max_iters = 3;
+        pd_report rep;
+        kiri_error err = {0};
+        kiri_alloc_fail_after(k / 2);
+        int rc = pd_solve(pd, &s, &rep, &err);
+        kiri_alloc_fail_after(-1);
+        if (rc == KIRI_OK) {
+            ok = k / 2 > 0;
+        } else {
+            if (rc != KIRI_ERR_NOMEM || !strstr(err.message, "out of memory"))
+                fail_msg("k=%ld: rc %d, message '%s'", k, rc, err.message);
+            assert_int_equal(rep.stop, PD_STOP_ERROR);
+            /* and the same solver recovers */
+            kiri_error err2 = {0};
+            if (pd_solve(pd, &s, &rep, &err2) != KIRI_OK)
+                fail_msg("k=%ld: no recovery: %s", k, err2.message);
+        }
+        pd_free(&pd);
+        assert_int_equal(pd_cholmod_leaked(), 0);
+    }
+    assert_true(ok);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -497,6 +538,7 @@ int main(void)
         cmocka_unit_test(test_symbolic_structure),
         cmocka_unit_test(test_multifrontal_matches_cholmod),
         cmocka_unit_test(test_factor_random_graphs),
+        cmocka_unit_test(test_factor_out_of_memory),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
