@@ -265,6 +265,15 @@ int bench_run(const bench_case *c, bench_result *r, kiri_error *err)
     /* peak memory before the bandwidth probe allocates its buffer */
     r->peak_rss_mb = bench_peak_rss_mb();
     pd_free(&pd);
+    /* the same initialisation again, on a new identical sheet */
+    r->init_again_s = NAN;
+    if (bench_sheet(c->n, c->bending, &pd, err) == KIRI_OK) {
+        pd_report rep2;
+        t0 = now();
+        if (pd_prepare(pd, &s, &rep2, err) == KIRI_OK)
+            r->init_again_s = now() - t0;
+        pd_free(&pd);
+    }
     r->bandwidth_gbs = bench_bandwidth_gbs(rep.threads, 256);
     r->bound_ms = r->bandwidth_gbs > 0 ? 1e3 * 2 * rep.factor_bytes / (r->bandwidth_gbs * 1e9) : NAN;
 out:
@@ -279,7 +288,7 @@ int bench_csv_header(char *buf, size_t size)
                     "global_ms,energy_1,energy_10,energy_100,energy_1000,max_rel_edge_err,nnz_factor,"
                     "peak_rss_mb,threads,iters,accel_ms,edge_err_1,edge_err_10,edge_err_100,edge_err_1000,"
                     "final_energy,factor_mb,bandwidth_gbs,bound_ms,ordering,backend,precision,"
-                    "parallel_tasks,parallel_share,accel_rejected,threads_local,threads_global\n");
+                    "parallel_tasks,parallel_share,accel_rejected,threads_local,threads_global,init_again_s\n");
 }
 
 static int put_num(char *buf, size_t size, double v, const char *fmt)
@@ -312,9 +321,11 @@ int bench_csv_row(const bench_result *r, char *buf, size_t size)
         r->iters, r->accel_ms);
     for (int k = 0; k < BENCH_MARKS; k++)
         PUTN(r->edge_err[k], ",%.6g");
-    PUT(",%.10g,%.2f,%.2f,%.3f,%s,%s,%s,%d,%.3f,%d,%d,%d\n", r->final_energy, r->factor_mb, r->bandwidth_gbs,
+    PUT(",%.10g,%.2f,%.2f,%.3f,%s,%s,%s,%d,%.3f,%d,%d,%d", r->final_energy, r->factor_mb, r->bandwidth_gbs,
         r->bound_ms, r->ordering, r->backend, r->precision, r->parallel_tasks, r->parallel_share,
         r->accel_rejected, r->threads_local, r->threads_global);
+    PUTN(r->init_again_s, ",%.4f");
+    PUT("\n");
 #undef PUT
 #undef PUTN
     return (int)o;

@@ -38,6 +38,9 @@ typedef struct bench_result {
     int threads_local, threads_global; /* what the automatic choice settled on */
     double analyse_s;   /* pattern, ordering, symbolic analysis (everything before factorize) */
     double factorize_s; /* numeric factorization */
+    double init_again_s; /* analyse + factorize of an identical sheet built afterwards in the same
+                            process: what a re-analysis costs once the process's memory, threads
+                            and libraries are warm (the live loop's case) */
     double ms_per_iter, local_ms, global_ms, accel_ms;
     double energy[BENCH_MARKS];   /* NAN when the run was shorter */
     double edge_err[BENCH_MARKS]; /* largest |l/L - 1| at the same marks */

@@ -108,6 +108,9 @@ static void print_case(const bench_result *r)
            r->threads, r->threads_local, r->threads_global);
     printf("  init: analyse %.3f s + factorize %.3f s  (ordering %s, backend %s, %s factor)\n", r->analyse_s,
            r->factorize_s, r->ordering, r->backend, r->precision);
+    if (!isnan(r->init_again_s))
+        printf("  init again, same process: %.3f s  (an identical sheet analysed and factorized afterwards)\n",
+               r->init_again_s);
     printf("  factor: %.0f entries, %.1f MB per solve pass; %d parallel subtrees (%.0f%% of the factor)\n",
            r->nnz_factor, r->factor_mb, r->parallel_tasks, 100 * r->parallel_share);
     printf("  per iteration: %.2f ms (local %.2f, global %.2f, accel %.2f); bound %.2f ms "

@@ -43,8 +43,8 @@ done
 [ -f "$ALL" ] || { echo "bench: no case ran" >&2; exit 1; }
 
 echo "== against ShapeOp 0.1 (Eigen SimplicialLDLT, OpenMP 2 threads; issue 4's figures) =="
-echo "| case | init s (ShapeOp) | ratio | ms/iter (ShapeOp) | ratio | bound ms | local / global ms | peak MB (ShapeOp) | E after 1 / 10 / 100 / 1000 |"
-echo "|---|---|---|---|---|---|---|---|---|"
+echo "| case | init s (ShapeOp) | ratio | init again | ms/iter (ShapeOp) | ratio | bound ms | local / global ms | peak MB (ShapeOp) | E after 1 / 10 / 100 / 1000 |"
+echo "|---|---|---|---|---|---|---|---|---|---|"
 # ShapeOp's figures: n bending init ms_omp peak_mb (ms: the lower end of the range)
 awk -F, '
 BEGIN {
@@ -62,8 +62,10 @@ NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
     e = "";
     split("energy_1 energy_10 energy_100 energy_1000", ek, " ");
     for (k = 1; k <= 4; k++) { v = $col[ek[k]]; e = e (k > 1 ? " / " : "") (v == "" ? "-" : sprintf("%.5g", v)); }
-    printf "| %s | %.3f (%s) | %.1fx | %.2f (%s) | %.1fx | %.2f | %.2f / %.2f | %.0f (%s) | %s |\n",
-        name, init, r[1], (init > 0 ? r[1] / init : 0), ms, r[2], (ms > 0 ? r[2] / ms : 0),
+    again = $col["init_again_s"];
+    printf "| %s | %.3f (%s) | %.1fx | %s | %.2f (%s) | %.1fx | %.2f | %.2f / %.2f | %.0f (%s) | %s |\n",
+        name, init, r[1], (init > 0 ? r[1] / init : 0), (again == "" ? "-" : sprintf("%.3f", again)),
+        ms, r[2], (ms > 0 ? r[2] / ms : 0),
         $col["bound_ms"], $col["local_ms"], $col["global_ms"], $col["peak_rss_mb"], r[3], e;
 }' "$ALL"
 echo

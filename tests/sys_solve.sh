@@ -69,4 +69,33 @@ run solve --help
 assert_eq "$rc" 0
 assert_has "$(cat out.txt)" "usage: kiri solve"
 
+# ---- kiri bench: the CSV scripts read ------------------------------------------
+try "bench: one case, its CSV columns and values"
+run bench --n 12 --iters 20 --csv b.csv
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_has "$(cat out.txt)" "case N=12 edges"
+assert_has "$(cat out.txt)" "per iteration: "
+assert_eq "$(wc -l < b.csv | tr -d ' ')" 2
+for c in n vertices constraints bending accel analyse_s factorize_s ms_per_iter local_ms global_ms \
+         energy_1 energy_10 energy_100 energy_1000 max_rel_edge_err nnz_factor peak_rss_mb; do
+    assert_has ",$(head -1 b.csv)," ",$c,"
+done
+col() { awk -F, -v name="$1" 'NR == 1 { for (i = 1; i <= NF; i++) if ($i == name) c = i; next } { print $c }' b.csv; }
+assert_eq "$(col n)" 12
+assert_eq "$(col vertices)" 144
+assert_eq "$(col bending)" 0
+assert_eq "$(col energy_100)" ""   # past --iters: left empty
+assert_eq "$(col energy_1000)" ""
+assert_awk 'e1 > e10 && e10 > 0' -v e1="$(col energy_1)" -v e10="$(col energy_10)"
+assert_awk 'a >= 0 && f >= 0 && m > 0 && z > 0' -v a="$(col analyse_s)" -v f="$(col factorize_s)" \
+    -v m="$(col ms_per_iter)" -v z="$(col nnz_factor)"
+try "bench: the geometric ordering on request, bad options refused"
+run bench --n 12 --bending --iters 5 --ordering geometric --no-header --csv g.csv
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_has "$(cat out.txt)" "ordering geometric"
+assert_eq "$(wc -l < g.csv | tr -d ' ')" 1
+run bench --n 12 --ordering sideways
+assert_eq "$rc" 2
+assert_has "$(cat err.txt)" "unknown ordering 'sideways'"
+
 sys_finish
