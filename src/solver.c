@@ -470,7 +470,7 @@ static int adapt_pick(pd_adapt *a, int T, int on)
         return T;
     }
     int idx = a->best;
-    if (!a->seen[1 - idx] ? a->calls >= 1 : a->calls % 16 == 15)
+    if (!a->seen[1 - idx] ? a->calls >= 1 : a->calls % 64 == 63)
         idx = 1 - idx;
     a->calls++;
     a->last = idx;
@@ -482,7 +482,11 @@ static void adapt_note(pd_adapt *a, double t)
     int idx = a->last;
     if (idx < 0)
         return;
-    a->t[idx] = a->seen[idx] ? 0.7 * a->t[idx] + 0.3 * t : t;
+    /* On a shared machine noise only ever adds time: a new low is believed
+     * at once, a rise only slowly, so one disturbed step does not send a
+     * stage to the slower choice (N=100, 2 cores: 0.72-0.78 ms an iteration
+     * with a plain average, 0.62 with both cores fixed). */
+    a->t[idx] = !a->seen[idx] || t < a->t[idx] ? t : 0.95 * a->t[idx] + 0.05 * t;
     a->seen[idx] = 1;
     if (a->seen[0] && a->seen[1])
         a->best = a->t[1] < a->t[0];
