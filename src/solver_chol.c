@@ -76,9 +76,10 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
     f->kid_p = kiri_calloc((size_t)ns + 1, sizeof *f->kid_p);
     f->kid = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->kid);
     f->uptr = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->uptr);
-    f->map = kiri_malloc((size_t)n * sizeof *f->map); /* scratch here; per thread later */
-    if (!iperm || !f->cp || !f->ci || !f->cq || !f->kid_p || !f->kid || !f->uptr || !f->map) {
+    int *at = kiri_malloc((size_t)n * sizeof *at); /* fill positions */
+    if (!iperm || !at || !f->cp || !f->ci || !f->cq || !f->kid_p || !f->kid || !f->uptr) {
         kiri_free(iperm);
+        kiri_free(at);
         pd_chol_free(f);
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization)");
     }
@@ -93,14 +94,14 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
         }
     for (int j = 0; j < n; j++)
         f->cp[j + 1] += f->cp[j];
-    memcpy(f->map, f->cp, (size_t)n * sizeof *f->map);
+    memcpy(at, f->cp, (size_t)n * sizeof *at);
     for (int j = 0; j < n; j++)
         for (int q = Ap[j]; q < Ap[j + 1]; q++) {
             int a = iperm[Ai[q]], b = iperm[j];
             int c = a < b ? a : b, r = a < b ? b : a;
-            int at = f->map[c]++;
-            f->ci[at] = r;
-            f->cq[at] = q;
+            int k = at[c]++;
+            f->ci[k] = r;
+            f->cq[k] = q;
         }
     kiri_free(iperm);
     /* children of each supernode, ascending (the order they finish in) */
@@ -109,11 +110,11 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
             f->kid_p[f->sparent[s] + 1]++;
     for (int s = 0; s < ns; s++)
         f->kid_p[s + 1] += f->kid_p[s];
-    memcpy(f->map, f->kid_p, (size_t)(ns < n ? ns : n) * sizeof *f->map);
+    memcpy(at, f->kid_p, (size_t)(ns < n ? ns : n) * sizeof *at);
     for (int s = 0; s < ns; s++)
         if (f->sparent[s] >= 0)
-            f->kid[f->map[f->sparent[s]]++] = s;
-    kiri_free(f->map), f->map = NULL;
+            f->kid[at[f->sparent[s]]++] = s;
+    kiri_free(at);
     f->chol_ready = 1;
     return KIRI_OK;
 }
@@ -141,16 +142,28 @@ static size_t stack_peak(const pd_factor *f, int first, int last, const char *in
     return peak;
 }
 
+/* The largest front (rows x columns) among supernodes s with in[s] == want
+ * (in NULL: all). */
+static size_t max_front(const cholmod_factor *L, const char *in, int want)
+{
+    const int *super = L->super, *pi = L->pi;
+    size_t mx = 1;
+    for (int s = 0; s < (int)L->nsuper; s++)
+        if (member(in, s, want)) {
+            size_t sz = (size_t)(pi[s + 1] - pi[s]) * (size_t)(super[s + 1] - super[s]);
+            mx = sz > mx ? sz : mx;
+        }
+    return mx;
+}
+
 /* The subtrees for T threads (weighted by the flops of their fronts), each
  * with its own stack, and a stack for the separators above them. */
 static int plan(pd_factor *f, int T, kiri_error *err)
 {
     const cholmod_factor *L = f->L;
     const int *super = L->super, *pi = L->pi;
-    int ns = (int)L->nsuper, n = (int)L->n;
+    int ns = (int)L->nsuper;
     pd_split_free(&f->csplit);
-    kiri_free(f->stack), f->stack = NULL;
-    kiri_free(f->map), f->map = NULL;
     kiri_free(f->arena_off), f->arena_off = NULL;
     f->chol_threads = 0;
     int rc = KIRI_OK;
@@ -184,14 +197,10 @@ static int plan(pd_factor *f, int T, kiri_error *err)
     total += f->csplit.n ? stack_peak(f, 0, ns - 1, f->csplit.istop, 1) : stack_peak(f, 0, ns - 1, NULL, 0);
     f->arena_off[na] = total;
     f->stack_size = total;
-    int nt = f->csplit.n ? T : 1;
-    f->stack = kiri_malloc((total ? total : 1) * sizeof *f->stack);
-    f->map = kiri_malloc((size_t)nt * ((size_t)n + L->maxesize + 1) * sizeof *f->map);
     f->chol_par = T > 1;
-    if (!f->stack || !f->map) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization stack)");
-        goto out;
-    }
+    /* float mode's front buffers: one per thread for the subtrees, one for the top */
+    f->front_sub = f->csplit.n ? max_front(L, f->csplit.istop, 0) : 0;
+    f->front_top = f->csplit.n ? max_front(L, f->csplit.istop, 1) : max_front(L, NULL, 0);
 out:
     if (rc)
         f->chol_threads = 0;
@@ -319,26 +328,12 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
     return 0;
 }
 
-/* The largest front (rows x columns) among supernodes s with in[s] == want
- * (in NULL: all). */
-static size_t max_front(const cholmod_factor *L, const char *in, int want)
-{
-    const int *super = L->super, *pi = L->pi;
-    size_t mx = 1;
-    for (int s = 0; s < (int)L->nsuper; s++)
-        if (member(in, s, want)) {
-            size_t sz = (size_t)(pi[s + 1] - pi[s]) * (size_t)(super[s + 1] - super[s]);
-            mx = sz > mx ? sz : mx;
-        }
-    return mx;
-}
-
+/* The work memory lives through one factorization only (the plan stays). */
 static void release_work(pd_factor *f)
 {
     kiri_free(f->stack), f->stack = NULL;
     kiri_free(f->map), f->map = NULL;
     kiri_free(f->fbuf), f->fbuf = NULL;
-    f->chol_threads = 0; /* planned again next time */
 }
 
 int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err)
@@ -367,12 +362,12 @@ int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err
         T = 1;
     const int *super = L->super;
     int ns = (int)L->nsuper, n = (int)L->n, nsub = f->csplit.n;
-    size_t mapsz = (size_t)n + L->maxesize + 1;
-    /* float mode: a front buffer per thread for the subtrees, one for the top */
-    size_t fsub = nsub ? max_front(L, f->csplit.istop, 0) : 0;
-    size_t ftop = nsub ? max_front(L, f->csplit.istop, 1) : max_front(L, NULL, 0);
-    if (want_float && !(f->fbuf = kiri_malloc(((size_t)T * fsub + ftop) * sizeof *f->fbuf))) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization fronts)");
+    size_t mapsz = (size_t)n + L->maxesize + 1, fsub = f->front_sub, ftop = f->front_top;
+    f->stack = kiri_malloc((f->stack_size ? f->stack_size : 1) * sizeof *f->stack);
+    f->map = kiri_malloc((size_t)(nsub ? T : 1) * mapsz * sizeof *f->map);
+    if (!f->stack || !f->map ||
+        (want_float && !(f->fbuf = kiri_malloc(((size_t)T * fsub + ftop) * sizeof *f->fbuf)))) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization stack)");
         goto fail;
     }
     int bad = n; /* the smallest failed column */

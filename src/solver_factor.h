@@ -93,6 +93,7 @@ struct pd_factor {
     int chol_threads;  /* what the plan above was made for (0: none yet) */
     int chol_par;      /* it runs on threads (enough flops) */
     double *fbuf;      /* float mode: the fronts' double buffers, per thread */
+    size_t front_sub, front_top; /* their sizes: per subtree thread, and the top's */
     double min_pivot;  /* of the last factorization: smallest L_jj^2 / K_jj */
     int xf_own;        /* xf is its own block (kiri's float mode), not in L->x */
 };
