@@ -26,6 +26,7 @@
 #define KIRI_BIG ((size_t)256 << 10)
 #endif
 #define BIG_SLOTS 1024
+#define BIG_ALIGN ((size_t)2 << 20) /* a huge page: every mapped block starts on one */
 
 typedef struct big_block {
     void *p;
@@ -47,7 +48,7 @@ static pthread_mutex_t big_lock = PTHREAD_MUTEX_INITIALIZER;
  * capacity of a growing array costs no memory. */
 static void *big_alloc(size_t size, int populate)
 {
-    size_t align = (size_t)2 << 20;
+    size_t align = BIG_ALIGN;
     if (size > SIZE_MAX - 2 * align)
         return NULL;
     size_t whole = (size + align - 1) & ~(align - 1); /* in whole huge pages */
@@ -80,7 +81,9 @@ static void *big_alloc(size_t size, int populate)
 /* The size of a mapped block p, or 0 (not one); with release, unmaps it. */
 static size_t big_find(void *p, int release)
 {
-    if (!p || atomic_load(&big_live) == 0)
+    /* a block that does not start on a huge page is malloc's: every small
+     * free would otherwise lock and scan the table */
+    if (!p || ((uintptr_t)p & (BIG_ALIGN - 1)) || atomic_load(&big_live) == 0)
         return 0;
     size_t size = 0;
     pthread_mutex_lock(&big_lock);
