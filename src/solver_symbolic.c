@@ -59,6 +59,28 @@ static int lower_pattern(const cholmod_sparse *A, const int *iperm, int *Lp, int
     return 0;
 }
 
+/* The same pattern by rows (its transpose): Up (n + 1, the caller's) and
+ * *Ui_out (allocated), fill n ints of scratch. Row k lists the columns
+ * i < k holding it. Returns -1 when out of memory. */
+static int upper_pattern(int n, const int *Lp, const int *Li, int *Up, int *fill, int **Ui_out)
+{
+    memset(Up, 0, ((size_t)n + 1) * sizeof *Up);
+    for (int i = 0; i < n; i++)
+        for (int q = Lp[i]; q < Lp[i + 1]; q++)
+            Up[Li[q] + 1]++;
+    for (int k = 0; k < n; k++)
+        Up[k + 1] += Up[k];
+    int *Ui = kiri_malloc(((size_t)Up[n] + 1) * sizeof *Ui);
+    if (!Ui)
+        return -1;
+    memcpy(fill, Up, (size_t)n * sizeof *fill);
+    for (int i = 0; i < n; i++)
+        for (int q = Lp[i]; q < Lp[i + 1]; q++)
+            Ui[fill[Li[q]]++] = i;
+    *Ui_out = Ui;
+    return 0;
+}
+
 /* Least common ancestor bookkeeping for the column counts (Gilbert, Ng,
  * Peyton): is j a leaf of row i's subtree, and if a later one, where does
  * it meet the previous leaf. Returns the meeting node, or -1. */
@@ -114,21 +136,10 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     for (int k = 0; k < n; k++)
         parent[k] = -1, anc[k] = -1, head[k] = -1;
     {
-        /* upper pattern by columns: Up/Ui from the lower one (a transpose) */
-        int *Up = maxfirst, *Ui = NULL; /* maxfirst is free until the counts */
-        memset(Up, 0, nn * sizeof *Up);
-        for (int i = 0; i < n; i++)
-            for (int q = Lp[i]; q < Lp[i + 1]; q++)
-                Up[Li[q] + 1]++;
-        for (int k = 0; k < n; k++)
-            Up[k + 1] += Up[k];
-        Ui = kiri_malloc(((size_t)Up[n] + 1) * sizeof *Ui);
-        if (!Ui)
+        /* upper pattern by columns (maxfirst and prevleaf are free until the counts) */
+        int *Up = maxfirst, *Ui = NULL;
+        if (upper_pattern(n, Lp, Li, Up, prevleaf, &Ui))
             goto nomem;
-        memcpy(prevleaf, Up, (size_t)n * sizeof *prevleaf);
-        for (int i = 0; i < n; i++)
-            for (int q = Lp[i]; q < Lp[i + 1]; q++)
-                Ui[prevleaf[Li[q]]++] = i;
         for (int k = 0; k < n; k++)
             for (int q = Up[k]; q < Up[k + 1]; q++) {
                 int i = Ui[q];
@@ -338,19 +349,8 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     /* the upper pattern by columns gives row i's entries k < i */
     {
         int *Up = maxfirst, *Ui = NULL;
-        memset(Up, 0, nn * sizeof *Up);
-        for (int i = 0; i < n; i++)
-            for (int t = Lp[i]; t < Lp[i + 1]; t++)
-                Up[Li[t] + 1]++;
-        for (int k = 0; k < n; k++)
-            Up[k + 1] += Up[k];
-        Ui = kiri_malloc(((size_t)Up[n] + 1) * sizeof *Ui);
-        if (!Ui)
+        if (upper_pattern(n, Lp, Li, Up, anc, &Ui))
             goto nomem;
-        memcpy(anc, Up, (size_t)n * sizeof *anc);
-        for (int i = 0; i < n; i++)
-            for (int t = Lp[i]; t < Lp[i + 1]; t++)
-                Ui[anc[Li[t]]++] = i;
         for (int i = 0; i < n; i++) {
             int si = sup_of[i];
             for (int t = Up[i]; t < Up[i + 1]; t++)

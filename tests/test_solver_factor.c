@@ -116,11 +116,9 @@ static void assert_permutation(const int *perm, int n)
     free(seen);
 }
 
-/* Nonzeros of the Cholesky factor of g under perm (NULL: CHOLMOD's AMD). */
-static double factor_nnz(const pattern *g, const int *perm)
+/* g as CHOLMOD's symmetric pattern (upper triangle), borrowing its arrays. */
+static cholmod_sparse as_cholmod(const pattern *g)
 {
-    cholmod_common c;
-    cholmod_start(&c);
     cholmod_sparse A = {0};
     A.nrow = A.ncol = (size_t)g->n;
     A.nzmax = (size_t)g->p[g->n];
@@ -132,6 +130,15 @@ static double factor_nnz(const pattern *g, const int *perm)
     A.dtype = CHOLMOD_DOUBLE;
     A.sorted = 1;
     A.packed = 1;
+    return A;
+}
+
+/* Nonzeros of the Cholesky factor of g under perm (NULL: CHOLMOD's AMD). */
+static double factor_nnz(const pattern *g, const int *perm)
+{
+    cholmod_common c;
+    cholmod_start(&c);
+    cholmod_sparse A = as_cholmod(g);
     c.nmethods = 1;
     c.method[0].ordering = perm ? CHOLMOD_GIVEN : CHOLMOD_AMD;
     c.supernodal = CHOLMOD_SIMPLICIAL;
@@ -222,17 +229,7 @@ static void check_symbolic(const pattern *g, const int *perm)
 {
     cholmod_common c;
     cholmod_start(&c);
-    cholmod_sparse A = {0};
-    A.nrow = A.ncol = (size_t)g->n;
-    A.nzmax = (size_t)g->p[g->n];
-    A.p = g->p;
-    A.i = g->i;
-    A.stype = 1;
-    A.itype = CHOLMOD_INT;
-    A.xtype = CHOLMOD_PATTERN;
-    A.dtype = CHOLMOD_DOUBLE;
-    A.sorted = 1;
-    A.packed = 1;
+    cholmod_sparse A = as_cholmod(g);
     kiri_error err = {0};
     long count0 = (long)c.malloc_count;
     cholmod_factor *L = pd_symbolic(&A, perm, &c, &err);
