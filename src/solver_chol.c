@@ -340,10 +340,7 @@ int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err
 {
     cholmod_factor *L = f->L;
     int rc;
-    if (f->xf_own)
-        kiri_free(f->xf);
-    f->xf = NULL;
-    f->xf_own = 0;
+    pd_float_drop(f);
     if (want_float) {
         /* no double factor at all: each front's float copy goes straight here */
         if (L->xtype != CHOLMOD_PATTERN && !cholmod_change_factor(CHOLMOD_PATTERN, 1, 1, 1, 1, L, &f->c))
@@ -427,9 +424,6 @@ int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err
     return KIRI_OK;
 fail:
     release_work(f);
-    if (f->xf_own)
-        kiri_free(f->xf);
-    f->xf = NULL;
-    f->xf_own = 0;
+    pd_float_drop(f);
     return rc;
 }

@@ -218,8 +218,7 @@ static void serial_openmp_end(int levels)
  * they take part in, and after every change of their number: on 2 cores
  * that halved the speed of the iterations that followed (N=100: 1.2 ms
  * against 0.6). kiri's factorization runs its own threads, so the BLAS
- * gets one, once, for the whole process (kiri's command line asks for it
- * before OpenBLAS starts, see main.c). Found at run time: any BLAS works. */
+ * gets one, once, for the whole process. Found at run time: any BLAS works. */
 static void blas_single_thread(void)
 {
     void (*set)(int);
@@ -379,10 +378,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         /* (a float factor has no double one beside it: back to double means
          * factorizing again) */
         f->factored = 0;
-        if (f->xf_own)
-            kiri_free(f->xf);
-        f->xf = NULL;
-        f->xf_own = 0;
+        pd_float_drop(f);
         /* kiri's factorization writes a float factor directly, so the double
          * one never exists (N=1000: 281 MB less at the peak) */
         if ((rc = factorize(pd, 0, f->chol_ready && prec == PD_PREC_FLOAT, err)))
@@ -406,7 +402,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         to_float_in_place(f);
         f->precision = PD_PREC_FLOAT;
     }
-    int T = pd_threads(s->threads);
+    int T = f->threads;
     if (be == PD_SOLVE_KIRI && f->part_threads != T && (rc = pd_ksolve_partition(f, T, err))) {
         f->part_threads = 0; /* partitioned again next time */
         return rc;

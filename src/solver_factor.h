@@ -117,6 +117,8 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
 void pd_split_free(pd_split *sp);
 void pd_ksolve_run(pd_factor *f, int threads);
 void pd_ksolve_free(pd_factor *f);
+/* Forget the float factor (freeing it when it is its own block). */
+void pd_float_drop(pd_factor *f);
 
 /* solver_chol.c: kiri's multifrontal numeric factorization into L (which
  * must be supernodal and postordered; otherwise analyse leaves chol_ready 0

@@ -11,12 +11,17 @@
 #include <omp.h>
 #endif
 
-void pd_ksolve_free(pd_factor *f)
+void pd_float_drop(pd_factor *f)
 {
     if (f->xf_own)
         kiri_free(f->xf);
-    f->xf = NULL; /* else it lives in L->x */
+    f->xf = NULL; /* else it lived in L->x */
     f->xf_own = 0;
+}
+
+void pd_ksolve_free(pd_factor *f)
+{
+    pd_float_drop(f);
     kiri_free(f->dinv), f->dinv = NULL;
     kiri_free(f->y), f->y = NULL;
     kiri_free(f->ws), f->ws = NULL;
