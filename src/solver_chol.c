@@ -17,6 +17,7 @@
 #include "solver_factor.h"
 
 #include "alloc.h"
+#include "solver_symbolic.h"
 
 #include <math.h>
 #include <string.h>
@@ -67,42 +68,25 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
     if (!L->is_super || !f->postordered)
         return KIRI_OK; /* CHOLMOD factorizes this one */
     int n = (int)L->n, ns = (int)L->nsuper;
-    const int *Ap = A->p, *Ai = A->i, *perm = L->Perm;
-    size_t nz = (size_t)Ap[n];
+    const int *perm = L->Perm;
     int *iperm = kiri_malloc((size_t)n * sizeof *iperm);
-    f->cp = kiri_calloc((size_t)n + 1, sizeof *f->cp);
-    f->ci = kiri_malloc((nz ? nz : 1) * sizeof *f->ci);
-    f->cq = kiri_malloc((nz ? nz : 1) * sizeof *f->cq);
+    f->cp = kiri_malloc(((size_t)n + 1) * sizeof *f->cp);
     f->kid_p = kiri_calloc((size_t)ns + 1, sizeof *f->kid_p);
     f->kid = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->kid);
     f->uptr = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->uptr);
     int *at = kiri_malloc((size_t)n * sizeof *at); /* fill positions */
-    if (!iperm || !at || !f->cp || !f->ci || !f->cq || !f->kid_p || !f->kid || !f->uptr) {
+    if (iperm)
+        for (int k = 0; k < n; k++)
+            iperm[perm[k]] = k;
+    /* K's lower triangle in the factor's order, each entry pointing at its
+     * value in A (upper, original order): refactoring only gathers values */
+    if (!iperm || !at || !f->cp || !f->kid_p || !f->kid || !f->uptr ||
+        pd_lower_pattern(A, iperm, 1, f->cp, &f->ci, &f->cq)) {
         kiri_free(iperm);
         kiri_free(at);
         pd_chol_free(f);
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization)");
     }
-    /* K's lower triangle in the factor's order, each entry pointing at its
-     * value in A (upper, original order): refactoring only gathers values */
-    for (int k = 0; k < n; k++)
-        iperm[perm[k]] = k;
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
-            int a = iperm[Ai[q]], b = iperm[j];
-            f->cp[(a < b ? a : b) + 1]++;
-        }
-    for (int j = 0; j < n; j++)
-        f->cp[j + 1] += f->cp[j];
-    memcpy(at, f->cp, (size_t)n * sizeof *at);
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
-            int a = iperm[Ai[q]], b = iperm[j];
-            int c = a < b ? a : b, r = a < b ? b : a;
-            int k = at[c]++;
-            f->ci[k] = r;
-            f->cq[k] = q;
-        }
     kiri_free(iperm);
     /* children of each supernode, ascending (the order they finish in) */
     for (int s = 0; s < ns; s++)

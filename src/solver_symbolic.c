@@ -25,9 +25,7 @@
 
 #include <string.h>
 
-/* The strictly lower triangle of P A P^T by columns: column j holds the rows
- * i > j. A is the upper triangle (diagonal allowed), iperm the inverse order. */
-static int lower_pattern(const cholmod_sparse *A, const int *iperm, int *Lp, int **Li_out)
+int pd_lower_pattern(const cholmod_sparse *A, const int *iperm, int diag, int *Lp, int **Li_out, int **Lq_out)
 {
     int n = (int)A->ncol;
     const int *Ap = A->p, *Ai = A->i;
@@ -35,15 +33,17 @@ static int lower_pattern(const cholmod_sparse *A, const int *iperm, int *Lp, int
     for (int j = 0; j < n; j++)
         for (int q = Ap[j]; q < Ap[j + 1]; q++) {
             int a = iperm[Ai[q]], b = iperm[j];
-            if (a != b)
+            if (diag || a != b)
                 Lp[(a < b ? a : b) + 1]++;
         }
     for (int j = 0; j < n; j++)
         Lp[j + 1] += Lp[j];
     int *Li = kiri_malloc(((size_t)Lp[n] + 1) * sizeof *Li);
+    int *Lq = Lq_out ? kiri_malloc(((size_t)Lp[n] + 1) * sizeof *Lq) : NULL;
     int *fill = kiri_malloc(((size_t)n + 1) * sizeof *fill);
-    if (!Li || !fill) {
+    if (!Li || !fill || (Lq_out && !Lq)) {
         kiri_free(Li);
+        kiri_free(Lq);
         kiri_free(fill);
         return -1;
     }
@@ -51,11 +51,17 @@ static int lower_pattern(const cholmod_sparse *A, const int *iperm, int *Lp, int
     for (int j = 0; j < n; j++)
         for (int q = Ap[j]; q < Ap[j + 1]; q++) {
             int a = iperm[Ai[q]], b = iperm[j];
-            if (a != b)
-                Li[fill[a < b ? a : b]++] = a < b ? b : a;
+            if (diag || a != b) {
+                int at = fill[a < b ? a : b]++;
+                Li[at] = a < b ? b : a;
+                if (Lq)
+                    Lq[at] = q;
+            }
         }
     kiri_free(fill);
     *Li_out = Li;
+    if (Lq_out)
+        *Lq_out = Lq;
     return 0;
 }
 
@@ -129,7 +135,7 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     /* 1. the elimination tree in the given order */
     for (int k = 0; k < n; k++)
         iperm[perm_in[k]] = k;
-    if (lower_pattern(A, iperm, Lp, &Li))
+    if (pd_lower_pattern(A, iperm, 0, Lp, &Li, NULL))
         goto nomem;
     /* Liu: for each column k, every row i < k of its upper part climbs the
      * tree built so far to its root and hangs it below k */
@@ -192,7 +198,7 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
         iperm[perm[k]] = k;
     kiri_free(Li);
     Li = NULL;
-    if (lower_pattern(A, iperm, Lp, &Li))
+    if (pd_lower_pattern(A, iperm, 0, Lp, &Li, NULL))
         goto nomem;
 
     /* 3. column counts (the tree is now postordered: post = identity) */
