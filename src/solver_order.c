@@ -56,7 +56,6 @@ typedef struct order_ctx {
     opt *buf[2];           /* a subset in one, the scratch for its split in the other */
     int *perm;
     float reach[3];        /* the longest edge's extent along each axis */
-    int stable;            /* medians without moving the points (select_value) */
 } order_ctx;
 
 /* A point's class against the cut value: bit 0 at or above it, bit 1
@@ -65,38 +64,6 @@ typedef struct order_ctx {
 #define CLS_GE 1u
 #define CLS_GT 2u
 #define CLS_TOUCH 4u
-
-/* Reorders s[0..m) so that the k-th smallest coordinate sits at s[k], those
- * below it before and those above after (Hoare's selection). */
-static void select_kth(opt *s, int m, int k, int axis)
-{
-    int lo = 0, hi = m - 1;
-    while (hi > lo) {
-        int mid = lo + (hi - lo) / 2;
-        float a = s[lo].c[axis], b = s[mid].c[axis], d = s[hi].c[axis];
-        float p = a < b ? (b < d ? b : (a < d ? d : a)) : (a < d ? a : (b < d ? d : b));
-        int i = lo, j = hi;
-        while (i <= j) {
-            while (s[i].c[axis] < p)
-                i++;
-            while (s[j].c[axis] > p)
-                j--;
-            if (i <= j) {
-                opt t = s[i];
-                s[i] = s[j];
-                s[j] = t;
-                i++;
-                j--;
-            }
-        }
-        if (k <= j)
-            hi = j;
-        else if (k >= i)
-            lo = i;
-        else
-            return;
-    }
-}
 
 /* A float's bits as an unsigned that orders like the float (negative
  * ones reversed below the positive ones), and back. */
@@ -147,9 +114,7 @@ static uint32_t select_key(uint32_t *a, int m, int k)
 }
 
 /* Radix selection from this many points (the split's scratch, 4 words a
- * point, then holds the histogram too). Inputs smaller than this are split
- * with select_kth throughout, which keeps their orders what they always
- * were (they take microseconds either way). */
+ * point, then holds the histogram too); fewer go to select_key. */
 #define ORDER_RADIX_MIN 1024
 #define ORDER_DIGIT 2048 /* histogram of 11 bits */
 
@@ -237,12 +202,7 @@ static void dissect(order_ctx *c, int side, int off, int m, obox bx)
     int shift = 0; /* the half of a class: (class >> shift) & 1 */
     int mode = 0;
     if (bx.hi[axis] > bx.lo[axis]) {
-        if (c->stable) {
-            med = select_value(s, m, h, axis, (uint32_t *)(c->buf[!side] + off));
-        } else {
-            select_kth(s, m, h, axis);
-            med = s[h].c[axis];
-        }
+        med = select_value(s, m, h, axis, (uint32_t *)(c->buf[!side] + off));
         for (int i = 0; i < m; i++) {
             float v = s[i].c[axis];
             unsigned k = (v >= med ? CLS_GE : 0) | (v > med ? CLS_GT : 0);
@@ -359,7 +319,7 @@ int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int
     int *adjp = (int *)(blk + o_adjp), *adj = (int *)(blk + o_adj);
     opt *pts = (opt *)(blk + o_pts);
     order_ctx c = {adjp, adj, (atomic_uint *)(blk + o_label), 0, (unsigned char *)(blk + o_slot),
-                   {pts, pts + n}, perm, {0, 0, 0}, n >= ORDER_RADIX_MIN};
+                   {pts, pts + n}, perm, {0, 0, 0}};
     obox bx = box_empty;
     for (int i = 0; i < n; i++) {
         const double *p = x + 3 * (size_t)i;
