@@ -19,23 +19,30 @@ void pd_float_drop(pd_factor *f)
     f->xf_own = 0;
 }
 
+/* The partition of the solve for a thread count (pd_ksolve_partition). */
+static void partition_free(pd_factor *f)
+{
+    kiri_free(f->tasks), f->tasks = NULL;
+    kiri_free(f->top), f->top = NULL;
+    kiri_free(f->topcols), f->topcols = NULL;
+    kiri_free(f->acc), f->acc = NULL;
+    kiri_free(f->ws), f->ws = NULL;
+    f->ws_threads = 0;
+    f->ntasks = f->ntop = f->ntopcols = 0;
+    f->share = 0;
+    f->part_threads = 0;
+}
+
 void pd_ksolve_free(pd_factor *f)
 {
     pd_float_drop(f);
     kiri_free(f->dinv), f->dinv = NULL;
     kiri_free(f->y), f->y = NULL;
-    kiri_free(f->ws), f->ws = NULL;
-    f->ws_threads = 0;
     kiri_free(f->sparent), f->sparent = NULL;
     kiri_free(f->sfirst), f->sfirst = NULL;
     kiri_free(f->sweight), f->sweight = NULL;
-    kiri_free(f->tasks), f->tasks = NULL;
-    kiri_free(f->top), f->top = NULL;
     kiri_free(f->topmap), f->topmap = NULL;
-    kiri_free(f->topcols), f->topcols = NULL;
-    kiri_free(f->acc), f->acc = NULL;
-    f->ntasks = f->ntop = f->ntopcols = 0;
-    f->part_threads = 0;
+    partition_free(f);
 }
 
 /* ------------------------------------------------------------------------ */
@@ -226,13 +233,7 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
     cholmod_factor *L = f->L;
     int ns = (int)L->nsuper, n = (int)L->n;
     const int *super = L->super;
-    kiri_free(f->tasks), f->tasks = NULL;
-    kiri_free(f->top), f->top = NULL;
-    kiri_free(f->topcols), f->topcols = NULL;
-    kiri_free(f->acc), f->acc = NULL;
-    kiri_free(f->ws), f->ws = NULL;
-    f->ntasks = f->ntop = f->ntopcols = 0;
-    f->share = 0;
+    partition_free(f);
     f->part_threads = T;
     size_t wsz = 3 * (L->maxesize ? L->maxesize : 1);
     f->ws = kiri_malloc((size_t)T * wsz * sizeof(double));

@@ -384,14 +384,7 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     L->ordering = CHOLMOD_GIVEN;
     L->is_monotonic = 1;
     L->minor = (size_t)n;
-    kiri_free(w);
-    kiri_free(Li);
-    kiri_free(sfirst);
-    kiri_free(snrow);
-    kiri_free(sparent);
-    kiri_free(snz);
-    kiri_free(mark);
-    return L;
+    goto out;
 
 nomem:
     kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (symbolic analysis)");
@@ -401,6 +394,7 @@ cholmod_fail:
         kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (CHOLMOD symbolic factor)");
 fail:
     cholmod_free_factor(&L, c);
+out:
     kiri_free(w);
     kiri_free(Li);
     kiri_free(sfirst);
@@ -408,5 +402,5 @@ fail:
     kiri_free(sparent);
     kiri_free(snz);
     kiri_free(mark);
-    return NULL;
+    return L;
 }
