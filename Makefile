@@ -28,8 +28,13 @@ OPT     := -O1 -g -DKIRI_DEBUG
 SANFLAGS := -fsanitize=address,undefined -fno-sanitize-recover=all -fno-omit-frame-pointer
 endif
 
+# Nothing reads errno after a math call or traps on floating-point
+# exceptions; without these, GCC keeps a branch around every sqrt and
+# refuses to vectorise loops with selects (the solver's local step).
+FPFLAGS := -fno-math-errno -fno-trapping-math
+
 CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
-CFLAGS   += -std=c11 $(WARN) $(OPT) $(SANFLAGS) -pthread -fopenmp -MMD -MP
+CFLAGS   += -std=c11 $(WARN) $(OPT) $(FPFLAGS) $(SANFLAGS) -pthread -fopenmp -MMD -MP
 LDFLAGS  += $(SANFLAGS) -pthread -fopenmp
 LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -llapack -lblas -lm
 

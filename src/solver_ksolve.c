@@ -297,12 +297,6 @@ done:
  * dinv the inverse diagonal of L; rows above lim go to the accumulators
  * (interleaved too). The dense parts work on local copies laid out by
  * coordinate, so their loops vectorise. */
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-/* AVX2 and FMA where the machine has them (measured 15-20% faster solves). */
-#define PD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
-#else
-#define PD_CLONES
-#endif
 
 #define PD_KERNELS(SUF, T)                                                                          \
     PD_CLONES static void fwd_##SUF(const cholmod_factor *L, const T *Lx, const double *dinv, int s,         \

@@ -413,37 +413,57 @@ static void local_close(const pd_solver *pd, const double *x, double *r, size_t 
     }
 }
 
-static void local_edge(const pd_solver *pd, const double *x, double *r, size_t lo, size_t hi, acc *a)
+/* The hot loop of the common sheet, in blocks: the gathers of a block are
+ * scalar, its projections one vectorised loop over contiguous arrays, then
+ * the scatter into r (edges share vertices, so it stays scalar). The sums
+ * stay in registers. */
+#define EDGE_BLOCK 32
+PD_CLONES static void local_edge(const pd_solver *pd, const double *restrict x, double *restrict r,
+                                 size_t lo, size_t hi, acc *a)
 {
-    for (size_t c = lo; c < hi; c++) {
-        const pd_edge *e = &pd->edge[c];
-        if (!(e->rest > 0))
-            continue;
-        const double *pi = x + 3 * (size_t)e->v[0], *pj = x + 3 * (size_t)e->v[1];
-        double inv = 1 / e->rest;
-        double d[3] = {(pj[0] - pi[0]) * inv, (pj[1] - pi[1]) * inv, (pj[2] - pi[2]) * inv};
-        double l = norm3(d);
-        double cl = clampd(l, e->min, e->max);
-        double diff[3];
-        if (l > 0) {
-            double s = cl / l - 1;
-            diff[0] = d[0] * s, diff[1] = d[1] * s, diff[2] = d[2] * s;
-        } else {
-            diff[0] = cl, diff[1] = 0, diff[2] = 0;
+    double energy = 0, maxv = 0;
+    size_t arg = SIZE_MAX;
+    const pd_edge *restrict edge = pd->edge;
+    for (size_t c0 = lo; c0 < hi; c0 += EDGE_BLOCK) {
+        int nb = hi - c0 < EDGE_BLOCK ? (int)(hi - c0) : EDGE_BLOCK;
+        double d0[EDGE_BLOCK], d1[EDGE_BLOCK], d2[EDGE_BLOCK], rest[EDGE_BLOCK], w[EDGE_BLOCK];
+        double mn[EDGE_BLOCK], mx[EDGE_BLOCK], vio[EDGE_BLOCK];
+        for (int k = 0; k < nb; k++) {
+            const pd_edge *e = &edge[c0 + k];
+            const double *pi = x + 3 * (size_t)e->v[0], *pj = x + 3 * (size_t)e->v[1];
+            d0[k] = pj[0] - pi[0], d1[k] = pj[1] - pi[1], d2[k] = pj[2] - pi[2];
+            rest[k] = e->rest, w[k] = e->sw * e->sw, mn[k] = e->min, mx[k] = e->max;
         }
-        double w = e->sw * e->sw;
-        a->energy += w * e->rest * dot3(diff, diff);
-        double viol = fabs(l - cl);
-        if (viol > a->maxe)
-            a->maxe = viol;
-        note_violation(a, viol, PD_ID(PD_T_EDGE, (int)c));
-        double *ri = r + 3 * (size_t)e->v[0], *rj = r + 3 * (size_t)e->v[1];
-        for (int p = 0; p < 3; p++) {
-            double g = w * diff[p];
-            rj[p] += g;
-            ri[p] -= g;
+#pragma omp simd reduction(+ : energy)
+        for (int k = 0; k < nb; k++) {
+            int on = rest[k] > 0; /* a degenerate edge contributes nothing */
+            double inv = 1 / (on ? rest[k] : 1);
+            double a0 = d0[k] * inv, a1 = d1[k] * inv, a2 = d2[k] * inv;
+            double l = sqrt(a0 * a0 + a1 * a1 + a2 * a2);
+            double cl = l < mn[k] ? mn[k] : l > mx[k] ? mx[k] : l;
+            double s = cl / (l > 0 ? l : 1) - 1;
+            double s0 = l > 0 ? a0 * s : cl, s1 = l > 0 ? a1 * s : 0, s2 = l > 0 ? a2 * s : 0;
+            double ww = on ? w[k] : 0;
+            energy += ww * rest[k] * (s0 * s0 + s1 * s1 + s2 * s2);
+            vio[k] = on ? fabs(l - cl) : 0;
+            d0[k] = ww * s0, d1[k] = ww * s1, d2[k] = ww * s2;
+        }
+        for (int k = 0; k < nb; k++) {
+            if (vio[k] > maxv) {
+                maxv = vio[k];
+                arg = c0 + (size_t)k;
+            }
+            const pd_edge *e = &edge[c0 + k];
+            double *ri = r + 3 * (size_t)e->v[0], *rj = r + 3 * (size_t)e->v[1];
+            rj[0] += d0[k], rj[1] += d1[k], rj[2] += d2[k];
+            ri[0] -= d0[k], ri[1] -= d1[k], ri[2] -= d2[k];
         }
     }
+    a->energy += energy;
+    if (maxv > a->maxe)
+        a->maxe = maxv;
+    if (arg != SIZE_MAX)
+        note_violation(a, maxv, PD_ID(PD_T_EDGE, (int)arg));
 }
 
 static void local_tri(const pd_tri *arr, int type, const double *x, double *r,
