@@ -31,7 +31,8 @@ endif
 # Nothing reads errno after a math call or traps on floating-point
 # exceptions; without these, GCC keeps a branch around every sqrt and
 # refuses to vectorise loops with selects (the solver's local step).
-FPFLAGS := -fno-math-errno -fno-trapping-math
+# -std=c11 turns contraction off, so no FMA was ever emitted: on again.
+FPFLAGS := -fno-math-errno -fno-trapping-math -ffp-contract=fast
 
 CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
 CFLAGS   += -std=c11 $(WARN) $(OPT) $(FPFLAGS) $(SANFLAGS) -pthread -fopenmp -MMD -MP

@@ -227,6 +227,19 @@ void pd_split_free(pd_split *sp)
     memset(sp, 0, sizeof *sp);
 }
 
+/* One thread's solve workspace, for a supernode of m + nc rows: three
+ * coordinates of the m rows below its diagonal, the backward products (3 nc)
+ * and the diagonal block's rows as vectors of four (4 nc). */
+static size_t ws_size(const cholmod_factor *L)
+{
+    const int *pi = L->pi;
+    int mx = 1;
+    for (size_t s = 0; s < L->nsuper; s++)
+        if (pi[s + 1] - pi[s] > mx)
+            mx = pi[s + 1] - pi[s];
+    return 7 * (size_t)mx;
+}
+
 /* The solve's partition: subtrees weighted by their factor entries. */
 int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
 {
@@ -235,7 +248,8 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
     const int *super = L->super;
     partition_free(f);
     f->part_threads = T;
-    size_t wsz = 3 * (L->maxesize ? L->maxesize : 1);
+    size_t wsz = ws_size(L);
+    f->ws_size = wsz;
     f->ws = kiri_malloc((size_t)T * wsz * sizeof(double));
     f->ws_threads = T;
     if (!f->ws)
@@ -295,38 +309,118 @@ done:
 /* The kernels, for double and float factor values. y holds the three
  * permuted right-hand sides interleaved (x y z of a row in one cache line);
  * dinv the inverse diagonal of L; rows above lim go to the accumulators
- * (interleaved too). The dense parts work on local copies laid out by
- * coordinate, so their loops vectorise. */
+ * (interleaved too).
+ *
+ * Most of the factor sits in supernodes of 9-16 columns over some 30 rows
+ * (N=100 sheet), where a loop per column spends more on its own overhead and
+ * on re-reading its update vector than on the factor. So the rectangular
+ * part of a supernode is one register-blocked product: forward, each block
+ * of 8 rows keeps its three sums in registers over all columns (one load of
+ * L per three FMAs); backward, each pair of columns keeps its six sums over
+ * all rows. Vectors through GCC's vector extensions: AVX2 in the x86-64-v3
+ * clone, SSE pairs in the baseline one. */
+typedef double v4d __attribute__((vector_size(32)));
+typedef double v4du __attribute__((vector_size(32), aligned(8), may_alias));
+typedef float v4fu __attribute__((vector_size(16), aligned(4), may_alias));
+
+/* (macros: a function taking or returning a vector would change the ABI
+ * between the clones) */
+#define load4_d(p) (*(const v4du *)(p))
+#define load4_f(p) __builtin_convertvector(*(const v4fu *)(p), v4d)
+#define store4(p, v) (*(v4du *)(p) = (v))
+#define hsum4(v) (((v)[0] + (v)[1]) + ((v)[2] + (v)[3]))
 
 #define PD_KERNELS(SUF, T)                                                                          \
-    PD_CLONES static void fwd_##SUF(const cholmod_factor *L, const T *Lx, const double *dinv, int s,         \
-                          double *y, int lim, const int *topmap, double *acc, double *ws)          \
+    /* t (m x 3, by coordinate) = off-diagonal rows (m x nc) times z (nc x 3, interleaved) */     \
+    __attribute__((always_inline)) static inline void offmul_##SUF(const T *off, int nr, int nc, int m, const double *z,           \
+                                    double *t0, double *t1, double *t2)                            \
+    {                                                                                              \
+        int r = 0;                                                                                 \
+        for (; r + 8 <= m; r += 8) {                                                               \
+            v4d a0 = {0}, a1 = {0}, b0 = {0}, b1 = {0}, c0 = {0}, c1 = {0};                          \
+            for (int jj = 0; jj < nc; jj++) {                                                      \
+                const T *col = off + (size_t)jj * nr + r;                                          \
+                v4d l0 = load4_##SUF(col), l1 = load4_##SUF(col + 4);                              \
+                double za = z[3 * jj], zb = z[3 * jj + 1], zc = z[3 * jj + 2];                     \
+                a0 += l0 * za, a1 += l1 * za, b0 += l0 * zb, b1 += l1 * zb;                        \
+                c0 += l0 * zc, c1 += l1 * zc;                                                      \
+            }                                                                                      \
+            store4(t0 + r, a0), store4(t0 + r + 4, a1), store4(t1 + r, b0);                        \
+            store4(t1 + r + 4, b1), store4(t2 + r, c0), store4(t2 + r + 4, c1);                    \
+        }                                                                                          \
+        for (; r + 4 <= m; r += 4) {                                                               \
+            v4d a0 = {0}, b0 = {0}, c0 = {0};                                                      \
+            for (int jj = 0; jj < nc; jj++) {                                                      \
+                v4d l0 = load4_##SUF(off + (size_t)jj * nr + r);                                   \
+                a0 += l0 * z[3 * jj], b0 += l0 * z[3 * jj + 1], c0 += l0 * z[3 * jj + 2];          \
+            }                                                                                      \
+            store4(t0 + r, a0), store4(t1 + r, b0), store4(t2 + r, c0);                            \
+        }                                                                                          \
+        for (; r < m; r++) {                                                                       \
+            double a = 0, b = 0, c = 0;                                                            \
+            for (int jj = 0; jj < nc; jj++) {                                                      \
+                double l = off[(size_t)jj * nr + r];                                               \
+                a += l * z[3 * jj], b += l * z[3 * jj + 1], c += l * z[3 * jj + 2];                \
+            }                                                                                      \
+            t0[r] = a, t1[r] = b, t2[r] = c;                                                       \
+        }                                                                                          \
+    }                                                                                              \
+    /* u (nc x 3, interleaved) = off-diagonal rows transposed times g (m x 3, by coordinate) */    \
+    __attribute__((always_inline)) static inline void offtmul_##SUF(const T *off, int nr, int nc, int m, const double *g0,         \
+                                     const double *g1, const double *g2, double *u)                \
+    {                                                                                              \
+        int jj = 0, m4 = m & ~3;                                                                   \
+        for (; jj + 2 <= nc; jj += 2) {                                                            \
+            const T *p = off + (size_t)jj * nr, *q = p + nr;                                       \
+            v4d a0 = {0}, b0 = {0}, c0 = {0}, a1 = {0}, b1 = {0}, c1 = {0};                          \
+            for (int r = 0; r < m4; r += 4) {                                                      \
+                v4d x0 = load4_d(g0 + r), x1 = load4_d(g1 + r), x2 = load4_d(g2 + r);              \
+                v4d l0 = load4_##SUF(p + r), l1 = load4_##SUF(q + r);                              \
+                a0 += l0 * x0, b0 += l0 * x1, c0 += l0 * x2;                                       \
+                a1 += l1 * x0, b1 += l1 * x1, c1 += l1 * x2;                                       \
+            }                                                                                      \
+            double sa0 = hsum4(a0), sb0 = hsum4(b0), sc0 = hsum4(c0);                              \
+            double sa1 = hsum4(a1), sb1 = hsum4(b1), sc1 = hsum4(c1);                              \
+            for (int r = m4; r < m; r++) {                                                         \
+                double lp = p[r], lq = q[r];                                                       \
+                sa0 += lp * g0[r], sb0 += lp * g1[r], sc0 += lp * g2[r];                           \
+                sa1 += lq * g0[r], sb1 += lq * g1[r], sc1 += lq * g2[r];                           \
+            }                                                                                      \
+            u[3 * jj] = sa0, u[3 * jj + 1] = sb0, u[3 * jj + 2] = sc0;                             \
+            u[3 * jj + 3] = sa1, u[3 * jj + 4] = sb1, u[3 * jj + 5] = sc1;                         \
+        }                                                                                          \
+        for (; jj < nc; jj++) {                                                                    \
+            const T *p = off + (size_t)jj * nr;                                                    \
+            double sa = 0, sb = 0, sc = 0;                                                         \
+            for (int r = 0; r < m; r++)                                                            \
+                sa += p[r] * g0[r], sb += p[r] * g1[r], sc += p[r] * g2[r];                        \
+            u[3 * jj] = sa, u[3 * jj + 1] = sb, u[3 * jj + 2] = sc;                                \
+        }                                                                                          \
+    }                                                                                              \
+    PD_CLONES static void fwd_##SUF(const cholmod_factor *L, const T *Lx, const double *dinv, int s, \
+                                    double *y, int lim, const int *topmap, double *acc, double *ws) \
     {                                                                                              \
         const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;                         \
         int k1 = super[s], nc = super[s + 1] - k1, psi = pi[s], nr = pi[s + 1] - psi, m = nr - nc; \
         const T *X = Lx + px[s];                                                                   \
         double *z = y + 3 * (size_t)k1;                                                            \
-        double *t0 = ws, *t1 = ws + m, *t2 = ws + 2 * m;                                           \
-        if (m)                                                                                     \
-            memset(ws, 0, 3 * (size_t)m * sizeof(double));                                        \
+        /* the diagonal block, a row's three coordinates in one vector */                           \
+        v4du *zv = (v4du *)(ws + 3 * (size_t)m);                                                   \
+        for (int jj = 0; jj < nc; jj++)                                                            \
+            zv[jj] = (v4d){z[3 * jj], z[3 * jj + 1], z[3 * jj + 2], 0};                            \
         for (int jj = 0; jj < nc; jj++) {                                                          \
             const T *col = X + (size_t)jj * nr;                                                    \
-            double id = dinv[k1 + jj];                                                             \
-            double a = z[3 * jj] * id, b = z[3 * jj + 1] * id, c = z[3 * jj + 2] * id;             \
-            z[3 * jj] = a, z[3 * jj + 1] = b, z[3 * jj + 2] = c;                                   \
-            for (int ii = jj + 1; ii < nc; ii++) {                                                 \
-                double l = col[ii];                                                                \
-                z[3 * ii] -= l * a, z[3 * ii + 1] -= l * b, z[3 * ii + 2] -= l * c;                \
-            }                                                                                      \
-            const T *off = col + nc;                                                               \
-            _Pragma("omp simd") for (int r = 0; r < m; r++)                                        \
-            {                                                                                      \
-                double l = off[r];                                                                 \
-                t0[r] += l * a, t1[r] += l * b, t2[r] += l * c;                                    \
-            }                                                                                      \
+            v4d a = zv[jj] * dinv[k1 + jj];                                                        \
+            zv[jj] = a;                                                                            \
+            for (int ii = jj + 1; ii < nc; ii++)                                                   \
+                zv[ii] -= (double)col[ii] * a;                                                     \
         }                                                                                          \
+        for (int jj = 0; jj < nc; jj++)                                                            \
+            z[3 * jj] = zv[jj][0], z[3 * jj + 1] = zv[jj][1], z[3 * jj + 2] = zv[jj][2];           \
         if (m == 0)                                                                                \
             return;                                                                                \
+        double *t0 = ws, *t1 = ws + m, *t2 = ws + 2 * m;                                           \
+        offmul_##SUF(X + nc, nr, nc, m, z, t0, t1, t2);                                            \
         const int *rows = Ls + psi + nc;                                                           \
         int r = 0;                                                                                 \
         for (; r < m && rows[r] <= lim; r++) {                                                     \
@@ -338,36 +432,37 @@ done:
             q[0] += t0[r], q[1] += t1[r], q[2] += t2[r];                                           \
         }                                                                                          \
     }                                                                                              \
-    PD_CLONES static void bwd_##SUF(const cholmod_factor *L, const T *Lx, const double *dinv, int s,         \
-                          double *y, double *ws)                                                   \
+    PD_CLONES static void bwd_##SUF(const cholmod_factor *L, const T *Lx, const double *dinv, int s, \
+                                    double *y, double *ws)                                         \
     {                                                                                              \
         const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;                         \
         int k1 = super[s], nc = super[s + 1] - k1, psi = pi[s], nr = pi[s + 1] - psi, m = nr - nc; \
         const T *X = Lx + px[s];                                                                   \
-        double *g0 = ws, *g1 = ws + m, *g2 = ws + 2 * m;                                           \
+        double *g0 = ws, *g1 = ws + m, *g2 = ws + 2 * m, *u = ws + 3 * m;                          \
         const int *rows = Ls + psi + nc;                                                           \
         for (int r = 0; r < m; r++) {                                                              \
             const double *q = y + 3 * (size_t)rows[r];                                             \
             g0[r] = q[0], g1[r] = q[1], g2[r] = q[2];                                              \
         }                                                                                          \
         double *z = y + 3 * (size_t)k1;                                                            \
-        for (int jj = nc - 1; jj >= 0; jj--) {                                                     \
+        if (m)                                                                                     \
+            offtmul_##SUF(X + nc, nr, nc, m, g0, g1, g2, u);                                       \
+        v4du *zv = (v4du *)(ws + 3 * (size_t)m + 3 * (size_t)nc);                                  \
+        for (int jj = nc - 1; jj >= 0; jj--) { /* the diagonal block, as forward */                \
             const T *col = X + (size_t)jj * nr;                                                    \
-            double s0 = 0, s1 = 0, s2 = 0;                                                         \
-            const T *off = col + nc;                                                               \
-            _Pragma("omp simd reduction(+ : s0, s1, s2)") for (int r = 0; r < m; r++)              \
-            {                                                                                      \
-                double l = off[r];                                                                 \
-                s0 += l * g0[r], s1 += l * g1[r], s2 += l * g2[r];                                 \
+            v4d acc = m ? (v4d){u[3 * jj], u[3 * jj + 1], u[3 * jj + 2], 0} : (v4d){0, 0, 0, 0};   \
+            v4d acc1 = {0, 0, 0, 0}, acc2 = acc1, acc3 = acc1; /* four chains, not one */          \
+            int ii = jj + 1;                                                                       \
+            for (; ii + 4 <= nc; ii += 4) {                                                        \
+                acc += (double)col[ii] * zv[ii], acc1 += (double)col[ii + 1] * zv[ii + 1];         \
+                acc2 += (double)col[ii + 2] * zv[ii + 2], acc3 += (double)col[ii + 3] * zv[ii + 3]; \
             }                                                                                      \
-            for (int ii = jj + 1; ii < nc; ii++) {                                                 \
-                double l = col[ii];                                                                \
-                s0 += l * z[3 * ii], s1 += l * z[3 * ii + 1], s2 += l * z[3 * ii + 2];             \
-            }                                                                                      \
-            double id = dinv[k1 + jj];                                                             \
-            z[3 * jj] = (z[3 * jj] - s0) * id;                                                     \
-            z[3 * jj + 1] = (z[3 * jj + 1] - s1) * id;                                             \
-            z[3 * jj + 2] = (z[3 * jj + 2] - s2) * id;                                             \
+            for (; ii < nc; ii++)                                                                  \
+                acc += (double)col[ii] * zv[ii];                                                   \
+            acc += (acc1 + acc2) + acc3;                                                           \
+            v4d zj = ((v4d){z[3 * jj], z[3 * jj + 1], z[3 * jj + 2], 0} - acc) * dinv[k1 + jj];     \
+            zv[jj] = zj;                                                                           \
+            z[3 * jj] = zj[0], z[3 * jj + 1] = zj[1], z[3 * jj + 2] = zj[2];                       \
         }                                                                                          \
     }
 
@@ -381,7 +476,7 @@ void pd_ksolve_run(pd_factor *f, int T)
     double *y = f->y;
     const double *Lxd = L->x, *dinv = f->dinv;
     const float *Lxf = f->xf;
-    size_t wsz = 3 * (L->maxesize ? L->maxesize : 1);
+    size_t wsz = f->ws_size;
     int nacc = f->ntopcols;
 #define FWD(s, lim, acc, ws)                                                                       \
     (Lxf ? fwd_f(L, Lxf, dinv, s, y, lim, f->topmap, acc, ws) : fwd_d(L, Lxd, dinv, s, y, lim, f->topmap, acc, ws))
