@@ -176,7 +176,7 @@ void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
 /* Hot kernels in two builds, AVX2 and FMA where the machine has them (the
  * solves measured 15-20% faster) and the baseline, picked at load time. */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define PD_CLONES __attribute__((target_clones("arch=x86-64-v3", "default")))
+#define PD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
 #define PD_CLONES
 #endif
