@@ -424,7 +424,7 @@ int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_er
     cholmod_err = err;
     if (f->backend == PD_SOLVE_KIRI) {
         double *y = f->y;
-        int T = pd_threads(threads), par = T > 1 && n > 20000;
+        int T = pd_threads(threads), par = T > 1 && n > 4000;
 #pragma omp parallel for num_threads(T) if (par)
         for (int k = 0; k < n; k++) {
             const double *q = r + 3 * (size_t)perm[k];
