@@ -440,7 +440,7 @@ PD_CLONES static void local_edge(const pd_solver *pd, const double *restrict x, 
             double inv = 1 / (on ? rest[k] : 1);
             double a0 = d0[k] * inv, a1 = d1[k] * inv, a2 = d2[k] * inv;
             double l = sqrt(a0 * a0 + a1 * a1 + a2 * a2);
-            double cl = l < mn[k] ? mn[k] : l > mx[k] ? mx[k] : l;
+            double cl = clampd(l, mn[k], mx[k]);
             double s = cl / (l > 0 ? l : 1) - 1;
             double s0 = l > 0 ? a0 * s : cl, s1 = l > 0 ? a1 * s : 0, s2 = l > 0 ? a2 * s : 0;
             double ww = on ? w[k] : 0;
