@@ -62,7 +62,7 @@ struct pd_factor {
     int float_failed; /* a float step raised the energy: double from now on */
     double *dinv;   /* n: 1 / L_jj */
     double *y;      /* 3n: the permuted right-hand side, x then y then z */
-    double *ws;     /* per thread: ws_size doubles (3 x the most rows of a supernode) */
+    double *ws;     /* per thread: ws_size doubles (7 x the most rows of a supernode) */
     size_t ws_size;
     int ws_threads;
     int *sparent;   /* nsuper */

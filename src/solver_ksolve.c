@@ -317,8 +317,8 @@ done:
  * part of a supernode is one register-blocked product: forward, each block
  * of 8 rows keeps its three sums in registers over all columns (one load of
  * L per three FMAs); backward, each pair of columns keeps its six sums over
- * all rows. Vectors through GCC's vector extensions: AVX2 in the x86-64-v3
- * clone, SSE pairs in the baseline one. */
+ * all rows. Vectors through GCC's vector extensions: AVX registers in the
+ * x86-64-v4 and v3 clones, SSE pairs in the baseline one. */
 typedef double v4d __attribute__((vector_size(32)));
 typedef double v4du __attribute__((vector_size(32), aligned(8), may_alias));
 typedef float v4fu __attribute__((vector_size(16), aligned(4), may_alias));
