@@ -21,9 +21,6 @@
 
 #include <math.h>
 #include <string.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 /* LAPACK and BLAS, Fortran interface (as CHOLMOD calls them). */
 void dpotrf_(const char *uplo, const int *n, double *a, const int *lda, int *info);
@@ -209,11 +206,8 @@ static void dense_update(double *X, int nr, int nc, int m, double *U, int par)
     int h = m / 2, a = (int)(0.29 * m), ma = m - a;
 #pragma omp parallel num_threads(2)
     {
-        int t = 0, nthr = 1;
-#ifdef _OPENMP
-        t = omp_get_thread_num();
-        nthr = omp_get_num_threads();
-#endif
+        int t, nthr;
+        pd_team(&t, &nthr);
         if (nthr < 2) {
             dtrsm_("R", "L", "T", "N", &m, &nc, &one, X, &nr, B, &nr);
             dsyrk_("L", "N", &m, &nc, &mone, B, &nr, &one, U, &m);
@@ -357,11 +351,8 @@ int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err
     if (nsub) {
 #pragma omp parallel num_threads(T) reduction(min : min_pivot)
         {
-            int t = 0, nthr = 1;
-#ifdef _OPENMP
-            t = omp_get_thread_num();
-            nthr = omp_get_num_threads();
-#endif
+            int t, nthr;
+            pd_team(&t, &nthr);
             int *map = f->map + (size_t)t * mapsz, *rel = map + n;
             double *xbuf = want_float ? f->fbuf + ftop + (size_t)t * fsub : NULL;
             front_out out = {INFINITY};

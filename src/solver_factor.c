@@ -45,6 +45,15 @@ int pd_threads(int requested)
     return t;
 }
 
+void pd_team(int *t, int *nthr)
+{
+    *t = 0, *nthr = 1;
+#ifdef _OPENMP
+    *t = omp_get_thread_num();
+    *nthr = omp_get_num_threads();
+#endif
+}
+
 /* ------------------------------------------------------------------------ */
 /* CHOLMOD errors: copied into the error record of the call in progress. */
 

@@ -183,6 +183,10 @@ void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
 #endif
 
 int pd_threads(int requested);
+/* This thread's number in the current parallel team and the team's size
+ * (0 and 1 outside one, or without OpenMP): the team may be smaller than
+ * asked, so work is split by what it is. */
+void pd_team(int *t, int *nthr);
 
 double pd_now(void);
 

@@ -7,9 +7,6 @@
 #include "alloc.h"
 
 #include <string.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 void pd_float_drop(pd_factor *f)
 {
@@ -368,11 +365,8 @@ void pd_ksolve_run(pd_factor *f, int T)
 #pragma omp parallel num_threads(T)
     {
         /* the team may be smaller than asked (nested, dynamic): tasks go round it */
-        int t = 0, nthr = 1;
-#ifdef _OPENMP
-        t = omp_get_thread_num();
-        nthr = omp_get_num_threads();
-#endif
+        int t, nthr;
+        pd_team(&t, &nthr);
         double *ws = f->ws + (size_t)t * wsz, *acc = f->acc + (size_t)t * 3 * (size_t)nacc;
         for (int q = 0; q < f->ntasks; q++) {
             if (f->tasks[q].thread % nthr != t)
@@ -394,11 +388,8 @@ void pd_ksolve_run(pd_factor *f, int T)
         BWD(f->top[q], f->ws);
 #pragma omp parallel num_threads(T)
     {
-        int t = 0, nthr = 1;
-#ifdef _OPENMP
-        t = omp_get_thread_num();
-        nthr = omp_get_num_threads();
-#endif
+        int t, nthr;
+        pd_team(&t, &nthr);
         double *ws = f->ws + (size_t)t * wsz;
         for (int q = 0; q < f->ntasks; q++) {
             if (f->tasks[q].thread % nthr != t)

@@ -4,9 +4,6 @@
 
 #include <math.h>
 #include <string.h>
-#ifdef _OPENMP
-#include <omp.h>
-#endif
 
 static double clampd(double v, double lo, double hi)
 {
@@ -659,11 +656,8 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
         /* the team may be smaller than asked (nested, dynamic): split by its size */
-        int t = 0, nthr = 1;
-#ifdef _OPENMP
-        t = omp_get_thread_num();
-        nthr = omp_get_num_threads();
-#endif
+        int t, nthr;
+        pd_team(&t, &nthr);
         if (t == 0)
             used = nthr;
         double *rt = t == 0 ? r : pd->tbuf + (size_t)(t - 1) * n3;
