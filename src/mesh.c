@@ -234,8 +234,7 @@ int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t 
      * comes fan j+1, entered through its incoming boundary halfedge. */
     for (j = 0; j < k; j++) {
         uint32_t ib = b_in[(j + 1) % k], ob = b_out[j];
-        m->he_next[ib] = ob;
-        m->he_prev[ob] = ib;
+        mesh_he_link(m, ib, ob);
     }
     m->vhe[v] = b_out[0];
     return KIRI_OK;
@@ -440,8 +439,7 @@ int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t n
         for (size_t i = a; i < b; i++) {
             uint32_t h = che[i], hn = che[i + 1 < b ? i + 1 : a];
             m->he_face[h] = (uint32_t)f;
-            m->he_next[h] = hn;
-            m->he_prev[hn] = h;
+            mesh_he_link(m, h, hn);
         }
     }
 

@@ -70,6 +70,12 @@ static inline uint32_t mesh_edge_he(uint32_t e) { return e << 1; }
 static inline uint32_t mesh_he_edge(uint32_t h) { return h >> 1; }
 static inline uint32_t mesh_he_from(const mesh *m, uint32_t h) { return m->he_to[h ^ 1u]; }
 static inline int mesh_he_is_boundary(const mesh *m, uint32_t h) { return m->he_face[h] == MESH_NONE; }
+/* Make b follow a in their loop (next of a, prev of b). */
+static inline void mesh_he_link(mesh *m, uint32_t a, uint32_t b)
+{
+    m->he_next[a] = b;
+    m->he_prev[b] = a;
+}
 static inline size_t mesh_edge_slots(const mesh *m) { return m->nh / 2; }
 static inline int mesh_vertex_deleted(const mesh *m, uint32_t v) { return (m->vflags[v] & MESH_DELETED) != 0; }
 static inline int mesh_edge_deleted(const mesh *m, uint32_t e) { return (m->eflags[e] & MESH_DELETED) != 0; }

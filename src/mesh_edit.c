@@ -111,8 +111,7 @@ static size_t open_fans(mesh *m, uint32_t v, const uint32_t *out, size_t n, uint
             kept = 1;
         }
         uint32_t ib = mesh_opp(s);
-        m->he_next[ib] = t;
-        m->he_prev[t] = ib;
+        mesh_he_link(m, ib, t);
         m->vhe[w] = t;
     }
     return fans;
@@ -148,17 +147,14 @@ int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *ne
     m->he_to[h0] = w;
     m->he_to[g0] = b;
     m->he_face[g0] = m->he_face[h0];
-    m->he_next[h0] = g0;
-    m->he_prev[g0] = h0;
-    m->he_next[g0] = n0;
-    m->he_prev[n0] = g0;
+    mesh_he_link(m, h0, g0);
+    mesh_he_link(m, g0, n0);
     /* b -> w (g1), w -> a (h1) on the side of h1 */
     m->he_to[g1] = w;
     m->he_face[g1] = m->he_face[h1];
     m->he_prev[g1] = p1;
     m->he_next[p1] = g1;
-    m->he_next[g1] = h1;
-    m->he_prev[h1] = g1;
+    mesh_he_link(m, g1, h1);
 
     if (m->vhe[b] == h1)
         m->vhe[b] = g1;
@@ -208,15 +204,11 @@ int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e
     m->he_to[g1] = a;
     /* f: a -> b (g0), then y ... ha */
     m->he_face[g0] = f;
-    m->he_next[ha] = g0;
-    m->he_prev[g0] = ha;
-    m->he_next[g0] = y;
-    m->he_prev[y] = g0;
+    mesh_he_link(m, ha, g0);
+    mesh_he_link(m, g0, y);
     /* g: x ... hb, then b -> a (g1) */
-    m->he_next[hb] = g1;
-    m->he_prev[g1] = hb;
-    m->he_next[g1] = x;
-    m->he_prev[x] = g1;
+    mesh_he_link(m, hb, g1);
+    mesh_he_link(m, g1, x);
     for (uint32_t h = x;; h = m->he_next[h]) {
         m->he_face[h] = g;
         if (h == g1)
@@ -245,10 +237,8 @@ static void cut_loops(mesh *m, uint32_t e, uint32_t g0)
     m->he_face[g1] = f1;
     m->he_face[g0] = MESH_NONE;
     m->he_face[h1] = MESH_NONE;
-    m->he_next[p] = g1;
-    m->he_prev[g1] = p;
-    m->he_next[g1] = n;
-    m->he_prev[n] = g1;
+    mesh_he_link(m, p, g1);
+    mesh_he_link(m, g1, n);
     if (m->fhe[f1] == h1)
         m->fhe[f1] = g1;
     m->he_next[h1] = m->he_prev[h1] = MESH_NONE;
@@ -439,10 +429,8 @@ int mesh_merge_edges(mesh *m, uint32_t ha, uint32_t hb, uint32_t *kept, kiri_err
     /* ha replaces gb in its face */
     uint32_t fb = m->he_face[gb], p = m->he_prev[gb], n = m->he_next[gb];
     m->he_face[ha] = fb;
-    m->he_next[p] = ha;
-    m->he_prev[ha] = p;
-    m->he_next[ha] = n;
-    m->he_prev[n] = ha;
+    mesh_he_link(m, p, ha);
+    mesh_he_link(m, ha, n);
     if (m->fhe[fb] == gb)
         m->fhe[fb] = ha;
     uint32_t eb = hb >> 1;
