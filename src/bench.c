@@ -217,6 +217,10 @@ int bench_run(const bench_case *c, bench_result *r, kiri_error *err)
     double t_prep = now() - t0;
     r->factorize_s = rep.t_factorize;
     r->analyse_s = t_prep - rep.t_factorize;
+    r->pattern_s = rep.t_pattern;
+    r->ordering_s = rep.t_ordering;
+    r->symbolic_s = rep.t_symbolic;
+    r->plan_s = rep.t_plan;
     double *sn = kiri_malloc(2 * (size_t)c->n * sizeof(double));
     if (!sn) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (bench)");
@@ -288,7 +292,7 @@ int bench_csv_header(char *buf, size_t size)
                     "global_ms,energy_1,energy_10,energy_100,energy_1000,max_rel_edge_err,nnz_factor,"
                     "peak_rss_mb,threads,iters,accel_ms,edge_err_1,edge_err_10,edge_err_100,edge_err_1000,"
                     "final_energy,factor_mb,bandwidth_gbs,bound_ms,ordering,backend,precision,"
-                    "parallel_tasks,parallel_share,accel_rejected,threads_local,threads_global,init_again_s\n");
+                    "parallel_tasks,parallel_share,accel_rejected,threads_local,threads_global,init_again_s,pattern_s,ordering_s,symbolic_s,plan_s\n");
 }
 
 static int put_num(char *buf, size_t size, double v, const char *fmt)
@@ -325,6 +329,7 @@ int bench_csv_row(const bench_result *r, char *buf, size_t size)
         r->bound_ms, r->ordering, r->backend, r->precision, r->parallel_tasks, r->parallel_share,
         r->accel_rejected, r->threads_local, r->threads_global);
     PUTN(r->init_again_s, ",%.4f");
+    PUT(",%.5f,%.5f,%.5f,%.5f", r->pattern_s, r->ordering_s, r->symbolic_s, r->plan_s);
     PUT("\n");
 #undef PUT
 #undef PUTN

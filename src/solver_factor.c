@@ -329,6 +329,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
     pd_factor *f = pd->f;
     cholmod_err = err;
     f->t_analyse = f->t_factorize = 0;
+    f->t_pattern = f->t_ordering = f->t_symbolic = f->t_plan = 0;
     int analysed = 0, factored = 0;
     pd_backend be = s->backend == PD_SOLVE_AUTO ? PD_SOLVE_KIRI : s->backend;
     pd_ordering ord = s->ordering;
@@ -337,8 +338,10 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
     pd_precision prec = be == PD_SOLVE_KIRI ? s->precision : PD_PREC_DOUBLE;
     if (pd->structure_dirty) {
         free_numeric(f);
+        double t0 = pd_now();
         if ((rc = pd_matrix_pattern(pd, err)))
             return rc;
+        f->t_pattern = pd_now() - t0;
         pd->structure_dirty = 0;
         pd->values_dirty = 1;
     }
@@ -355,15 +358,17 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
                 kiri_free(perm);
                 return rc;
             }
+            f->t_ordering = pd_now() - t0;
             /* kiri's solve and factorization take its own symbolic analysis;
              * CHOLMOD's backends keep CHOLMOD's */
             f->L = be == PD_SOLVE_KIRI ? pd_symbolic(f->A, perm, &f->c, err)
                                        : cholmod_analyze_p(f->A, perm, NULL, 0, &f->c);
             kiri_free(perm);
+            f->t_symbolic = pd_now() - t0 - f->t_ordering;
         } else {
-            f->L = cholmod_analyze(f->A, &f->c);
+            f->L = cholmod_analyze(f->A, &f->c); /* ordering and symbolic in one */
+            f->t_symbolic = pd_now() - t0;
         }
-        f->t_analyse = pd_now() - t0;
         pd->n_analyse++;
         if (!f->L) {
             if (err && err->status == KIRI_OK)
@@ -373,10 +378,13 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         }
         f->ordering = ord;
         f->backend = be;
+        double t1 = pd_now();
         if (be == PD_SOLVE_KIRI && ((rc = pd_ksolve_tree(f, err)) || (rc = pd_chol_analyse(f, err)))) {
             free_numeric(f); /* a half-built analysis must not be taken for done next time */
             return rc;
         }
+        f->t_plan = pd_now() - t1;
+        f->t_analyse = f->t_pattern + f->t_ordering + f->t_symbolic + f->t_plan;
         analysed = 1;
         pd->values_dirty = 1;
     }
@@ -421,6 +429,10 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         rep->factorized = factored;
         rep->t_analyse = f->t_analyse;
         rep->t_factorize = f->t_factorize;
+        rep->t_pattern = f->t_pattern;
+        rep->t_ordering = f->t_ordering;
+        rep->t_symbolic = f->t_symbolic;
+        rep->t_plan = f->t_plan;
     }
     return KIRI_OK;
 }

@@ -55,6 +55,7 @@ struct pd_factor {
     pd_precision precision;
     int analysed, factored;
     double t_analyse, t_factorize;
+    double t_pattern, t_ordering, t_symbolic, t_plan; /* parts of the last analysis */
     int threads;      /* for the factorization */
 
     /* kiri's supernodal solve */
