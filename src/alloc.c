@@ -9,9 +9,20 @@
  * 100k-point sheet is 400 KB) the rounding to whole 2 MB pages costs less
  * than the faults it saves: N=316 analysis 0.13 s -> 0.10 s, peak memory
  * 103 -> 119 MB (`kiri bench --n 316`). A small table remembers the mapped
- * blocks so that kiri_free and realloc know them. */
+ * blocks so that kiri_free and realloc know them.
+ *
+ * What stays with malloc is populated from 16 KB on (MADV_POPULATE_WRITE):
+ * here a fresh 4 KB page then costs about 5 us at its first access instead
+ * of 11 (the hypervisor still traps once per page; 2 MB pages cost 0.3 us
+ * per 4 KB; scratch program, this machine). A malloc'd block that grows
+ * past KIRI_BIG moves into a mapped one by a copy, not by glibc's mremap:
+ * pages that mremap moved trap again at their next access, and the
+ * constraint arrays are grown that way while a sheet is built, then read
+ * by the analysis (N=100, 30k edges: the first scan 0.98 ms, 0.025 after
+ * the copy). */
 #include "alloc.h"
 
+#include <malloc.h>
 #include <pthread.h>
 #include <stdatomic.h>
 #include <stdint.h>
@@ -25,6 +36,7 @@
 #else
 #define KIRI_BIG ((size_t)256 << 10)
 #endif
+#define KIRI_MID ((size_t)16 << 10) /* malloc's blocks from here on are populated */
 #define BIG_SLOTS 1024
 #define BIG_ALIGN ((size_t)2 << 20) /* a huge page: every mapped block starts on one */
 
@@ -120,12 +132,27 @@ static int should_fail(void)
     return 0;
 }
 
+/* Fault in a malloc'd block's whole pages with one call (see above). */
+static void *populate(void *p, size_t size)
+{
+#if defined(MADV_POPULATE_WRITE) && !defined(__SANITIZE_ADDRESS__)
+    if (p && size >= KIRI_MID) {
+        uintptr_t a = ((uintptr_t)p + 4095) & ~(uintptr_t)4095, b = ((uintptr_t)p + size) & ~(uintptr_t)4095;
+        if (b > a)
+            madvise((void *)a, b - a, MADV_POPULATE_WRITE);
+    }
+#else
+    (void)size;
+#endif
+    return p;
+}
+
 void *kiri_malloc(size_t size)
 {
     if (should_fail())
         return NULL;
     void *p = size >= KIRI_BIG ? big_alloc(size, 1) : NULL;
-    return p ? p : malloc(size ? size : 1);
+    return p ? p : populate(malloc(size ? size : 1), size);
 }
 
 void *kiri_calloc(size_t n, size_t size)
@@ -135,7 +162,7 @@ void *kiri_calloc(size_t n, size_t size)
     if (should_fail())
         return NULL;
     void *p = n * size >= KIRI_BIG ? big_alloc(n * size, 1) : NULL; /* mappings come zeroed */
-    return p ? p : calloc(n ? n : 1, size ? size : 1);
+    return p ? p : populate(calloc(n ? n : 1, size ? size : 1), n * size);
 }
 
 void *kiri_realloc_array(void *p, size_t n, size_t size)
@@ -146,13 +173,15 @@ void *kiri_realloc_array(void *p, size_t n, size_t size)
         return NULL;
     size_t bytes = n * size;
     size_t old = big_find(p, 0);
+    if (!old && p && bytes >= KIRI_BIG)
+        old = malloc_usable_size(p);
     if (old || (!p && bytes >= KIRI_BIG)) {
         void *q = bytes >= KIRI_BIG ? big_alloc(bytes, 0) : NULL;
         if (!q && !(q = malloc(bytes ? bytes : 1)))
             return NULL;
         if (p) {
             memcpy(q, p, old < bytes ? old : bytes);
-            big_find(p, 1);
+            kiri_free(p);
         }
         return q;
     }
