@@ -120,10 +120,10 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
     int *head = kiri_malloc((size_t)ns * sizeof(int)), *next = kiri_malloc((size_t)ns * sizeof(int));
     cand *fr = kiri_malloc((size_t)ns * sizeof(cand));
     cand *best_fr = kiri_malloc((size_t)ns * sizeof(cand));
-    char *istop = kiri_calloc((size_t)ns, 1);
+    int *split = kiri_malloc(256 * sizeof(int)); /* the nodes split, in turn */
     out->istop = kiri_calloc((size_t)ns, 1);
     int rc = KIRI_OK;
-    if (!sub || !head || !next || !fr || !best_fr || !istop || !out->istop) {
+    if (!sub || !head || !next || !fr || !best_fr || !split || !out->istop) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (tree partition)");
         goto done;
     }
@@ -143,12 +143,18 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
         if (sparent[s] < 0)
             fr[nf++] = (cand){s, sub[s]};
     double topw = 0, best = total;
-    int best_nf = 0;
+    int best_nf = 0, best_split = 0;
     qsort(fr, (size_t)nf, sizeof *fr, cand_cmp);
     for (int it = 0; it < 256 && nf > 0; it++) {
+        /* no split from here on can do better: the cost is at least the
+         * top's weight plus the rest shared evenly, and the top only grows */
+        if (topw + (total - topw) / T >= best * 0.999)
+            break;
+        /* nor this one, with its heaviest subtree on one thread */
+        int hopeless = topw + fr[0].w >= best * 0.999;
         /* fr is sorted heaviest first: LPT onto the bins */
         double bins[PD_MAX_THREADS] = {0};
-        for (int q = 0; q < nf; q++) {
+        for (int q = 0; q < nf && !hopeless; q++) {
             int b = 0;
             for (int t = 1; t < T; t++)
                 if (bins[t] < bins[b])
@@ -160,18 +166,18 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
             if (bins[t] > mx)
                 mx = bins[t];
         double cost = topw + mx;
-        if (cost < best * 0.999) {
+        if (!hopeless && cost < best * 0.999) {
             best = cost;
             best_nf = nf;
+            best_split = it; /* the first it splits are above */
             memcpy(best_fr, fr, (size_t)nf * sizeof *fr);
-            memcpy(out->istop, istop, (size_t)ns);
         }
         /* split the heaviest: its children go in at their places */
         int s = fr[0].s;
         if (head[s] < 0)
             break;
         memmove(fr, fr + 1, (size_t)(--nf) * sizeof *fr);
-        istop[s] = 1;
+        split[it] = s;
         topw += w[s];
         for (int c = head[s]; c >= 0; c = next[c]) {
             int at = nf++;
@@ -184,6 +190,8 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
     }
     if (best_nf == 0)
         goto done; /* serial is best */
+    for (int q = 0; q < best_split; q++)
+        out->istop[split[q]] = 1;
     out->root = kiri_malloc((size_t)best_nf * sizeof(int));
     out->thread = kiri_malloc((size_t)best_nf * sizeof(int));
     if (!out->root || !out->thread) {
@@ -210,7 +218,7 @@ done:
     kiri_free(next);
     kiri_free(fr);
     kiri_free(best_fr);
-    kiri_free(istop);
+    kiri_free(split);
     if (rc || out->n == 0)
         pd_split_free(out);
     return rc;
