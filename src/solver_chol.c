@@ -32,6 +32,8 @@ void dgemm_(const char *ta, const char *tb, const int *m, const int *n, const in
 void dsyrk_(const char *uplo, const char *trans, const int *n, const int *k, const double *alpha,
             const double *a, const int *lda, const double *beta, double *c, const int *ldc);
 
+int pd_dense_max_rows = 300;
+
 void pd_chol_free(pd_factor *f)
 {
     kiri_free(f->cp), f->cp = NULL;
@@ -275,8 +277,11 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
                 col[rel[ii]] += uc[ii];
         }
     }
-    int info = 0;
-    dpotrf_("L", &nc, X, &nr, &info);
+    int small = nr <= pd_dense_max_rows, info = 0;
+    if (small)
+        info = pd_dense_panel(X, nr, nc);
+    else
+        dpotrf_("L", &nc, X, &nr, &info);
     if (info)
         return info;
     const int *Ap = f->A->p, *Perm = L->Perm;
@@ -287,7 +292,9 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
             out->min_pivot = r;
         f->dinv[k0 + j] = 1 / d;
     }
-    if (m)
+    if (m && small)
+        pd_dense_syrk(U, m, X + nc, nr, nc);
+    else if (m)
         dense_update(X, nr, nc, m, U, par && (double)m * m * nc > 4e6);
     if (xbuf) {
         float *xf = f->xf + px[s];

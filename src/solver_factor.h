@@ -129,6 +129,19 @@ void pd_float_drop(pd_factor *f);
  * dinv and min_pivot, and with want_float keeps only a float factor in xf
  * (L stays symbolic). */
 int pd_chol_analyse(pd_factor *f, kiri_error *err);
+/* solver_dense.c: the small fronts' dense work. pd_dense_panel factors X
+ * (nr x nc, column-major, ld nr) in place: its top nc x nc block becomes the
+ * lower Cholesky factor L11 (the strict upper part untouched), the rows
+ * below it A21 L11^-T; returns 0, or the 1-based column whose pivot is not
+ * positive (as dpotrf's info). pd_dense_syrk: U (m x m, lower triangle)
+ * -= B B^T, B m x k with ld. */
+/* Fronts of up to this many rows use these, larger ones LAPACK and the
+ * BLAS, whose packing pays from about there (a front of 300 x 100: 1.3x
+ * faster here, 500 x 200: 0.9x; scratch benchmark against OpenBLAS 0.3.21
+ * on this machine). A variable so that tests reach both paths. */
+extern int pd_dense_max_rows;
+int pd_dense_panel(double *X, int nr, int nc);
+void pd_dense_syrk(double *U, int m, const double *B, int ld, int k);
 int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err);
 void pd_chol_free(pd_factor *f);
 

@@ -182,6 +182,18 @@ void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
 #define PD_CLONES
 #endif
 
+/* Four doubles as one vector (GCC's vector extensions): AVX registers in
+ * the x86-64-v4 and v3 clones, SSE pairs in the baseline one. Loads and
+ * stores are macros: a function taking or returning a vector would change
+ * the ABI between the clones. */
+typedef double v4d __attribute__((vector_size(32)));
+typedef double v4du __attribute__((vector_size(32), aligned(8), may_alias));
+typedef float v4fu __attribute__((vector_size(16), aligned(4), may_alias));
+#define load4_d(p) (*(const v4du *)(p))
+#define load4_f(p) __builtin_convertvector(*(const v4fu *)(p), v4d)
+#define store4(p, v) (*(v4du *)(p) = (v))
+#define hsum4(v) (((v)[0] + (v)[1]) + ((v)[2] + (v)[3]))
+
 int pd_threads(int requested);
 /* This thread's number in the current parallel team and the team's size
  * (0 and 1 outside one, or without OpenMP): the team may be smaller than

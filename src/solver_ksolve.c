@@ -322,18 +322,7 @@ done:
  * part of a supernode is one register-blocked product: forward, each block
  * of 8 rows keeps its three sums in registers over all columns (one load of
  * L per three FMAs); backward, each pair of columns keeps its six sums over
- * all rows. Vectors through GCC's vector extensions: AVX registers in the
- * x86-64-v4 and v3 clones, SSE pairs in the baseline one. */
-typedef double v4d __attribute__((vector_size(32)));
-typedef double v4du __attribute__((vector_size(32), aligned(8), may_alias));
-typedef float v4fu __attribute__((vector_size(16), aligned(4), may_alias));
-
-/* (macros: a function taking or returning a vector would change the ABI
- * between the clones) */
-#define load4_d(p) (*(const v4du *)(p))
-#define load4_f(p) __builtin_convertvector(*(const v4fu *)(p), v4d)
-#define store4(p, v) (*(v4du *)(p) = (v))
-#define hsum4(v) (((v)[0] + (v)[1]) + ((v)[2] + (v)[3]))
+ * all rows (vectors: v4d, solver_internal.h). */
 
 #define KT double
 #define KNAME(x) x##_d

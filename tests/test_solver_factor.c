@@ -10,6 +10,7 @@
 
 #include "alloc.h"
 #include "solver.h"
+#include "solver_factor.h"
 #include "solver_internal.h"
 #include "solver_order.h"
 #include "solver_symbolic.h"
@@ -412,7 +413,11 @@ static void test_multifrontal_matches_cholmod(void **state)
 {
     (void)state;
     const pd_ordering ords[3] = {PD_ORDER_GEOMETRIC, PD_ORDER_AMD, PD_ORDER_METIS};
-    for (int c = 0; c < 6; c++) {
+    const int dense_rows = pd_dense_max_rows;
+    for (int c = 0; c < 8; c++) {
+        /* cases 6 and 7 again with every front in LAPACK instead of kiri's
+         * dense kernels */
+        pd_dense_max_rows = c < 6 ? dense_rows : 0;
         int N = c < 3 ? 23 : 71, bending = c % 2, anchored = c != 4; /* 71: factors of 1e5+ entries, run on threads */
         pd_ordering o = ords[c % 3];
         double *ref = run(N, bending, anchored, o, PD_SOLVE_CHOLMOD_SIMPLICIAL, 1, 3);
@@ -436,6 +441,7 @@ static void test_multifrontal_matches_cholmod(void **state)
         }
         free(ref);
     }
+    pd_dense_max_rows = dense_rows;
 }
 
 /* Random constraint graphs (pieces, isolated points, coincident points):
@@ -526,6 +532,79 @@ static void test_factor_out_of_memory(void **state)
     assert_true(ok);
 }
 
+/* The dense kernels of the small fronts: on a random SPD matrix S split as
+ * [S11 S21^T; S21 S22], the panel gives L11 L11^T = S11 and B L11^T = S21,
+ * and the update U = S22 - B B^T; the strict upper parts are left alone;
+ * a pivot that is not positive is reported as dpotrf reports it. Sizes
+ * cover every remainder of the 8 x 4 blocks. */
+static void test_dense_kernels(void **state)
+{
+    (void)state;
+    const int sizes[][2] = {{1, 0}, {1, 1}, {2, 3}, {3, 5}, {4, 4}, {5, 7}, {6, 9}, {7, 12}, {8, 8},
+                            {9, 13}, {11, 17}, {13, 27}, {16, 30}, {17, 33}, {33, 70}};
+    for (size_t c = 0; c < sizeof sizes / sizeof *sizes; c++) {
+        int nc = sizes[c][0], m = sizes[c][1], nr = nc + m;
+        double *R = malloc((size_t)nr * nr * sizeof *R), *S = malloc((size_t)nr * nr * sizeof *S);
+        double *X = malloc((size_t)nr * nc * sizeof *X), *U = malloc(((size_t)m * m + 1) * sizeof *U);
+        for (int q = 0; q < nr * nr; q++)
+            R[q] = urand() - 0.5;
+        for (int j = 0; j < nr; j++) /* S = R R^T + I, column-major */
+            for (int i = 0; i < nr; i++) {
+                double v = i == j;
+                for (int p = 0; p < nr; p++)
+                    v += R[i + p * nr] * R[j + p * nr];
+                S[i + (size_t)j * nr] = v;
+            }
+        for (int j = 0; j < nc; j++)
+            for (int i = 0; i < nr; i++)
+                X[i + (size_t)j * nr] = i < j ? 7.0 : S[i + (size_t)j * nr]; /* 7: must stay */
+        for (int j = 0; j < m; j++)
+            for (int i = 0; i < m; i++)
+                U[i + (size_t)j * m] = i < j ? 7.0 : S[nc + i + (size_t)(nc + j) * nr];
+        assert_int_equal(pd_dense_panel(X, nr, nc), 0);
+        if (m)
+            pd_dense_syrk(U, m, X + nc, nr, nc);
+        double worst = 0;
+        for (int j = 0; j < nc; j++)
+            for (int i = 0; i < nr; i++) {
+                if (i < j) {
+                    assert_true(X[i + (size_t)j * nr] == 7.0);
+                    continue;
+                }
+                double v = 0; /* (L L^T)_ij over the panel's columns */
+                for (int p = 0; p <= j; p++)
+                    v += X[i + (size_t)p * nr] * X[j + (size_t)p * nr];
+                worst = fmax(worst, fabs(v - S[i + (size_t)j * nr]));
+            }
+        for (int j = 0; j < m; j++)
+            for (int i = 0; i < m; i++) {
+                if (i < j) {
+                    assert_true(U[i + (size_t)j * m] == 7.0);
+                    continue;
+                }
+                double v = U[i + (size_t)j * m];
+                for (int p = 0; p < nc; p++)
+                    v += X[nc + i + (size_t)p * nr] * X[nc + j + (size_t)p * nr];
+                worst = fmax(worst, fabs(v - S[nc + i + (size_t)(nc + j) * nr]));
+            }
+        if (!(worst <= 1e-12 * nr * nr))
+            fail_msg("front %d x %d: L L^T + U differs from S by %g", nr, nc, worst);
+        /* column k of the panel not positive definite: info k + 1 */
+        if (nc > 1) {
+            int k = nc / 2;
+            for (int j = 0; j < nc; j++)
+                for (int i = 0; i < nr; i++)
+                    X[i + (size_t)j * nr] = i == j ? (j == k ? -1.0 : 2.0) : 0.0;
+            assert_int_equal(pd_dense_panel(X, nr, nc), k + 1);
+            X[k + (size_t)k * nr] = NAN;
+            for (int j = 0; j < k; j++)
+                X[j + (size_t)j * nr] = 2.0;
+            assert_int_equal(pd_dense_panel(X, nr, nc), k + 1);
+        }
+        free(R), free(S), free(X), free(U);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -536,6 +615,7 @@ int main(void)
         cmocka_unit_test(test_multifrontal_matches_cholmod),
         cmocka_unit_test(test_factor_random_graphs),
         cmocka_unit_test(test_factor_out_of_memory),
+        cmocka_unit_test(test_dense_kernels),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
