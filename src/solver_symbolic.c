@@ -18,7 +18,11 @@
  *   the result is small or nearly dense: at most 4 columns always, 16 with
  *   under 80 % zeros, 48 with under 10 %, any with under 5 %);
  * - each supernode's rows by walking, for every row in turn, its subtree in
- *   the supernodal tree, so the lists come out sorted without a sort. */
+ *   the supernodal tree, so the lists come out sorted without a sort.
+ * The three passes over the matrix read it through one adjacency, built
+ * once in the original labels and relabelled as it is read (before, a
+ * permuted lower triangle and its transpose were built for each: N=100
+ * symbolic analysis 1.65 -> 0.93 ms, repeated prepare, min of 200). */
 #include "solver_symbolic.h"
 
 #include "alloc.h"
@@ -65,26 +69,46 @@ int pd_lower_pattern(const cholmod_sparse *A, const int *iperm, int diag, int *L
     return 0;
 }
 
-/* The same pattern by rows (its transpose): Up (n + 1, the caller's) and
- * *Ui_out (allocated), fill n ints of scratch. Row k lists the columns
- * i < k holding it. Returns -1 when out of memory. */
-static int upper_pattern(int n, const int *Lp, const int *Li, int *Up, int *fill, int **Ui_out)
+/* The graph of A (upper triangle, any order): *adjp_out (n + 1) and
+ * *adj_out (allocated), each point's neighbours in both directions, the
+ * diagonal left out. Every pass of the analysis below reads the pattern
+ * through it in the order it needs, relabelled on the fly: one build
+ * instead of a permuted copy and its transpose for each pass. Returns -1
+ * when out of memory. */
+static int adjacency(const cholmod_sparse *A, int **adjp_out, int **adj_out)
 {
-    memset(Up, 0, ((size_t)n + 1) * sizeof *Up);
-    for (int i = 0; i < n; i++)
-        for (int q = Lp[i]; q < Lp[i + 1]; q++)
-            Up[Li[q] + 1]++;
-    for (int k = 0; k < n; k++)
-        Up[k + 1] += Up[k];
-    int *Ui = kiri_malloc(((size_t)Up[n] + 1) * sizeof *Ui);
-    if (!Ui)
-        return -1;
-    memcpy(fill, Up, (size_t)n * sizeof *fill);
-    for (int i = 0; i < n; i++)
-        for (int q = Lp[i]; q < Lp[i + 1]; q++)
-            Ui[fill[Li[q]]++] = i;
-    *Ui_out = Ui;
+    int n = (int)A->ncol;
+    const int *Ap = A->p, *Ai = A->i;
+    int *adjp = kiri_calloc((size_t)n + 1, sizeof *adjp);
+    int *fill = kiri_malloc(((size_t)n + 1) * sizeof *fill);
+    if (!adjp || !fill)
+        goto nomem;
+    for (int j = 0; j < n; j++)
+        for (int q = Ap[j]; q < Ap[j + 1]; q++)
+            if (Ai[q] != j)
+                adjp[Ai[q] + 1]++, adjp[j + 1]++;
+    for (int j = 0; j < n; j++)
+        adjp[j + 1] += adjp[j];
+    int *adj = kiri_malloc(((size_t)adjp[n] + 1) * sizeof *adj);
+    if (!adj)
+        goto nomem;
+    memcpy(fill, adjp, (size_t)n * sizeof *fill);
+    for (int j = 0; j < n; j++)
+        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
+            int i = Ai[q];
+            if (i != j) {
+                adj[fill[i]++] = j;
+                adj[fill[j]++] = i;
+            }
+        }
+    kiri_free(fill);
+    *adjp_out = adjp;
+    *adj_out = adj;
     return 0;
+nomem:
+    kiri_free(adjp);
+    kiri_free(fill);
+    return -1;
 }
 
 /* Least common ancestor bookkeeping for the column counts (Gilbert, Ng,
@@ -118,46 +142,39 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
 {
     int n = (int)A->ncol;
     cholmod_factor *L = NULL;
-    int *Li = NULL;
+    int *adjp = NULL, *adj = NULL;
     size_t nn = (size_t)n + 1;
-    /* int workspace: iperm, Lp, parent, post/head, next, colcount, first,
-     * maxfirst, prevleaf, anc, supernode of each column, and per supernode
-     * data below */
-    int *w = kiri_malloc(12 * nn * sizeof *w);
+    /* int workspace: iperm, parent, post/head, next, colcount, first,
+     * maxfirst, prevleaf, anc, supernode of each column, perm; per
+     * supernode data below */
+    int *w = kiri_malloc(11 * nn * sizeof *w);
     int *sfirst = NULL, *snrow = NULL, *sparent = NULL, *mark = NULL;
     double *snz = NULL;
-    if (!w)
+    if (!w || adjacency(A, &adjp, &adj))
         goto nomem;
-    int *iperm = w, *Lp = w + nn, *parent = w + 2 * nn, *head = w + 3 * nn, *next = w + 4 * nn;
-    int *cc = w + 5 * nn, *first = w + 6 * nn, *maxfirst = w + 7 * nn, *prevleaf = w + 8 * nn;
-    int *anc = w + 9 * nn, *col_super = w + 10 * nn, *perm = w + 11 * nn;
+    int *iperm = w, *parent = w + nn, *head = w + 2 * nn, *next = w + 3 * nn;
+    int *cc = w + 4 * nn, *first = w + 5 * nn, *maxfirst = w + 6 * nn, *prevleaf = w + 7 * nn;
+    int *anc = w + 8 * nn, *col_super = w + 9 * nn, *perm = w + 10 * nn;
 
-    /* 1. the elimination tree in the given order */
+    /* 1. the elimination tree in the given order (Liu): for each column k,
+     * every neighbour i < k climbs the tree built so far to its root and
+     * hangs it below k */
     for (int k = 0; k < n; k++)
         iperm[perm_in[k]] = k;
-    if (pd_lower_pattern(A, iperm, 0, Lp, &Li, NULL))
-        goto nomem;
-    /* Liu: for each column k, every row i < k of its upper part climbs the
-     * tree built so far to its root and hangs it below k */
     for (int k = 0; k < n; k++)
         parent[k] = -1, anc[k] = -1, head[k] = -1;
-    {
-        /* upper pattern by columns (maxfirst and prevleaf are free until the counts) */
-        int *Up = maxfirst, *Ui = NULL;
-        if (upper_pattern(n, Lp, Li, Up, prevleaf, &Ui))
-            goto nomem;
-        for (int k = 0; k < n; k++)
-            for (int q = Up[k]; q < Up[k + 1]; q++) {
-                int i = Ui[q];
-                while (i != -1 && i < k) {
-                    int up = anc[i];
-                    anc[i] = k;
-                    if (up == -1)
-                        parent[i] = k;
-                    i = up;
-                }
+    for (int k = 0; k < n; k++) {
+        int v = perm_in[k];
+        for (int q = adjp[v]; q < adjp[v + 1]; q++) {
+            int i = iperm[adj[q]];
+            while (i != -1 && i < k) {
+                int up = anc[i];
+                anc[i] = k;
+                if (up == -1)
+                    parent[i] = k;
+                i = up;
             }
-        kiri_free(Ui);
+        }
     }
 
     /* 2. postorder it (children in ascending order), and relabel */
@@ -196,10 +213,6 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     }
     for (int k = 0; k < n; k++)
         iperm[perm[k]] = k;
-    kiri_free(Li);
-    Li = NULL;
-    if (pd_lower_pattern(A, iperm, 0, Lp, &Li, NULL))
-        goto nomem;
 
     /* 3. column counts (the tree is now postordered: post = identity) */
     for (int k = 0; k < n; k++)
@@ -212,8 +225,9 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     for (int j = 0; j < n; j++) {
         if (parent[j] != -1)
             cc[parent[j]]--;
-        for (int q = Lp[j]; q < Lp[j + 1]; q++) {
-            int kind, m = row_leaf(Li[q], j, first, maxfirst, prevleaf, anc, &kind);
+        int v = perm[j]; /* the rows below j of column j: its later neighbours */
+        for (int q = adjp[v]; q < adjp[v + 1]; q++) {
+            int kind, m = row_leaf(iperm[adj[q]], j, first, maxfirst, prevleaf, anc, &kind);
             if (kind >= 1)
                 cc[j]++;
             if (kind == 2)
@@ -352,20 +366,18 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
         int last = super[s + 1] - 1;
         sp[s] = parent[last] == -1 ? -1 : sup_of[parent[last]];
     }
-    /* the upper pattern by columns gives row i's entries k < i */
-    {
-        int *Up = maxfirst, *Ui = NULL;
-        if (upper_pattern(n, Lp, Li, Up, anc, &Ui))
-            goto nomem;
-        for (int i = 0; i < n; i++) {
-            int si = sup_of[i];
-            for (int t = Up[i]; t < Up[i + 1]; t++)
-                for (int s = sup_of[Ui[t]]; s != -1 && s != si && mark[s] != i; s = sp[s]) {
-                    mark[s] = i;
-                    Ls[fill[s]++] = i;
-                }
+    /* row i's entries k < i: its earlier neighbours */
+    for (int i = 0; i < n; i++) {
+        int si = sup_of[i], v = perm[i];
+        for (int t = adjp[v]; t < adjp[v + 1]; t++) {
+            int k = iperm[adj[t]];
+            if (k >= i)
+                continue;
+            for (int s = sup_of[k]; s != -1 && s != si && mark[s] != i; s = sp[s]) {
+                mark[s] = i;
+                Ls[fill[s]++] = i;
+            }
         }
-        kiri_free(Ui);
     }
     for (int s = 0; s < ns; s++)
         if (fill[s] != pi[s + 1]) {
@@ -396,7 +408,8 @@ fail:
     cholmod_free_factor(&L, c);
 out:
     kiri_free(w);
-    kiri_free(Li);
+    kiri_free(adjp);
+    kiri_free(adj);
     kiri_free(sfirst);
     kiri_free(snrow);
     kiri_free(sparent);
