@@ -1,25 +1,26 @@
 /* alloc.c - malloc wrappers with overflow checks and test failure injection.
  * Every allocation the library makes goes through here, CHOLMOD's too.
  *
- * Blocks of KIRI_BIG bytes and more are mapped directly and advised as
- * transparent huge pages: on this kind of virtual machine a first touch of
- * a 4 KB page costs about 12 us (46 MB of factor: 0.15 s, against 0.02 s in
- * 2 MB pages, measured with a scratch program), and the solver's arrays are
- * touched once per analysis. From 256 KB on (a point-sized array of a
- * 100k-point sheet is 400 KB) the rounding to whole 2 MB pages costs less
- * than the faults it saves: N=316 analysis 0.13 s -> 0.10 s, peak memory
- * 103 -> 119 MB (`kiri bench --n 316`). A small table remembers the mapped
- * blocks so that kiri_free and realloc know them.
- *
- * What stays with malloc is populated from 16 KB on (MADV_POPULATE_WRITE):
- * here a fresh 4 KB page then costs about 5 us at its first access instead
- * of 11 (the hypervisor still traps once per page; 2 MB pages cost 0.3 us
- * per 4 KB; scratch program, this machine). A malloc'd block that grows
- * past KIRI_BIG moves into a mapped one by a copy, not by glibc's mremap:
- * pages that mremap moved trap again at their next access, and the
- * constraint arrays are grown that way while a sheet is built, then read
- * by the analysis (N=100, 30k edges: the first scan 0.98 ms, 0.025 after
- * the copy). */
+ * On this kind of virtual machine the first access to a fresh 4 KB page
+ * traps to the hypervisor: about 11 us, or 5 us when the page was
+ * populated beforehand (MADV_POPULATE_WRITE), against 0.3 us per 4 KB in
+ * a 2 MB transparent huge page (scratch programs, this machine). The
+ * solver's arrays are touched once per analysis, so where memory comes
+ * from decides much of an analysis's time. Hence three paths:
+ * - Fresh blocks of 1 MB and more are mapped on their own, 2 MB aligned
+ *   and advised as huge pages (46 MB of factor: 0.15 s to touch in 4 KB
+ *   pages, 0.02 s in 2 MB ones). A small table remembers them.
+ * - Fresh blocks of 16 KB to 1 MB come from the arena below: 2 MB chunks
+ *   in huge pages, cut one block after the other. N=100 sheet, first
+ *   initialisation in a process: 9 -> 6 ms, peak memory 19.9 -> 20.1 MB
+ *   (`kiri bench --n 100`); the analysis's 40-odd point-sized arrays had
+ *   each trapped once per page, or zeroed a huge page of their own.
+ * - Smaller blocks, and every block while it grows, stay with malloc
+ *   (populated from 16 KB on). A block growing past KIRI_BIG moves into a
+ *   mapped one by a copy, not by glibc's mremap: pages that mremap moved
+ *   trap again at their next access, and the constraint arrays grow that
+ *   way while a sheet is built, then are read by the analysis (N=100, 30k
+ *   edges: the first scan 0.98 ms, 0.025 after the copy). */
 #include "alloc.h"
 
 #include <malloc.h>
@@ -36,7 +37,8 @@
 #else
 #define KIRI_BIG ((size_t)256 << 10)
 #endif
-#define KIRI_MID ((size_t)16 << 10) /* malloc's blocks from here on are populated */
+#define KIRI_MID ((size_t)16 << 10) /* blocks from here on go to the arena (or are populated) */
+#define ARENA_MAX ((size_t)1 << 20) /* and up to here; from here on each has its own mapping */
 #define BIG_SLOTS 1024
 #define BIG_ALIGN ((size_t)2 << 20) /* a huge page: every mapped block starts on one */
 
@@ -132,6 +134,135 @@ static int should_fail(void)
     return 0;
 }
 
+/* The arena: fresh blocks of KIRI_MID to ARENA_MAX bytes cut one after the
+ * other from 2 MB chunks in huge pages, so that the many point-sized arrays
+ * of an analysis (N=100: some 40 blocks of 16 KB to 700 KB, 4 MB in all)
+ * share a few huge pages. A chunk counts its live blocks and is reused from its start when they are
+ * all freed; space freed in a chunk that still has live blocks waits for
+ * them. Growth (realloc) stays with malloc, whose blocks can grow in
+ * place, so the arena only holds blocks of a fixed size. Each block is
+ * preceded by a 64-byte header with its size, and stays 64-byte aligned. */
+#define ARENA_CHUNK ((size_t)2 << 20)
+#define ARENA_SLOTS 512 /* 1 GB at most; beyond, malloc */
+#define ARENA_HASH 1024
+#define ARENA_KEEP 2 /* empty chunks kept in memory; the others' pages go back */
+#define ARENA_HEAD ((size_t)64)
+
+typedef struct arena_chunk {
+    char *base;   /* NULL: slot unused */
+    size_t used;  /* bytes cut so far */
+    size_t hw;    /* bytes ever used: beyond them the chunk is still zero */
+    long live;    /* blocks not freed */
+} arena_chunk;
+
+static arena_chunk arena[ARENA_SLOTS];
+static int arena_cur = -1; /* the chunk blocks are cut from */
+static pthread_mutex_t arena_lock = PTHREAD_MUTEX_INITIALIZER;
+/* Chunks by address, so that kiri_free tells an arena block from malloc's
+ * without the lock: open addressing on base >> 21, each entry the chunk's
+ * base (2 MB aligned) plus its slot + 1. Chunks stay mapped for the life of
+ * the process (their pages are handed back when they empty), so an entry
+ * never goes stale. */
+static atomic_uintptr_t arena_hash[ARENA_HASH];
+
+static int arena_slot(const void *p)
+{
+    uintptr_t base = (uintptr_t)p & ~(uintptr_t)(ARENA_CHUNK - 1);
+    for (unsigned h = (unsigned)(base >> 21) % ARENA_HASH;; h = (h + 1) % ARENA_HASH) {
+        uintptr_t e = atomic_load_explicit(&arena_hash[h], memory_order_acquire);
+        if (!e)
+            return -1;
+        if ((e & ~(uintptr_t)(ARENA_CHUNK - 1)) == base)
+            return (int)(e & (ARENA_CHUNK - 1)) - 1;
+    }
+}
+
+/* A chunk to cut from: an empty one, or a new mapping (the caller holds
+ * the lock). */
+static int arena_new_chunk(void)
+{
+    int slot = -1;
+    for (int i = 0; i < ARENA_SLOTS && slot < 0; i++)
+        if (!arena[i].base || (arena[i].live == 0 && i != arena_cur))
+            slot = i;
+    if (slot < 0)
+        return -1;
+    if (arena[slot].base) {
+        arena[slot].used = 0;
+        return slot;
+    }
+    char *m = mmap(NULL, 2 * ARENA_CHUNK, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+    if (m == MAP_FAILED)
+        return -1;
+    char *base = (char *)(((uintptr_t)m + ARENA_CHUNK - 1) & ~(uintptr_t)(ARENA_CHUNK - 1));
+    if (base > m)
+        munmap(m, (size_t)(base - m));
+    munmap(base + ARENA_CHUNK, (size_t)(m + ARENA_CHUNK - base));
+#ifdef MADV_HUGEPAGE
+    madvise(base, ARENA_CHUNK, MADV_HUGEPAGE);
+#endif
+    arena[slot] = (arena_chunk){base, 0, 0, 0};
+    unsigned h = (unsigned)((uintptr_t)base >> 21) % ARENA_HASH;
+    while (atomic_load_explicit(&arena_hash[h], memory_order_relaxed))
+        h = (h + 1) % ARENA_HASH;
+    atomic_store_explicit(&arena_hash[h], (uintptr_t)base + (uintptr_t)slot + 1, memory_order_release);
+    return slot;
+}
+
+static void *arena_alloc(size_t size, int zero)
+{
+    size_t need = ARENA_HEAD + ((size + 63) & ~(size_t)63);
+    pthread_mutex_lock(&arena_lock);
+    if (arena_cur < 0 || arena[arena_cur].used + need > ARENA_CHUNK) {
+        int c = arena_new_chunk();
+        if (c < 0) {
+            pthread_mutex_unlock(&arena_lock);
+            return NULL;
+        }
+        arena_cur = c;
+    }
+    arena_chunk *ch = &arena[arena_cur];
+    size_t off = ch->used;
+    int fresh = off >= ch->hw;
+    ch->used += need;
+    ch->hw = ch->used > ch->hw ? ch->used : ch->hw;
+    ch->live++;
+    char *p = ch->base + off + ARENA_HEAD;
+    pthread_mutex_unlock(&arena_lock);
+    memcpy(p - ARENA_HEAD, &size, sizeof size);
+    if (zero && !fresh)
+        memset(p, 0, size);
+    return p;
+}
+
+/* The size of arena block p (at least 1), or 0 (not one); with release,
+ * frees it. */
+static size_t arena_find(void *p, int release)
+{
+    if (!p || ((uintptr_t)p & (ARENA_CHUNK - 1)) < ARENA_HEAD)
+        return 0;
+    int c = arena_slot(p);
+    if (c < 0)
+        return 0;
+    size_t size;
+    memcpy(&size, (char *)p - ARENA_HEAD, sizeof size);
+    if (release) {
+        pthread_mutex_lock(&arena_lock);
+        if (--arena[c].live == 0) {
+            int kept = 0;
+            for (int i = 0; i < ARENA_SLOTS; i++)
+                kept += i != c && arena[i].base && arena[i].live == 0 && arena[i].hw;
+            arena[c].used = 0;
+            if (c != arena_cur && kept >= ARENA_KEEP) {
+                madvise(arena[c].base, ARENA_CHUNK, MADV_DONTNEED); /* reads as zero again */
+                arena[c].hw = 0;
+            }
+        }
+        pthread_mutex_unlock(&arena_lock);
+    }
+    return size ? size : 1;
+}
+
 /* Fault in a malloc'd block's whole pages with one call (see above). */
 static void *populate(void *p, size_t size)
 {
@@ -147,11 +278,22 @@ static void *populate(void *p, size_t size)
     return p;
 }
 
+/* Where a fresh block of size bytes comes from: the arena, its own
+ * mapping, or (NULL) malloc. */
+static void *fresh_block(size_t size, int zero)
+{
+    if (KIRI_BIG == SIZE_MAX) /* AddressSanitizer: every block with malloc, where it sees them */
+        return NULL;
+    if (size >= ARENA_MAX)
+        return big_alloc(size, 1);
+    return size >= KIRI_MID ? arena_alloc(size, zero) : NULL;
+}
+
 void *kiri_malloc(size_t size)
 {
     if (should_fail())
         return NULL;
-    void *p = size >= KIRI_BIG ? big_alloc(size, 1) : NULL;
+    void *p = fresh_block(size, 0);
     return p ? p : populate(malloc(size ? size : 1), size);
 }
 
@@ -161,7 +303,7 @@ void *kiri_calloc(size_t n, size_t size)
         return NULL;
     if (should_fail())
         return NULL;
-    void *p = n * size >= KIRI_BIG ? big_alloc(n * size, 1) : NULL; /* mappings come zeroed */
+    void *p = fresh_block(n * size, 1); /* (mappings come zeroed) */
     return p ? p : populate(calloc(n ? n : 1, size ? size : 1), n * size);
 }
 
@@ -173,6 +315,8 @@ void *kiri_realloc_array(void *p, size_t n, size_t size)
         return NULL;
     size_t bytes = n * size;
     size_t old = big_find(p, 0);
+    if (!old)
+        old = arena_find(p, 0); /* (moves out of the arena: to malloc, or mapped) */
     if (!old && p && bytes >= KIRI_BIG)
         old = malloc_usable_size(p);
     if (old || (!p && bytes >= KIRI_BIG)) {
@@ -190,7 +334,7 @@ void *kiri_realloc_array(void *p, size_t n, size_t size)
 
 void kiri_free(void *p)
 {
-    if (!big_find(p, 1))
+    if (!big_find(p, 1) && !arena_find(p, 1))
         free(p);
 }
 

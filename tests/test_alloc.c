@@ -86,6 +86,53 @@ static void test_many_blocks_interleaved(void **state)
         kiri_free(b[i]);
 }
 
+/* Blocks of 16 KB to 1 MB come from the arena's shared chunks: enough of
+ * them to fill several chunks, freed out of order and cut again, keep
+ * their bytes, come 64-byte aligned, zeroed by calloc even where freed
+ * blocks were, and move out intact when they grow. */
+static void test_arena_blocks(void **state)
+{
+    (void)state;
+    enum { K = 60 };
+    unsigned char *b[K];
+    size_t sz[K];
+    for (int round = 0; round < 3; round++) {
+        for (int i = 0; i < K; i++) {
+            sz[i] = ((size_t)16 << 10) + (size_t)((i * 7919 + round * 104729) % 700) * 1024 + (size_t)i;
+            b[i] = round == 1 ? kiri_calloc(sz[i], 1) : kiri_malloc(sz[i]);
+            assert_non_null(b[i]);
+            assert_int_equal((uintptr_t)b[i] % 64, 0);
+            if (round == 1)
+                for (size_t q = 0; q < sz[i]; q += 509)
+                    assert_int_equal(b[i][q], 0);
+            fill(b[i], sz[i], (unsigned)(i + round));
+        }
+        for (int i = K - 1; i >= 0; i--) /* all but every fifth, from the end */
+            if (i % 5)
+                kiri_free(b[i]), b[i] = NULL;
+        /* new blocks where the freed ones were: the survivors stay intact */
+        unsigned char *c[K];
+        for (int i = 0; i < K; i++) {
+            c[i] = kiri_malloc(sz[i]);
+            assert_non_null(c[i]);
+            fill(c[i], sz[i], 99);
+        }
+        for (int i = 0; i < K; i++)
+            if (b[i])
+                assert_true(same(b[i], sz[i], (unsigned)(i + round)));
+        for (int i = 0; i < K; i++)
+            assert_true(same(c[i], sz[i], 99)), kiri_free(c[i]);
+        /* grow one out of the arena, past the mapped size */
+        int g = 5;
+        unsigned char *q = kiri_realloc_array(b[g], (size_t)3 << 20, 1);
+        assert_non_null(q);
+        assert_true(same(q, sz[g], (unsigned)(g + round)));
+        b[g] = q;
+        for (int i = 0; i < K; i++)
+            kiri_free(b[i]);
+    }
+}
+
 static void test_overflow_and_injected_failure(void **state)
 {
     (void)state;
@@ -109,6 +156,7 @@ int main(void)
         cmocka_unit_test(test_large_blocks_keep_contents),
         cmocka_unit_test(test_large_calloc_is_zero),
         cmocka_unit_test(test_many_blocks_interleaved),
+        cmocka_unit_test(test_arena_blocks),
         cmocka_unit_test(test_overflow_and_injected_failure),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
