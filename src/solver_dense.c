@@ -24,26 +24,38 @@
 
 #include <math.h>
 
-/* C (ldc) -= A B^T for a block of MR = 8 or 4 rows by 4 columns: A's rows
- * a[0..MR), B's rows b[0..4), each over the same k columns, ld apart. With
- * diag the block sits on C's diagonal and only its entries (i, j), i >= j,
- * are written. MR and diag are constants where it is inlined. */
+/* C (ldc) -= A B^T for a block of MR = 8 or 4 rows by NR = 1..4 columns:
+ * A's rows a[0..MR), B's rows b[0..NR), each over the same k columns, ld
+ * apart. With diag the block sits on C's diagonal and only its entries
+ * (i, j), i >= j, are written. MR, NR and diag are constants where it is
+ * inlined. */
 __attribute__((always_inline)) static inline void upd_block(double *C, int ldc, const double *a,
-                                                            const double *b, int ld, int k, int MR, int diag)
+                                                            const double *b, int ld, int k, int MR, int NR,
+                                                            int diag)
 {
     v4d c00 = {0}, c01 = {0}, c10 = {0}, c11 = {0}, c20 = {0}, c21 = {0}, c30 = {0}, c31 = {0};
     for (int p = 0; p < k; p++) {
         const double *ap = a + (size_t)p * ld, *bp = b + (size_t)p * ld;
-        v4d a0 = load4_d(ap);
-        double b0 = bp[0], b1 = bp[1], b2 = bp[2], b3 = bp[3];
-        c00 += a0 * b0, c10 += a0 * b1, c20 += a0 * b2, c30 += a0 * b3;
-        if (MR == 8) {
-            v4d a1 = load4_d(ap + 4);
-            c01 += a1 * b0, c11 += a1 * b1, c21 += a1 * b2, c31 += a1 * b3;
+        v4d a0 = load4_d(ap), a1 = {0};
+        if (MR == 8)
+            a1 = load4_d(ap + 4);
+        double b0 = bp[0];
+        c00 += a0 * b0, c01 += a1 * b0;
+        if (NR > 1) {
+            double b1 = bp[1];
+            c10 += a0 * b1, c11 += a1 * b1;
+        }
+        if (NR > 2) {
+            double b2 = bp[2];
+            c20 += a0 * b2, c21 += a1 * b2;
+        }
+        if (NR > 3) {
+            double b3 = bp[3];
+            c30 += a0 * b3, c31 += a1 * b3;
         }
     }
     v4d acc[4][2] = {{c00, c01}, {c10, c11}, {c20, c21}, {c30, c31}};
-    for (int j = 0; j < 4; j++) {
+    for (int j = 0; j < NR; j++) {
         double *Cj = C + (size_t)j * ldc;
         if (!diag) {
             store4(Cj, load4_d(Cj) - acc[j][0]);
@@ -56,57 +68,99 @@ __attribute__((always_inline)) static inline void upd_block(double *C, int ldc, 
     }
 }
 
-/* Any block of up to 8 x 4 (mr rows, nr columns), one entry at a time;
- * with diag only its entries i >= j. */
-__attribute__((always_inline)) static inline void upd_edge(double *C, int ldc, const double *a, const double *b, int ld, int k, int mr, int nr,
-                     int diag)
+/* The same for a block of 8 or 4 rows and nr = 1..4 columns, nr at run
+ * time. */
+__attribute__((always_inline)) static inline void upd_cols(double *C, int ldc, const double *a,
+                                                           const double *b, int ld, int k, int MR, int nr,
+                                                           int diag)
 {
-    double acc[4][8] = {{0}};
+    switch (nr) {
+    case 4:
+        upd_block(C, ldc, a, b, ld, k, MR, 4, diag);
+        break;
+    case 3:
+        upd_block(C, ldc, a, b, ld, k, MR, 3, diag);
+        break;
+    case 2:
+        upd_block(C, ldc, a, b, ld, k, MR, 2, diag);
+        break;
+    default:
+        upd_block(C, ldc, a, b, ld, k, MR, 1, diag);
+        break;
+    }
+}
+
+/* The last mr = 1..3 rows below the blocks, against 4 columns: each row's
+ * four sums as one vector (B's 4 rows are adjacent in each column). */
+__attribute__((always_inline)) static inline void upd_tail(double *C, int ldc, const double *a, const double *b,
+                                                           int ld, int k, int mr)
+{
+    v4d r0 = {0}, r1 = {0}, r2 = {0};
+    for (int p = 0; p < k; p++) {
+        const double *ap = a + (size_t)p * ld;
+        v4d bv = load4_d(b + (size_t)p * ld);
+        r0 += ap[0] * bv;
+        if (mr > 1)
+            r1 += ap[1] * bv;
+        if (mr > 2)
+            r2 += ap[2] * bv;
+    }
+    v4d r[3] = {r0, r1, r2};
+    for (int i = 0; i < mr; i++)
+        for (int j = 0; j < 4; j++)
+            C[(size_t)j * ldc + i] -= r[i][j];
+}
+
+/* Any block of up to 3 x 3 on the diagonal, one entry at a time. */
+static void upd_corner(double *C, int ldc, const double *a, const double *b, int ld, int k, int nr)
+{
+    double acc[3][3] = {{0}};
     for (int p = 0; p < k; p++) {
         const double *ap = a + (size_t)p * ld, *bp = b + (size_t)p * ld;
         for (int j = 0; j < nr; j++)
-            for (int i = 0; i < mr; i++)
+            for (int i = j; i < nr; i++)
                 acc[j][i] += ap[i] * bp[j];
     }
     for (int j = 0; j < nr; j++)
-        for (int i = diag ? j : 0; i < mr; i++)
+        for (int i = j; i < nr; i++)
             C[(size_t)j * ldc + i] -= acc[j][i];
 }
 
 /* C (m x n, ldc) -= A B^T, A = X's rows ra.. and B = X's rows rb.., k
- * columns, X column-major with ld. With lower, C is square and on the
- * diagonal (ra = rb): only its lower triangle is written. */
-__attribute__((always_inline)) static inline void upd(double *C, int ldc, const double *X, int ld, int ra, int rb, int m, int n, int k, int lower)
+ * columns, X column-major with ld. With lower, C's top n x n block is on
+ * the diagonal (ra = rb, m >= n): only its lower triangle is written. */
+__attribute__((always_inline)) static inline void upd(double *C, int ldc, const double *X, int ld, int ra,
+                                                      int rb, int m, int n, int k, int lower)
 {
     for (int j = 0; j < n; j += 4) {
         int nr = n - j < 4 ? n - j : 4;
         double *Cj = C + (size_t)j * ldc;
         const double *b = X + rb + j;
         int i = lower ? j : 0;
-        if (lower && i < m) { /* the block on the diagonal */
-            if (nr == 4 && m - i >= 8) {
-                upd_block(Cj + i, ldc, X + ra + i, b, ld, k, 8, 1);
-                i += 8;
-            } else if (nr == 4 && m - i >= 4) {
-                upd_block(Cj + i, ldc, X + ra + i, b, ld, k, 4, 1);
-                i += 4;
-            } else {
-                int mr = m - i < 8 ? m - i : 8;
-                upd_edge(Cj + i, ldc, X + ra + i, b, ld, k, mr, nr, 1);
-                i += mr;
-            }
-        }
-        if (nr < 4) {
-            for (; i < m; i += 8)
-                upd_edge(Cj + i, ldc, X + ra + i, b, ld, k, m - i < 8 ? m - i : 8, nr, 0);
-            continue;
+        if (lower) { /* the block on the diagonal */
+            if (m - i >= 8)
+                upd_cols(Cj + i, ldc, X + ra + i, b, ld, k, 8, nr, 1), i += 8;
+            else if (m - i >= 4)
+                upd_cols(Cj + i, ldc, X + ra + i, b, ld, k, 4, nr, 1), i += 4;
+            else /* (then nr <= m - i < 4) */
+                upd_corner(Cj + i, ldc, X + ra + i, b, ld, k, nr), i += nr;
         }
         for (; i + 8 <= m; i += 8)
-            upd_block(Cj + i, ldc, X + ra + i, b, ld, k, 8, 0);
+            upd_cols(Cj + i, ldc, X + ra + i, b, ld, k, 8, nr, 0);
         if (i + 4 <= m)
-            upd_block(Cj + i, ldc, X + ra + i, b, ld, k, 4, 0), i += 4;
-        if (i < m)
-            upd_edge(Cj + i, ldc, X + ra + i, b, ld, k, m - i, 4, 0);
+            upd_cols(Cj + i, ldc, X + ra + i, b, ld, k, 4, nr, 0), i += 4;
+        if (i < m) {
+            if (nr == 4)
+                upd_tail(Cj + i, ldc, X + ra + i, b, ld, k, m - i);
+            else /* the corner block's rows below it */
+                for (; i < m; i++)
+                    for (int jj = 0; jj < nr; jj++) {
+                        double v = 0;
+                        for (int p = 0; p < k; p++)
+                            v += X[ra + i + (size_t)p * ld] * b[jj + (size_t)p * ld];
+                        Cj[(size_t)jj * ldc + i] -= v;
+                    }
+        }
     }
 }
 

@@ -541,7 +541,8 @@ static void test_dense_kernels(void **state)
 {
     (void)state;
     const int sizes[][2] = {{1, 0}, {1, 1}, {2, 3}, {3, 5}, {4, 4}, {5, 7}, {6, 9}, {7, 12}, {8, 8},
-                            {9, 13}, {11, 17}, {13, 27}, {16, 30}, {17, 33}, {33, 70}};
+                            {9, 13}, {11, 17}, {13, 27}, {16, 30}, {17, 33}, {33, 70}, {6, 1}, {5, 2},
+                            {10, 1}, {9, 2}, {7, 0}, {6, 3}};
     for (size_t c = 0; c < sizeof sizes / sizeof *sizes; c++) {
         int nc = sizes[c][0], m = sizes[c][1], nr = nc + m;
         double *R = malloc((size_t)nr * nr * sizeof *R), *S = malloc((size_t)nr * nr * sizeof *S);
