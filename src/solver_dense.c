@@ -172,24 +172,51 @@ PD_CLONES int pd_dense_panel(double *X, int nr, int nc)
         /* columns j.. j+w-1, rows j.., less the columns left of them */
         if (j)
             upd(Xj + j, nr, X, nr, j, j, nr - j, w, j, 1);
-        /* then factored one by one within the block */
+        /* then factored one by one within the block, right-looking: each
+         * column, once final, is scaled and taken from the block's later
+         * columns in one pass over the rows below the block */
         for (int c = 0; c < w; c++) {
-            int col = j + c;
+            int col = j + c, end = j + w, later = w - 1 - c;
             double *xc = X + (size_t)col * nr;
-            for (int c2 = 0; c2 < c; c2++) {
-                const double *x2 = X + (size_t)(j + c2) * nr;
-                double l = x2[col];
-                for (int i = col; i < nr; i++)
-                    xc[i] -= x2[i] * l;
-            }
             double d = xc[col];
             if (!(d > 0))
                 return col + 1;
             d = sqrt(d);
             xc[col] = d;
             double inv = 1 / d;
-            for (int i = col + 1; i < nr; i++)
+            for (int i = col + 1; i < end; i++) /* within the block */
                 xc[i] *= inv;
+            for (int c2 = c + 1; c2 < w; c2++) {
+                double *x2 = X + (size_t)(j + c2) * nr, l = xc[j + c2];
+                for (int i = j + c2; i < end; i++)
+                    x2[i] -= xc[i] * l;
+            }
+            double *xa = xc + nr, *xb = xc + 2 * (size_t)nr, *xd = xc + 3 * (size_t)nr;
+            double la = later > 0 ? xc[col + 1] : 0, lb = later > 1 ? xc[col + 2] : 0;
+            double ld = later > 2 ? xc[col + 3] : 0;
+            switch (later) { /* below the block */
+            case 3:
+                for (int i = end; i < nr; i++) {
+                    double v = xc[i] * inv;
+                    xc[i] = v, xa[i] -= v * la, xb[i] -= v * lb, xd[i] -= v * ld;
+                }
+                break;
+            case 2:
+                for (int i = end; i < nr; i++) {
+                    double v = xc[i] * inv;
+                    xc[i] = v, xa[i] -= v * la, xb[i] -= v * lb;
+                }
+                break;
+            case 1:
+                for (int i = end; i < nr; i++) {
+                    double v = xc[i] * inv;
+                    xc[i] = v, xa[i] -= v * la;
+                }
+                break;
+            default:
+                for (int i = end; i < nr; i++)
+                    xc[i] *= inv;
+            }
         }
     }
     return 0;
