@@ -351,19 +351,22 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         f->c.supernodal = be == PD_SOLVE_CHOLMOD_SIMPLICIAL ? CHOLMOD_SIMPLICIAL : CHOLMOD_SUPERNODAL;
         double t0 = pd_now();
         if (ord == PD_ORDER_GEOMETRIC) {
-            int *perm = kiri_malloc((size_t)pd->n * sizeof *perm);
-            if (!perm)
-                return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
-            if ((rc = pd_order_geometric(pd->n, f->A->p, f->A->i, pd->rest, pd_threads(s->threads), perm, err))) {
-                kiri_free(perm);
+            pd_graph g;
+            if ((rc = pd_graph_build(pd->n, f->A->p, f->A->i, &g, err)))
                 return rc;
+            int *perm = kiri_malloc((size_t)pd->n * sizeof *perm);
+            if (!perm || (rc = pd_order_geometric(&g, pd->rest, pd_threads(s->threads), perm, err))) {
+                kiri_free(perm);
+                pd_graph_free(&g);
+                return perm ? rc : kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
             }
             f->t_ordering = pd_now() - t0;
             /* kiri's solve and factorization take its own symbolic analysis;
              * CHOLMOD's backends keep CHOLMOD's */
-            f->L = be == PD_SOLVE_KIRI ? pd_symbolic(f->A, perm, &f->c, err)
+            f->L = be == PD_SOLVE_KIRI ? pd_symbolic(&g, perm, &f->c, err)
                                        : cholmod_analyze_p(f->A, perm, NULL, 0, &f->c);
             kiri_free(perm);
+            pd_graph_free(&g);
             f->t_symbolic = pd_now() - t0 - f->t_ordering;
         } else {
             f->L = cholmod_analyze(f->A, &f->c); /* ordering and symbolic in one */

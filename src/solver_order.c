@@ -300,25 +300,62 @@ static size_t block_part(size_t *size, size_t count, size_t elem)
     return at;
 }
 
-int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int threads, int *perm,
-                       kiri_error *err)
+int pd_graph_build(int n, const int *Ap, const int *Ai, pd_graph *g, kiri_error *err)
 {
+    *g = (pd_graph){n, kiri_calloc((size_t)n + 1, sizeof(int)), NULL};
+    int *fill = kiri_malloc(((size_t)n + 1) * sizeof *fill);
+    if (!g->p || !fill)
+        goto nomem;
+    int *adjp = g->p;
+    for (int j = 0; j < n; j++)
+        for (int q = Ap[j]; q < Ap[j + 1]; q++)
+            if (Ai[q] != j)
+                adjp[Ai[q] + 1]++, adjp[j + 1]++;
+    for (int j = 0; j < n; j++)
+        adjp[j + 1] += adjp[j];
+    int *adj = g->i = kiri_malloc(((size_t)adjp[n] + 1) * sizeof *adj);
+    if (!adj)
+        goto nomem;
+    memcpy(fill, adjp, (size_t)n * sizeof *fill);
+    for (int j = 0; j < n; j++)
+        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
+            int i = Ai[q];
+            if (i != j) {
+                adj[fill[i]++] = j;
+                adj[fill[j]++] = i;
+            }
+        }
+    kiri_free(fill);
+    return KIRI_OK;
+nomem:
+    kiri_free(fill);
+    pd_graph_free(g);
+    return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (constraint graph)");
+}
+
+void pd_graph_free(pd_graph *g)
+{
+    kiri_free(g->p);
+    kiri_free(g->i);
+    g->p = g->i = NULL;
+}
+
+int pd_order_geometric(const pd_graph *g, const double *x, int threads, int *perm, kiri_error *err)
+{
+    int n = g->n;
     if (n < 1)
         return KIRI_OK;
-    /* one zeroed block, not five: each block's fresh pages are faulted in
+    /* one zeroed block, not three: each block's fresh pages are faulted in
      * (alloc.c) */
-    size_t nz = (size_t)Ap[n], size = 0;
-    size_t o_adjp = block_part(&size, (size_t)n + 1, sizeof(int));
+    size_t size = 0;
     size_t o_label = block_part(&size, (size_t)n, sizeof(atomic_uint));
     size_t o_pts = block_part(&size, 2 * (size_t)n, sizeof(opt));
-    size_t o_adj = block_part(&size, 2 * nz + 1, sizeof(int));
     size_t o_slot = block_part(&size, (size_t)n, 1);
     char *blk = size == SIZE_MAX ? NULL : kiri_calloc(1, size);
     if (!blk)
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
-    int *adjp = (int *)(blk + o_adjp), *adj = (int *)(blk + o_adj);
     opt *pts = (opt *)(blk + o_pts);
-    order_ctx c = {adjp, adj, (atomic_uint *)(blk + o_label), 0, (unsigned char *)(blk + o_slot),
+    order_ctx c = {g->p, g->i, (atomic_uint *)(blk + o_label), 0, (unsigned char *)(blk + o_slot),
                    {pts, pts + n}, perm, {0, 0, 0}};
     obox bx = box_empty;
     for (int i = 0; i < n; i++) {
@@ -326,29 +363,18 @@ int pd_order_geometric(int n, const int *Ap, const int *Ai, const double *x, int
         pts[i] = (opt){{(float)p[0], (float)p[1], (float)p[2]}, i};
         box_add(&bx, pts[i].c);
     }
-    /* the upper triangle's pattern, both ways, without the diagonal; the
-     * longest edge's extent on the way */
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
-            int i = Ai[q];
-            if (i == j)
-                continue;
-            adjp[i + 1]++, adjp[j + 1]++;
-            for (int a = 0; a < 3; a++) {
-                float d = fabsf(pts[j].c[a] - pts[i].c[a]);
-                c.reach[a] = d > c.reach[a] ? d : c.reach[a];
-            }
+    /* the longest edge's extent along each axis (an edge is in both of its
+     * points' lists: the extent is the same either way) */
+    float rx = 0, ry = 0, rz = 0;
+    for (int j = 0; j < n; j++) {
+        const float *pj = pts[j].c;
+        for (int q = g->p[j]; q < g->p[j + 1]; q++) {
+            const float *pi = pts[g->i[q]].c;
+            float dx = fabsf(pj[0] - pi[0]), dy = fabsf(pj[1] - pi[1]), dz = fabsf(pj[2] - pi[2]);
+            rx = dx > rx ? dx : rx, ry = dy > ry ? dy : ry, rz = dz > rz ? dz : rz;
         }
-    for (int j = 0; j < n; j++)
-        adjp[j + 1] += adjp[j];
-    int *fill = perm; /* as scratch until dissect writes it */
-    memcpy(fill, adjp, (size_t)n * sizeof *fill);
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++)
-            if (Ai[q] != j) {
-                adj[fill[Ai[q]]++] = j;
-                adj[fill[j]++] = Ai[q];
-            }
+    }
+    c.reach[0] = rx, c.reach[1] = ry, c.reach[2] = rz;
 #pragma omp parallel num_threads(threads > 0 ? threads : 1) if (n >= ORDER_PAR_MIN && threads > 1) \
     default(none) shared(c, bx, n)
 #pragma omp single

@@ -19,10 +19,10 @@
  *   under 80 % zeros, 48 with under 10 %, any with under 5 %);
  * - each supernode's rows by walking, for every row in turn, its subtree in
  *   the supernodal tree, so the lists come out sorted without a sort.
- * The three passes over the matrix read it through one adjacency, built
- * once in the original labels and relabelled as it is read (before, a
- * permuted lower triangle and its transpose were built for each: N=100
- * symbolic analysis 1.65 -> 0.93 ms, repeated prepare, min of 200). */
+ * The three passes over the matrix read it through its graph (the one the
+ * ordering reads), relabelled as it is read (before, a permuted lower
+ * triangle and its transpose were built for each: N=100 symbolic analysis
+ * 1.65 -> 0.93 ms, repeated prepare, min of 200). */
 #include "solver_symbolic.h"
 
 #include "alloc.h"
@@ -69,48 +69,6 @@ int pd_lower_pattern(const cholmod_sparse *A, const int *iperm, int diag, int *L
     return 0;
 }
 
-/* The graph of A (upper triangle, any order): *adjp_out (n + 1) and
- * *adj_out (allocated), each point's neighbours in both directions, the
- * diagonal left out. Every pass of the analysis below reads the pattern
- * through it in the order it needs, relabelled on the fly: one build
- * instead of a permuted copy and its transpose for each pass. Returns -1
- * when out of memory. */
-static int adjacency(const cholmod_sparse *A, int **adjp_out, int **adj_out)
-{
-    int n = (int)A->ncol;
-    const int *Ap = A->p, *Ai = A->i;
-    int *adjp = kiri_calloc((size_t)n + 1, sizeof *adjp);
-    int *fill = kiri_malloc(((size_t)n + 1) * sizeof *fill);
-    if (!adjp || !fill)
-        goto nomem;
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++)
-            if (Ai[q] != j)
-                adjp[Ai[q] + 1]++, adjp[j + 1]++;
-    for (int j = 0; j < n; j++)
-        adjp[j + 1] += adjp[j];
-    int *adj = kiri_malloc(((size_t)adjp[n] + 1) * sizeof *adj);
-    if (!adj)
-        goto nomem;
-    memcpy(fill, adjp, (size_t)n * sizeof *fill);
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
-            int i = Ai[q];
-            if (i != j) {
-                adj[fill[i]++] = j;
-                adj[fill[j]++] = i;
-            }
-        }
-    kiri_free(fill);
-    *adjp_out = adjp;
-    *adj_out = adj;
-    return 0;
-nomem:
-    kiri_free(adjp);
-    kiri_free(fill);
-    return -1;
-}
-
 /* Least common ancestor bookkeeping for the column counts (Gilbert, Ng,
  * Peyton): is j a leaf of row i's subtree, and if a later one, where does
  * it meet the previous leaf. Returns the meeting node, or -1. */
@@ -138,11 +96,11 @@ static int row_leaf(int i, int j, const int *first, int *maxfirst, int *prevleaf
     return q;
 }
 
-cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod_common *c, kiri_error *err)
+cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_common *c, kiri_error *err)
 {
-    int n = (int)A->ncol;
+    int n = g->n;
+    const int *adjp = g->p, *adj = g->i;
     cholmod_factor *L = NULL;
-    int *adjp = NULL, *adj = NULL;
     size_t nn = (size_t)n + 1;
     /* int workspace: iperm, parent, post/head, next, colcount, first,
      * maxfirst, prevleaf, anc, supernode of each column, perm; per
@@ -150,7 +108,7 @@ cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm_in, cholmod
     int *w = kiri_malloc(11 * nn * sizeof *w);
     int *sfirst = NULL, *snrow = NULL, *sparent = NULL, *mark = NULL;
     double *snz = NULL;
-    if (!w || adjacency(A, &adjp, &adj))
+    if (!w)
         goto nomem;
     int *iperm = w, *parent = w + nn, *head = w + 2 * nn, *next = w + 3 * nn;
     int *cc = w + 4 * nn, *first = w + 5 * nn, *maxfirst = w + 6 * nn, *prevleaf = w + 7 * nn;
@@ -408,8 +366,6 @@ fail:
     cholmod_free_factor(&L, c);
 out:
     kiri_free(w);
-    kiri_free(adjp);
-    kiri_free(adj);
     kiri_free(sfirst);
     kiri_free(snrow);
     kiri_free(sparent);

@@ -5,16 +5,16 @@
 #define KIRI_SOLVER_SYMBOLIC_H
 
 #include "error.h"
+#include "solver_order.h"
 
 #include <cholmod.h>
 
-/* The supernodal symbolic factor of P A P^T, A the upper triangle of a
- * symmetric matrix (int indices, sorted or not, diagonal present or not),
- * perm the elimination order (perm[k] = k-th eliminated). The factor's own
- * order (L->Perm) is perm postordered; supernodes are relaxed with CHOLMOD's
- * default rule. Allocated through c: free with cholmod_free_factor. NULL
- * with err set on failure. */
-cholmod_factor *pd_symbolic(const cholmod_sparse *A, const int *perm, cholmod_common *c, kiri_error *err);
+/* The supernodal symbolic factor of P A P^T, A a symmetric matrix given by
+ * its graph g (solver_order.h), perm the elimination order (perm[k] =
+ * k-th eliminated). The factor's own order (L->Perm) is perm postordered;
+ * supernodes are relaxed with CHOLMOD's default rule. Allocated through c:
+ * free with cholmod_free_factor. NULL with err set on failure. */
+cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm, cholmod_common *c, kiri_error *err);
 
 /* The lower triangle of P A P^T by columns (column j: rows i > j, and j
  * itself with diag), A the upper triangle, iperm the inverse order: Lp

@@ -151,6 +151,17 @@ static double factor_nnz(const pattern *g, const int *perm)
     return lnz;
 }
 
+/* The geometric ordering of a pattern, through its graph. */
+static int order_pattern(const pattern *g, int threads, int *perm)
+{
+    pd_graph gr;
+    int rc = pd_graph_build(g->n, g->p, g->i, &gr, NULL);
+    if (rc == KIRI_OK)
+        rc = pd_order_geometric(&gr, g->x, threads, perm, NULL);
+    pd_graph_free(&gr);
+    return rc;
+}
+
 static void test_order_sheet_fill(void **state)
 {
     (void)state;
@@ -165,7 +176,7 @@ static void test_order_sheet_fill(void **state)
                 p[2] = 0.7 * p[1], p[1] *= 0.7;
         }
         int *perm = malloc((size_t)g.n * sizeof(int));
-        assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 2, perm, NULL), KIRI_OK);
+        assert_int_equal(order_pattern(&g, 2, perm), KIRI_OK);
         assert_permutation(perm, g.n);
         double geo = factor_nnz(&g, perm), amd = factor_nnz(&g, NULL);
         /* Nested dissection matches minimum degree on a grid this size when
@@ -187,8 +198,8 @@ static void test_order_deterministic(void **state)
     pattern g = grid(170, 130);
     int *p1 = malloc((size_t)g.n * sizeof(int)), *p2 = malloc((size_t)g.n * sizeof(int));
     for (int round = 0; round < 3; round++) {
-        assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 1, p1, NULL), KIRI_OK);
-        assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 2, p2, NULL), KIRI_OK);
+        assert_int_equal(order_pattern(&g, 1, p1), KIRI_OK);
+        assert_int_equal(order_pattern(&g, 2, p2), KIRI_OK);
         assert_permutation(p1, g.n);
         assert_memory_equal(p1, p2, (size_t)g.n * sizeof(int));
     }
@@ -214,7 +225,7 @@ static void test_order_any_input(void **state)
                                  : trial % 4 == 2 ? floor(4 * r) : r;
             }
         int *perm = malloc((size_t)n * sizeof(int));
-        assert_int_equal(pd_order_geometric(n, g.p, g.i, g.x, 1 + trial % 2, perm, NULL), KIRI_OK);
+        assert_int_equal(order_pattern(&g, 1 + trial % 2, perm), KIRI_OK);
         assert_permutation(perm, n);
         free(perm);
         free(e);
@@ -232,8 +243,11 @@ static void check_symbolic(const pattern *g, const int *perm)
     cholmod_start(&c);
     cholmod_sparse A = as_cholmod(g);
     kiri_error err = {0};
+    pd_graph gr;
+    assert_int_equal(pd_graph_build(g->n, g->p, g->i, &gr, NULL), KIRI_OK);
     long count0 = (long)c.malloc_count;
-    cholmod_factor *L = pd_symbolic(&A, perm, &c, &err);
+    cholmod_factor *L = pd_symbolic(&gr, perm, &c, &err);
+    pd_graph_free(&gr);
     if (!L)
         fail_msg("pd_symbolic: %s", err.message);
     int n = g->n, ns = (int)L->nsuper;
@@ -304,7 +318,7 @@ static void test_symbolic_structure(void **state)
     (void)state;
     pattern g = grid(37, 29);
     int *perm = malloc((size_t)g.n * sizeof(int));
-    assert_int_equal(pd_order_geometric(g.n, g.p, g.i, g.x, 2, perm, NULL), KIRI_OK);
+    assert_int_equal(order_pattern(&g, 2, perm), KIRI_OK);
     check_symbolic(&g, perm);
     for (int k = 0; k < g.n; k++) /* the natural order too (banded) */
         perm[k] = k;
@@ -321,7 +335,7 @@ static void test_symbolic_structure(void **state)
             h.x[v] = urand();
         int *p = malloc((size_t)n * sizeof(int));
         if (trial % 2) {
-            assert_int_equal(pd_order_geometric(n, h.p, h.i, h.x, 2, p, NULL), KIRI_OK);
+            assert_int_equal(order_pattern(&h, 2, p), KIRI_OK);
         } else {
             for (int k = 0; k < n; k++)
                 p[k] = k;
