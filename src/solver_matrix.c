@@ -37,14 +37,16 @@ static int edge_active(const pd_edge *e) { return e->rest > 0; }
 static int tri_active(const pd_tri *t) { return t->sa > 0; }
 static int bend_active(const pd_bend *b) { return b->sc > 0; }
 
-static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *scratch)
+/* Every constraint's block, or with from_tri those of the triangles and
+ * later types only (closeness and edges done by the caller). */
+static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *scratch, int from_tri)
 {
     double blk[16];
-    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++) {
+    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE] && !from_tri; c++) {
         blk[0] = pd->close[c].sw * pd->close[c].sw;
         fn(ctx, &pd->close[c].v, 1, blk);
     }
-    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
+    for (size_t c = 0; c < pd->cnt[PD_T_EDGE] && !from_tri; c++) {
         const pd_edge *e = &pd->edge[c];
         if (!edge_active(e))
             continue;
@@ -318,7 +320,25 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix values)");
         goto out;
     }
-    for_each_block(pd, values_fn, A, scratch);
+    /* closeness and edges, most of K on a sheet, without a call each */
+    const int *Ai = A->i;
+    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++) {
+        int i = pd->close[c].v;
+        Ax[Ap[i + 1] - 1] += pd->close[c].sw * pd->close[c].sw;
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
+        const pd_edge *e = &pd->edge[c];
+        if (!edge_active(e))
+            continue;
+        double w = e->sw * e->sw / e->rest;
+        int i = e->v[0], j = e->v[1];
+        if (i > j)
+            i = e->v[1], j = e->v[0];
+        Ax[Ap[i + 1] - 1] += w; /* (its points are distinct: check_vertices) */
+        Ax[Ap[j + 1] - 1] += w;
+        Ax[find_row(Ai, Ap[j], Ap[j + 1] - 1, i)] -= w;
+    }
+    for_each_block(pd, values_fn, A, scratch, 1);
     /* anchoring: closeness weight against the component's total stiffness */
     double *anchor = csum, *dsum = csum + f->ncomp;
     for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++)
