@@ -6,6 +6,7 @@
 #   KIRI_BENCH_ITERS=K   iterations per case (default 1000; N=1000: KIRI_BENCH_BIG_ITERS, 100)
 #   KIRI_BENCH_THREADS=T threads (default: all cores)
 #   KIRI_BENCH_QUICK=1   N=100 only, no accuracy tables (a smoke run)
+#   KIRI_BENCH_INIT_RUNS=K fresh processes for the initialisation table (default 9)
 set -u
 KIRI=${1:-build/kiri}
 OUT=build/bench
@@ -70,6 +71,44 @@ NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
 }' "$ALL"
 echo
 echo "CSV: $ALL (one row per case; per-case files $OUT/case_*.csv)"
+
+# One initialisation per process is at the mercy of this shared machine
+# (a run at a slow moment is 35% slower in every stage, and now and then
+# one stalls for 10 ms): the same initialisation in several fresh
+# processes, its spread and its median against ShapeOp's figure.
+INIT_RUNS=${KIRI_BENCH_INIT_RUNS:-9}
+echo
+echo "== initialisation in $INIT_RUNS fresh processes (plain; analyse + factorize) =="
+echo "| case | min s | median s | max s | ShapeOp s | ratio at the median |"
+echo "|---|---|---|---|---|---|"
+for n in $sizes; do
+    [ "$n" -ge 1000 ] && continue
+    for b in 0 1; do
+        bend=""
+        [ "$b" = 1 ] && bend="--bending"
+        : >"$OUT/init_runs.txt"
+        k=0
+        while [ $k -lt "$INIT_RUNS" ]; do
+            if "$KIRI" bench --n "$n" $bend --accel off --threads "$THREADS" --iters 1 --csv "$OUT/init_run.csv" >/dev/null; then
+                awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+                         { printf "%.4f\n", $col["analyse_s"] + $col["factorize_s"] }' "$OUT/init_run.csv" >>"$OUT/init_runs.txt"
+            else
+                fail=1
+            fi
+            k=$((k + 1))
+        done
+        sort -n "$OUT/init_runs.txt" | awk -v n="$n" -v b="$b" '
+            { t[NR] = $1 }
+            END {
+                if (NR == 0) exit;
+                ref = n == 100 ? (b ? 0.066 : 0.018) : (b ? 3.2 : 0.41);
+                med = NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2;
+                printf "| N=%d %s | %.4f | %.4f | %.4f | %s | %.1fx |\n", n, b ? "edges+bending" : "edges",
+                       t[1], med, t[NR], ref, ref / med;
+            }'
+    done
+done
+rm -f "$OUT/init_runs.txt" "$OUT/init_run.csv"
 
 if [ -z "${KIRI_BENCH_QUICK:-}" ]; then
     echo
