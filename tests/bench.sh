@@ -23,6 +23,44 @@ fail=0
 
 echo "kiri solver benchmark: issue 4's sheet, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
 echo
+# One initialisation per process is at the mercy of this shared machine
+# (a run at a slow moment is 35% slower in every stage, and now and then
+# one stalls for 10 ms): the same initialisation in several fresh
+# processes, its spread and its median against ShapeOp's figure (first:
+# the whole run takes minutes, and the machine's pace drifts).
+INIT_RUNS=${KIRI_BENCH_INIT_RUNS:-9}
+echo "== initialisation in $INIT_RUNS fresh processes (plain; analyse + factorize) =="
+echo "| case | min s | median s | max s | ShapeOp s | ratio at the median |"
+echo "|---|---|---|---|---|---|"
+for n in $sizes; do
+    [ "$n" -ge 1000 ] && continue
+    for b in 0 1; do
+        bend=""
+        [ "$b" = 1 ] && bend="--bending"
+        : >"$OUT/init_runs.txt"
+        k=0
+        while [ $k -lt "$INIT_RUNS" ]; do
+            if "$KIRI" bench --n "$n" $bend --accel off --threads "$THREADS" --iters 1 --csv "$OUT/init_run.csv" >/dev/null; then
+                awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+                         { printf "%.4f\n", $col["analyse_s"] + $col["factorize_s"] }' "$OUT/init_run.csv" >>"$OUT/init_runs.txt"
+            else
+                fail=1
+            fi
+            k=$((k + 1))
+        done
+        sort -n "$OUT/init_runs.txt" | awk -v n="$n" -v b="$b" '
+            { t[NR] = $1 }
+            END {
+                if (NR == 0) exit;
+                ref = n == 100 ? (b ? 0.066 : 0.018) : (b ? 3.2 : 0.41);
+                med = NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2;
+                printf "| N=%d %s | %.4f | %.4f | %.4f | %s | %.1fx |\n", n, b ? "edges+bending" : "edges",
+                       t[1], med, t[NR], ref, ref / med;
+            }'
+    done
+done
+rm -f "$OUT/init_runs.txt" "$OUT/init_run.csv"
+echo
 for n in $sizes; do
     it=$ITERS
     [ "$n" -ge 1000 ] && it=$BIG_ITERS
@@ -72,43 +110,6 @@ NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
 echo
 echo "CSV: $ALL (one row per case; per-case files $OUT/case_*.csv)"
 
-# One initialisation per process is at the mercy of this shared machine
-# (a run at a slow moment is 35% slower in every stage, and now and then
-# one stalls for 10 ms): the same initialisation in several fresh
-# processes, its spread and its median against ShapeOp's figure.
-INIT_RUNS=${KIRI_BENCH_INIT_RUNS:-9}
-echo
-echo "== initialisation in $INIT_RUNS fresh processes (plain; analyse + factorize) =="
-echo "| case | min s | median s | max s | ShapeOp s | ratio at the median |"
-echo "|---|---|---|---|---|---|"
-for n in $sizes; do
-    [ "$n" -ge 1000 ] && continue
-    for b in 0 1; do
-        bend=""
-        [ "$b" = 1 ] && bend="--bending"
-        : >"$OUT/init_runs.txt"
-        k=0
-        while [ $k -lt "$INIT_RUNS" ]; do
-            if "$KIRI" bench --n "$n" $bend --accel off --threads "$THREADS" --iters 1 --csv "$OUT/init_run.csv" >/dev/null; then
-                awk -F, 'NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
-                         { printf "%.4f\n", $col["analyse_s"] + $col["factorize_s"] }' "$OUT/init_run.csv" >>"$OUT/init_runs.txt"
-            else
-                fail=1
-            fi
-            k=$((k + 1))
-        done
-        sort -n "$OUT/init_runs.txt" | awk -v n="$n" -v b="$b" '
-            { t[NR] = $1 }
-            END {
-                if (NR == 0) exit;
-                ref = n == 100 ? (b ? 0.066 : 0.018) : (b ? 3.2 : 0.41);
-                med = NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2;
-                printf "| N=%d %s | %.4f | %.4f | %.4f | %s | %.1fx |\n", n, b ? "edges+bending" : "edges",
-                       t[1], med, t[NR], ref, ref / med;
-            }'
-    done
-done
-rm -f "$OUT/init_runs.txt" "$OUT/init_run.csv"
 
 if [ -z "${KIRI_BENCH_QUICK:-}" ]; then
     echo
