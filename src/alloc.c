@@ -148,15 +148,24 @@ static int should_fail(void)
 #define ARENA_KEEP 2 /* empty chunks kept in memory; the others' pages go back */
 #define ARENA_HEAD ((size_t)64)
 
+#define ARENA_HOLES 32 /* freed stretches remembered per chunk (more wait for it to empty) */
+
+typedef struct arena_hole {
+    uint32_t off, len;
+} arena_hole;
+
 typedef struct arena_chunk {
     char *base;   /* NULL: slot unused */
     size_t used;  /* bytes cut so far */
     size_t hw;    /* bytes ever used: beyond them the chunk is still zero */
     long live;    /* blocks not freed */
+    int nholes;   /* freed stretches below used, by offset, none adjacent */
+    arena_hole hole[ARENA_HOLES];
 } arena_chunk;
 
 static arena_chunk arena[ARENA_SLOTS];
 static int arena_cur = -1; /* the chunk blocks are cut from */
+static int arena_top;      /* slots in use: 0..arena_top - 1 */
 static pthread_mutex_t arena_lock = PTHREAD_MUTEX_INITIALIZER;
 /* Chunks by address, so that kiri_free tells an arena block from malloc's
  * without the lock: open addressing on base >> 21, each entry the chunk's
@@ -189,6 +198,7 @@ static int arena_new_chunk(void)
         return -1;
     if (arena[slot].base) {
         arena[slot].used = 0;
+        arena[slot].nholes = 0;
         return slot;
     }
     char *m = mmap(NULL, 2 * ARENA_CHUNK, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
@@ -201,7 +211,9 @@ static int arena_new_chunk(void)
 #ifdef MADV_HUGEPAGE
     madvise(base, ARENA_CHUNK, MADV_HUGEPAGE);
 #endif
-    arena[slot] = (arena_chunk){base, 0, 0, 0};
+    arena[slot] = (arena_chunk){.base = base};
+    if (slot >= arena_top)
+        arena_top = slot + 1;
     unsigned h = (unsigned)((uintptr_t)base >> 21) % ARENA_HASH;
     while (atomic_load_explicit(&arena_hash[h], memory_order_relaxed))
         h = (h + 1) % ARENA_HASH;
@@ -209,21 +221,97 @@ static int arena_new_chunk(void)
     return slot;
 }
 
+/* Room for need bytes in a chunk with blocks in it: a freed stretch (first
+ * fit, the current chunk first), or the uncut end of a chunk left behind.
+ * Returns the chunk, *off and *fresh (never used before) set, or -1 (the
+ * caller holds the lock). */
+static int arena_room(size_t need, size_t *off, int *fresh)
+{
+    for (int k = -1; k < arena_top; k++) {
+        int c = k < 0 ? arena_cur : k;
+        if (c < 0 || (k >= 0 && c == arena_cur) || !arena[c].base || arena[c].live == 0)
+            continue;
+        arena_chunk *ch = &arena[c];
+        for (int h = 0; h < ch->nholes; h++)
+            if (ch->hole[h].len >= need) {
+                *off = ch->hole[h].off;
+                *fresh = 0;
+                ch->hole[h].off += (uint32_t)need;
+                ch->hole[h].len -= (uint32_t)need;
+                if (!ch->hole[h].len) {
+                    memmove(ch->hole + h, ch->hole + h + 1, (size_t)(ch->nholes - h - 1) * sizeof *ch->hole);
+                    ch->nholes--;
+                }
+                return c;
+            }
+        if (c != arena_cur && ch->used + need <= ARENA_CHUNK) {
+            *off = ch->used;
+            *fresh = ch->used >= ch->hw;
+            ch->used += need;
+            ch->hw = ch->used > ch->hw ? ch->used : ch->hw;
+            return c;
+        }
+    }
+    return -1;
+}
+
+/* Give back the stretch off..off + len of chunk ch (the caller holds the
+ * lock): the top of the cut part shrinks, or it becomes a hole, joined to
+ * its neighbours; with no room left for it, it waits for the chunk to
+ * empty. */
+static void arena_hole_put(arena_chunk *ch, size_t off, size_t len)
+{
+    int h = 0;
+    while (h < ch->nholes && ch->hole[h].off < off)
+        h++;
+    int prev = h > 0 && ch->hole[h - 1].off + ch->hole[h - 1].len == off;
+    int next = h < ch->nholes && off + len == ch->hole[h].off;
+    if (prev) {
+        ch->hole[h - 1].len += (uint32_t)len;
+        if (next) {
+            ch->hole[h - 1].len += ch->hole[h].len;
+            memmove(ch->hole + h, ch->hole + h + 1, (size_t)(ch->nholes - h - 1) * sizeof *ch->hole);
+            ch->nholes--;
+        }
+    } else if (next) {
+        ch->hole[h].off = (uint32_t)off;
+        ch->hole[h].len += (uint32_t)len;
+    } else if (ch->nholes < ARENA_HOLES) {
+        memmove(ch->hole + h + 1, ch->hole + h, (size_t)(ch->nholes - h) * sizeof *ch->hole);
+        ch->hole[h] = (arena_hole){(uint32_t)off, (uint32_t)len};
+        ch->nholes++;
+    }
+    /* a hole that reaches the top lowers it */
+    if (ch->nholes && ch->hole[ch->nholes - 1].off + ch->hole[ch->nholes - 1].len == ch->used)
+        ch->used = ch->hole[--ch->nholes].off;
+}
+
 static void *arena_alloc(size_t size, int zero)
 {
     size_t need = ARENA_HEAD + ((size + 63) & ~(size_t)63);
     pthread_mutex_lock(&arena_lock);
+    size_t off;
+    int fresh, c = arena_room(need, &off, &fresh);
+    if (c >= 0) {
+        arena_chunk *ch = &arena[c];
+        ch->live++;
+        char *p = ch->base + off + ARENA_HEAD;
+        pthread_mutex_unlock(&arena_lock);
+        memcpy(p - ARENA_HEAD, &size, sizeof size);
+        if (zero && !fresh)
+            memset(p, 0, size);
+        return p;
+    }
     if (arena_cur < 0 || arena[arena_cur].used + need > ARENA_CHUNK) {
-        int c = arena_new_chunk();
-        if (c < 0) {
+        if ((c = arena_new_chunk()) < 0) {
             pthread_mutex_unlock(&arena_lock);
             return NULL;
         }
         arena_cur = c;
     }
     arena_chunk *ch = &arena[arena_cur];
-    size_t off = ch->used;
-    int fresh = off >= ch->hw;
+    off = ch->used;
+    fresh = off >= ch->hw;
     ch->used += need;
     ch->hw = ch->used > ch->hw ? ch->used : ch->hw;
     ch->live++;
@@ -248,11 +336,15 @@ static size_t arena_find(void *p, int release)
     memcpy(&size, (char *)p - ARENA_HEAD, sizeof size);
     if (release) {
         pthread_mutex_lock(&arena_lock);
-        if (--arena[c].live == 0) {
+        if (--arena[c].live > 0) {
+            size_t off = (size_t)((char *)p - ARENA_HEAD - arena[c].base);
+            arena_hole_put(&arena[c], off, ARENA_HEAD + ((size + 63) & ~(size_t)63));
+        } else {
             int kept = 0;
-            for (int i = 0; i < ARENA_SLOTS; i++)
+            for (int i = 0; i < arena_top; i++)
                 kept += i != c && arena[i].base && arena[i].live == 0 && arena[i].hw;
             arena[c].used = 0;
+            arena[c].nholes = 0;
             if (c != arena_cur && kept >= ARENA_KEEP) {
                 madvise(arena[c].base, ARENA_CHUNK, MADV_DONTNEED); /* reads as zero again */
                 arena[c].hw = 0;

@@ -133,6 +133,36 @@ static void test_arena_blocks(void **state)
     }
 }
 
+/* A block freed between live ones leaves a hole the next fitting block
+ * takes (the arena does not grow for it), calloc's zeroes included, and
+ * the neighbours keep their bytes; freed neighbours join into one hole. */
+static void test_arena_reuses_holes(void **state)
+{
+    (void)state;
+    size_t a = (size_t)100 << 10, b = (size_t)200 << 10;
+    unsigned char *x = kiri_malloc(a), *y = kiri_malloc(b), *z = kiri_malloc(a);
+    assert_non_null(x), assert_non_null(y), assert_non_null(z);
+    fill(x, a, 1), fill(y, b, 2), fill(z, a, 3);
+    kiri_free(y);
+    unsigned char *w = kiri_calloc(b - 4096, 1);
+#if !defined(__SANITIZE_ADDRESS__) /* (there every block is malloc's) */
+    assert_ptr_equal(w, y);
+#endif
+    for (size_t q = 0; q < b - 4096; q += 97)
+        assert_int_equal(w[q], 0);
+    fill(w, b - 4096, 4);
+    assert_true(same(x, a, 1)), assert_true(same(z, a, 3));
+    /* x and w freed: one hole of both, taken whole by a block of their size */
+    kiri_free(x), kiri_free(w);
+    unsigned char *v = kiri_malloc(a + b - 64);
+#if !defined(__SANITIZE_ADDRESS__)
+    assert_ptr_equal(v, x);
+#endif
+    fill(v, a + b - 64, 5);
+    assert_true(same(z, a, 3));
+    kiri_free(v), kiri_free(z);
+}
+
 static void test_overflow_and_injected_failure(void **state)
 {
     (void)state;
@@ -157,6 +187,7 @@ int main(void)
         cmocka_unit_test(test_large_calloc_is_zero),
         cmocka_unit_test(test_many_blocks_interleaved),
         cmocka_unit_test(test_arena_blocks),
+        cmocka_unit_test(test_arena_reuses_holes),
         cmocka_unit_test(test_overflow_and_injected_failure),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
