@@ -221,15 +221,25 @@ static int arena_new_chunk(void)
     return slot;
 }
 
-/* Room for need bytes in a chunk with blocks in it: a freed stretch (first
- * fit, the current chunk first), or the uncut end of a chunk left behind.
- * Returns the chunk, *off and *fresh (never used before) set, or -1 (the
- * caller holds the lock). */
+/* Cut need bytes from the end of ch's cut part: *off set; returns whether
+ * they were never used (still zero). */
+static int arena_cut(arena_chunk *ch, size_t need, size_t *off)
+{
+    *off = ch->used;
+    int fresh = ch->used >= ch->hw;
+    ch->used += need;
+    ch->hw = ch->used > ch->hw ? ch->used : ch->hw;
+    return fresh;
+}
+
+/* Room for need bytes in a chunk with blocks in it, the current one
+ * first: a freed stretch (first fit), or the uncut end. Returns the chunk,
+ * *off and *fresh set, or -1 (the caller holds the lock). */
 static int arena_room(size_t need, size_t *off, int *fresh)
 {
     for (int k = -1; k < arena_top; k++) {
         int c = k < 0 ? arena_cur : k;
-        if (c < 0 || (k >= 0 && c == arena_cur) || !arena[c].base || arena[c].live == 0)
+        if (c < 0 || (k >= 0 && c == arena_cur) || !arena[c].base || (arena[c].live == 0 && c != arena_cur))
             continue;
         arena_chunk *ch = &arena[c];
         for (int h = 0; h < ch->nholes; h++)
@@ -244,11 +254,8 @@ static int arena_room(size_t need, size_t *off, int *fresh)
                 }
                 return c;
             }
-        if (c != arena_cur && ch->used + need <= ARENA_CHUNK) {
-            *off = ch->used;
-            *fresh = ch->used >= ch->hw;
-            ch->used += need;
-            ch->hw = ch->used > ch->hw ? ch->used : ch->hw;
+        if (ch->used + need <= ARENA_CHUNK) {
+            *fresh = arena_cut(ch, need, off);
             return c;
         }
     }
@@ -288,34 +295,20 @@ static void arena_hole_put(arena_chunk *ch, size_t off, size_t len)
 
 static void *arena_alloc(size_t size, int zero)
 {
-    size_t need = ARENA_HEAD + ((size + 63) & ~(size_t)63);
+    size_t need = ARENA_HEAD + ((size + 63) & ~(size_t)63), off;
+    int fresh;
     pthread_mutex_lock(&arena_lock);
-    size_t off;
-    int fresh, c = arena_room(need, &off, &fresh);
-    if (c >= 0) {
-        arena_chunk *ch = &arena[c];
-        ch->live++;
-        char *p = ch->base + off + ARENA_HEAD;
-        pthread_mutex_unlock(&arena_lock);
-        memcpy(p - ARENA_HEAD, &size, sizeof size);
-        if (zero && !fresh)
-            memset(p, 0, size);
-        return p;
-    }
-    if (arena_cur < 0 || arena[arena_cur].used + need > ARENA_CHUNK) {
+    int c = arena_room(need, &off, &fresh);
+    if (c < 0) {
         if ((c = arena_new_chunk()) < 0) {
             pthread_mutex_unlock(&arena_lock);
             return NULL;
         }
         arena_cur = c;
+        fresh = arena_cut(&arena[c], need, &off);
     }
-    arena_chunk *ch = &arena[arena_cur];
-    off = ch->used;
-    fresh = off >= ch->hw;
-    ch->used += need;
-    ch->hw = ch->used > ch->hw ? ch->used : ch->hw;
-    ch->live++;
-    char *p = ch->base + off + ARENA_HEAD;
+    arena[c].live++;
+    char *p = arena[c].base + off + ARENA_HEAD;
     pthread_mutex_unlock(&arena_lock);
     memcpy(p - ARENA_HEAD, &size, sizeof size);
     if (zero && !fresh)
