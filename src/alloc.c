@@ -60,39 +60,108 @@ static pthread_mutex_t big_lock = PTHREAD_MUTEX_INITIALIZER;
  * (46 MB: 5 ms instead of 70 ms touched in huge pages, 166 ms in 4 KB ones;
  * scratch program, this machine). Growth leaves it off, so the spare
  * capacity of a growing array costs no memory. */
-static void *big_alloc(size_t size, int populate)
+/* Mappings freed lately, kept for the next blocks: each fresh 2 MB page
+ * costs 0.13 ms at its first touch here, and now and then several ms (the
+ * host backing it), so the iterations' buffers that follow a
+ * factorization, or a refactorization's stacks, reuse the memory its work
+ * stacks left. Every mapping is trimmed to whole huge pages, so a spare
+ * larger than a block is split: the block takes its front, the rest stays
+ * spare. When no spare is large enough they are all unmapped before a new
+ * mapping is made, so spares never stand beside new memory. */
+#define BIG_CACHE 8
+#define BIG_CACHE_MAX ((size_t)1 << 30)
+
+typedef struct big_spare {
+    char *p;
+    size_t len; /* whole huge pages */
+} big_spare;
+
+static big_spare spare[BIG_CACHE];
+
+/* (the caller holds big_lock) */
+static void spare_drop_all(void)
+{
+    for (int i = 0; i < BIG_CACHE; i++)
+        if (spare[i].p) {
+            munmap(spare[i].p, spare[i].len);
+            spare[i] = (big_spare){0};
+        }
+}
+
+/* (the caller holds big_lock) */
+static void spare_put(char *p, size_t len)
+{
+    size_t kept = 0;
+    int slot = -1;
+    for (int k = 0; k < BIG_CACHE; k++) {
+        kept += spare[k].len;
+        if (!spare[k].p && slot < 0)
+            slot = k;
+    }
+    if (slot >= 0 && kept + len <= BIG_CACHE_MAX)
+        spare[slot] = (big_spare){p, len};
+    else
+        munmap(p, len);
+}
+
+static void *big_alloc(size_t size, int populate, int zero)
 {
     size_t align = BIG_ALIGN;
     if (size > SIZE_MAX - 2 * align)
         return NULL;
     size_t whole = (size + align - 1) & ~(align - 1); /* in whole huge pages */
-    size_t len = whole + align;
     pthread_mutex_lock(&big_lock);
     int slot = -1;
     for (int i = 0; i < BIG_SLOTS && slot < 0; i++)
         if (!big[i].p)
             slot = i;
-    void *p = NULL;
+    char *p = NULL;
+    int reused = 0;
     if (slot >= 0) {
-        void *m = mmap(NULL, len, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
-        if (m != MAP_FAILED) {
-            p = (void *)(((uintptr_t)m + align - 1) & ~(uintptr_t)(align - 1));
+        int best = -1; /* the smallest spare that holds it */
+        for (int i = 0; i < BIG_CACHE; i++)
+            if (spare[i].p && spare[i].len >= whole && (best < 0 || spare[i].len < spare[best].len))
+                best = i;
+        if (best >= 0) {
+            p = spare[best].p;
+            if (spare[best].len > whole)
+                spare[best] = (big_spare){p + whole, spare[best].len - whole};
+            else
+                spare[best] = (big_spare){0};
+            reused = 1;
+        } else {
+            spare_drop_all();
+            char *m = mmap(NULL, whole + align, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+            if (m != MAP_FAILED) {
+                p = (char *)(((uintptr_t)m + align - 1) & ~(uintptr_t)(align - 1));
+                if (p > m)
+                    munmap(m, (size_t)(p - m));
+                if (m + whole + align > p + whole)
+                    munmap(p + whole, (size_t)(m + whole + align - (p + whole)));
 #ifdef MADV_HUGEPAGE
-            madvise(p, whole, MADV_HUGEPAGE);
+                madvise(p, whole, MADV_HUGEPAGE);
 #endif
 #ifdef MADV_POPULATE_WRITE
-            if (populate)
-                madvise(p, whole, MADV_POPULATE_WRITE); /* (older kernels: EINVAL, harmless) */
+                if (populate)
+                    madvise(p, whole, MADV_POPULATE_WRITE); /* (older kernels: EINVAL, harmless) */
 #endif
-            big[slot] = (big_block){p, m, len, size};
+            } else {
+                p = NULL;
+            }
+        }
+        if (p) {
+            big[slot] = (big_block){p, p, whole, size};
             atomic_fetch_add(&big_live, 1);
         }
     }
     pthread_mutex_unlock(&big_lock);
+    if (reused && zero)
+        memset(p, 0, size);
     return p;
 }
 
-/* The size of a mapped block p, or 0 (not one); with release, unmaps it. */
+/* The size of a mapped block p, or 0 (not one); with release, frees it
+ * (into the spares, or unmapped). */
 static size_t big_find(void *p, int release)
 {
     /* a block that does not start on a huge page is malloc's: every small
@@ -105,7 +174,7 @@ static size_t big_find(void *p, int release)
         if (big[i].p == p) {
             size = big[i].size;
             if (release) {
-                munmap(big[i].map, big[i].len);
+                spare_put(big[i].map, big[i].len);
                 big[i] = (big_block){0};
                 atomic_fetch_sub(&big_live, 1);
             }
@@ -370,7 +439,7 @@ static void *fresh_block(size_t size, int zero)
     if (KIRI_BIG == SIZE_MAX) /* AddressSanitizer: every block with malloc, where it sees them */
         return NULL;
     if (size >= ARENA_MAX)
-        return big_alloc(size, 1);
+        return big_alloc(size, 1, zero);
     return size >= KIRI_MID ? arena_alloc(size, zero) : NULL;
 }
 
@@ -405,7 +474,7 @@ void *kiri_realloc_array(void *p, size_t n, size_t size)
     if (!old && p && bytes >= KIRI_BIG)
         old = malloc_usable_size(p);
     if (old || (!p && bytes >= KIRI_BIG)) {
-        void *q = bytes >= KIRI_BIG ? big_alloc(bytes, 0) : NULL;
+        void *q = bytes >= KIRI_BIG ? big_alloc(bytes, 0, 0) : NULL;
         if (!q && !(q = malloc(bytes ? bytes : 1)))
             return NULL;
         if (p) {
