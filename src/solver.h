@@ -73,7 +73,7 @@ typedef enum pd_precision {
                            the residual, so the fixed point is still the exact
                            one, and a float step that raises the energy sends
                            the solver back to double */
-    PD_PREC_AUTO = 2    /* the default: float for factors of 2M entries and more, else double */
+    PD_PREC_AUTO = 2    /* the default: float for factors of 300k entries and more, else double */
 } pd_precision;
 
 /* Called after every iteration with the energy at the new positions; return

@@ -8,8 +8,15 @@
 #include <cholmod.h>
 
 /* From this many factor entries the automatic precision is float: the solve
- * then reads half the bytes (below it the factor sits in cache anyway). */
-#define PD_FLOAT_MIN_FACTOR 2000000
+ * then reads half the bytes, and the first factorization faults in half the
+ * fresh memory. N=100 sheet (426k entries), float against double:
+ * initialisation 4.4 against 4.8 ms (median of 21 fresh processes), an
+ * iteration 0.41 against 0.49 ms, the energy after 1000 iterations equal
+ * to 1.3e-7; with bending, the speed-versus-accuracy presets end at the
+ * same gaps to a converged reference (normal, accelerated: 1.4e-5 against
+ * 0.9e-5). The exact preset stays in double. (It was 2M entries before
+ * these measurements.) */
+#define PD_FLOAT_MIN_FACTOR 300000
 
 /* Below this many factor entries the solve stays serial: waking threads costs
  * more than the work (tens of microseconds a parallel region here). */
