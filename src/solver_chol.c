@@ -1,7 +1,8 @@
 /* solver_chol.c - kiri's numeric Cholesky factorization of the global matrix:
- * multifrontal over CHOLMOD's supernodal symbolic factor, with the dense
- * work in LAPACK/BLAS (dpotrf, dtrsm, dsyrk), written into CHOLMOD's own
- * layout so every solve (kiri's, or cholmod_solve2) reads it unchanged.
+ * multifrontal over CHOLMOD's supernodal symbolic factor, the dense work of
+ * small fronts in kiri's own kernels (solver_dense.c) and of large ones in
+ * LAPACK/BLAS (dpotrf, dtrsm, dsyrk), written into CHOLMOD's own layout so
+ * every solve (kiri's, or cholmod_solve2) reads it unchanged.
  *
  * Why not cholmod_factorize: on these sheets it measured 0.5 GFlop/s here
  * (N=100: 1.7e7 flops in 27-43 ms; N=316: 5.8e8 in 0.32-0.50 s), most of it
@@ -13,7 +14,7 @@
  * (extend-add) into a front, factors its columns and leaves the Schur
  * complement for its parent on a stack. Subtrees of the supernodal tree run
  * on separate threads, each with its own stack; the separators above them
- * run after, with the BLAS's threads. */
+ * run after, their large fronts split over two threads (dense_update). */
 #include "solver_factor.h"
 
 #include "alloc.h"

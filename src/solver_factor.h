@@ -22,9 +22,11 @@
  * more than the work (tens of microseconds a parallel region here). */
 #define PD_PAR_MIN_FACTOR 100000
 
-/* Below this many flops the factorization stays serial (N=100 sheet, 1.7e7
- * flops: 4 ms on one thread, 10-17 ms on two; N=316, 5.8e8: 45 ms on one,
- * 31-52 on two; `kiri bench --threads 1|2`). */
+/* Below this many flops the factorization stays serial (N=100 sheet, 2e7
+ * flops, in a fresh process: median 2.7 ms on one thread, 5.8 on two; N=316,
+ * 5.8e8: 45 ms on one, 31-52 on two). On this VM a team whose worker is not
+ * already spinning takes milliseconds to start (a trivial first omp
+ * parallel: 5-8 ms), so only work that large pays for it. */
 #define PD_PAR_MIN_FLOPS 1e8
 
 /* A subtree of the supernodal elimination tree solved by one thread. */
