@@ -31,29 +31,17 @@ static void tri_block(const pd_tri *t, double *blk)
             blk[3 * a + b] = s2 * (co[0][a] * co[0][b] + co[1][a] * co[1][b]);
 }
 
-/* Which constraints add to K: for_each_block and the pattern's walk both ask
+/* Which constraints add to K: the values and the pattern's walk both ask
  * these, so that the pattern always holds every block's entries. */
 static int edge_active(const pd_edge *e) { return e->rest > 0; }
 static int tri_active(const pd_tri *t) { return t->sa > 0; }
 static int bend_active(const pd_bend *b) { return b->sc > 0; }
 
-/* Every constraint's block, or with from_tri those of the triangles and
- * later types only (closeness and edges done by the caller). */
-static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *scratch, int from_tri)
+/* The block of every constraint of three points and more (closeness and
+ * edges, most of K on a sheet, pd_matrix_values adds directly). */
+static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *scratch)
 {
     double blk[16];
-    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE] && !from_tri; c++) {
-        blk[0] = pd->close[c].sw * pd->close[c].sw;
-        fn(ctx, &pd->close[c].v, 1, blk);
-    }
-    for (size_t c = 0; c < pd->cnt[PD_T_EDGE] && !from_tri; c++) {
-        const pd_edge *e = &pd->edge[c];
-        if (!edge_active(e))
-            continue;
-        double w = e->sw * e->sw / e->rest;
-        blk[0] = w, blk[1] = -w, blk[2] = -w, blk[3] = w;
-        fn(ctx, e->v, 2, blk);
-    }
     for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
         const pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
         for (size_t c = 0; c < pd->cnt[ty]; c++) {
@@ -122,8 +110,8 @@ static inline void pattern_set(const int32_t *v, int k, int *col, int *rows)
             pattern_pair(v[a], v[b], col, rows);
 }
 
-/* The vertex pairs of the constraints for_each_block visits (closeness has
- * none), without their blocks and without a call per constraint. */
+/* The vertex pairs of the constraints that add to K (closeness has none),
+ * without their blocks and without a call per constraint. */
 static void pattern_pass(const pd_solver *pd, int *col, int *rows)
 {
     for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
@@ -320,7 +308,7 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix values)");
         goto out;
     }
-    /* closeness and edges, most of K on a sheet, without a call each */
+    /* closeness and edges without a call each; the other types' blocks after */
     const int *Ai = A->i;
     for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++) {
         int i = pd->close[c].v;
@@ -338,7 +326,7 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
         Ax[Ap[j + 1] - 1] += w;
         Ax[find_row(Ai, Ap[j], Ap[j + 1] - 1, i)] -= w;
     }
-    for_each_block(pd, values_fn, A, scratch, 1);
+    for_each_block(pd, values_fn, A, scratch);
     /* anchoring: closeness weight against the component's total stiffness */
     double *anchor = csum, *dsum = csum + f->ncomp;
     for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++)
