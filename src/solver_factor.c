@@ -355,10 +355,12 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
             if ((rc = pd_graph_build(pd->n, f->A->p, f->A->i, &g, err)))
                 return rc;
             int *perm = kiri_malloc((size_t)pd->n * sizeof *perm);
-            if (!perm || (rc = pd_order_geometric(&g, pd->rest, pd_threads(s->threads), perm, err))) {
+            rc = perm ? pd_order_geometric(&g, pd->rest, pd_threads(s->threads), perm, err)
+                      : kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
+            if (rc) {
                 kiri_free(perm);
                 pd_graph_free(&g);
-                return perm ? rc : kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
+                return rc;
             }
             f->t_ordering = pd_now() - t0;
             /* kiri's solve and factorization take its own symbolic analysis;
