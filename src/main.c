@@ -66,10 +66,12 @@ int main(int argc, char **argv)
 {
     /* Keep freed memory for reuse instead of handing it back: the solver's
      * analysis allocates and frees many small arrays, and a fresh page costs
-     * about 12 us to fault in on this kind of virtual machine (N=316 sheet:
+     * about 11 us to fault in on this kind of virtual machine (N=316 sheet:
      * the analysis 0.045-0.055 s -> 0.041-0.043 s, `kiri bench --n 316`,
-     * three runs each). Blocks of 256 KB and more are mapped in huge pages
-     * by the library itself. */
+     * three runs each, before the library had its own arena). Fresh blocks
+     * of 16 KB and more now come from the library's huge-page arena and
+     * mappings (src/alloc.c); this keeps the smaller ones and growing arrays
+     * on malloc's heap. */
     mallopt(M_MMAP_THRESHOLD, 2 << 20);
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
     if (argc < 2) {

@@ -133,9 +133,9 @@ typedef struct pd_report {
     int threads_local, threads_global; /* what the stages settled on */
     int precision_fallback;   /* a float step raised the energy: refactored in double */
     double t_analyse, t_factorize;        /* seconds, of this solve (0 if not redone) */
-    double t_pattern;                     /* of t_analyse's preparation: K's pattern, */
+    double t_pattern;                     /* t_analyse's stages: K's pattern, */
     double t_ordering, t_symbolic, t_plan;/* the ordering, the symbolic factor, and kiri's
-                                             solve and factorization plans (in t_analyse) */
+                                             solve and factorization plans */
     double t_local, t_global, t_accel;    /* seconds in the iterations' stages */
     double t_total;
     long n_analyse, n_factorize, n_iterations; /* counters since pd_new */
