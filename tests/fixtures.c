@@ -1,4 +1,4 @@
-/* fixtures.c - tiny hand-built meshes shared by the tests.
+/* fixtures.c - tiny hand-built meshes shared by the tests, and their random numbers.
  * Built through mesh_build, so they exercise the same path as real input. */
 #include "fixtures.h"
 
@@ -47,4 +47,14 @@ int fixture_hinged_fans(mesh *m)
                                   2, 5, 8, 5, 6, 8, 6, 7, 8, 7, 2, 8};
     static const size_t start[] = {0, 3, 6, 9, 12, 15, 18, 21, 24};
     return mesh_build(m, 9, x, NULL, 8, start, fv, NULL);
+}
+
+double fixture_urand(uint64_t *state)
+{
+    uint64_t x = *state;
+    x ^= x << 13;
+    x ^= x >> 7;
+    x ^= x << 17;
+    *state = x;
+    return (double)(x >> 11) / 9007199254740992.0;
 }

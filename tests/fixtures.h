@@ -1,9 +1,12 @@
-/* fixtures.h - tiny hand-built meshes shared by the tests (pmp-library style).
- * Each builder fills an empty mesh (mesh_init) and returns a kiri_status. */
+/* fixtures.h - tiny hand-built meshes shared by the tests (pmp-library style),
+ * and their random numbers. Each builder fills an empty mesh (mesh_init) and
+ * returns a kiri_status. */
 #ifndef KIRI_TEST_FIXTURES_H
 #define KIRI_TEST_FIXTURES_H
 
 #include "mesh.h"
+
+#include <stdint.h>
 
 /* nx x ny unit quads over [0,nx] x [0,ny], z = 0, counter-clockwise.
  * Vertex (i,j) is j*(nx+1)+i, face (i,j) is j*nx+i. */
@@ -15,5 +18,10 @@ int fixture_quad_grid(mesh *m, int nx, int ny);
  * 5..7 B's corners (2,1) (2,2) (1,2), 8 B's centre; vertex 2 is the hinge.
  * 9 vertices, 16 edges, 8 faces, 1 boundary loop, 1 component. */
 int fixture_hinged_fans(mesh *m);
+
+/* The next number in [0, 1) of the xorshift64 sequence (Marsaglia 2003,
+ * "Xorshift RNGs") kept in *state: each test file seeds its own, so its
+ * random cases replay the same. */
+double fixture_urand(uint64_t *state);
 
 #endif

@@ -12,6 +12,7 @@
 #include "mesh_edit.h"
 #include "mesh_gen.h"
 #include "svg.h"
+#include "fixtures.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -648,13 +649,7 @@ static void test_fix_handle_selection(void **state)
  * gap is left inside the sheet, and every inserted vertex lies on a curve
  * (or within snap of an open end, which may be moved onto an edge). */
 static uint64_t rng_state = 0x9e3779b97f4a7c15ull;
-static double rnd(void)
-{
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 7;
-    rng_state ^= rng_state << 17;
-    return (double)(rng_state >> 11) / 9007199254740992.0;
-}
+static double rnd(void) { return fixture_urand(&rng_state); }
 
 /* The shapes of a failing random case, for replaying it. */
 static void dump_shapes(const tdoc *d)

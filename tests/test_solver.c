@@ -12,6 +12,7 @@
 
 #include <SuiteSparse_config.h>
 #include "solver_internal.h"
+#include "fixtures.h"
 
 #include <math.h>
 #ifdef _OPENMP
@@ -24,13 +25,7 @@
 /* ---- helpers ---- */
 
 static uint64_t rng_state = 88172645463325252ull;
-static double urand(void)
-{
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 7;
-    rng_state ^= rng_state << 17;
-    return (double)(rng_state >> 11) / 9007199254740992.0;
-}
+static double urand(void) { return fixture_urand(&rng_state); }
 static double srand1(void) { return 2 * urand() - 1; }
 
 static double dist(const double *a, const double *b, int k)

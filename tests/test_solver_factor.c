@@ -14,6 +14,7 @@
 #include "solver_internal.h"
 #include "solver_order.h"
 #include "solver_symbolic.h"
+#include "fixtures.h"
 
 #include <cholmod.h>
 #include <math.h>
@@ -21,13 +22,7 @@
 #include <string.h>
 
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
-static double urand(void)
-{
-    rng_state ^= rng_state << 13;
-    rng_state ^= rng_state >> 7;
-    rng_state ^= rng_state << 17;
-    return (double)(rng_state >> 11) / 9007199254740992.0;
-}
+static double urand(void) { return fixture_urand(&rng_state); }
 
 /* A symmetric pattern as an upper-triangular CSC with the diagonal. */
 typedef struct pattern {
