@@ -37,6 +37,16 @@ static int cmp_int(const void *a, const void *b)
     return (x > y) - (x < y);
 }
 
+/* ne random vertex pairs among n points, as 2 ne ints (pairs may repeat or
+ * join a point to itself). */
+static int *random_edges(int n, int ne)
+{
+    int *e = malloc((2 * (size_t)ne + 2) * sizeof(int));
+    for (int k = 0; k < 2 * ne; k++)
+        e[k] = (int)(urand() * n);
+    return e;
+}
+
 /* From an edge list (any order, duplicates allowed). */
 static pattern from_edges(int n, const int *e, int ne)
 {
@@ -208,9 +218,7 @@ static void test_order_any_input(void **state)
     (void)state;
     for (int trial = 0; trial < 40; trial++) {
         int n = 1 + (int)(urand() * 300), ne = (int)(urand() * 3 * n);
-        int *e = malloc((2 * (size_t)ne + 2) * sizeof(int));
-        for (int k = 0; k < 2 * ne; k++)
-            e[k] = (int)(urand() * n);
+        int *e = random_edges(n, ne);
         pattern g = from_edges(n, e, ne);
         /* positions: random, all coincident, on a line, or with ties */
         for (int v = 0; v < n; v++)
@@ -322,9 +330,7 @@ static void test_symbolic_structure(void **state)
     pattern_free(&g);
     for (int trial = 0; trial < 30; trial++) {
         int n = 1 + (int)(urand() * 250), ne = (int)(urand() * 2.5 * n);
-        int *e = malloc((2 * (size_t)ne + 2) * sizeof(int));
-        for (int k = 0; k < 2 * ne; k++)
-            e[k] = (int)(urand() * n);
+        int *e = random_edges(n, ne);
         pattern h = from_edges(n, e, ne);
         for (int v = 0; v < 3 * n; v++)
             h.x[v] = urand();
@@ -463,9 +469,7 @@ static void test_factor_random_graphs(void **state)
         double *x = malloc(3 * (size_t)n * sizeof(double));
         for (int v = 0; v < 3 * n; v++)
             x[v] = trial % 5 == 0 ? 0.5 * floor(4 * urand()) : urand();
-        int *e = malloc((2 * (size_t)ne + 2) * sizeof(int));
-        for (int k = 0; k < 2 * ne; k++)
-            e[k] = (int)(urand() * n);
+        int *e = random_edges(n, ne);
         double *res[2];
         for (int b = 0; b < 2; b++) {
             pd_solver *pd = pd_new(n, x, NULL);
