@@ -15,8 +15,8 @@
  *   initialisation in a process: 9 -> 6 ms, peak memory 19.9 -> 20.1 MB
  *   (`kiri bench --n 100`); the analysis's 40-odd point-sized arrays had
  *   each trapped once per page, or zeroed a huge page of their own.
- * - Smaller blocks, and every block while it grows, stay with malloc
- *   (populated from 16 KB on). A block growing past KIRI_BIG moves into a
+ * - Smaller blocks, every block while it grows, and the arena's overflow
+ *   stay with malloc. A block growing past KIRI_BIG moves into a
  *   mapped one by a copy, not by glibc's mremap: pages that mremap moved
  *   trap again at their next access, and the constraint arrays grow that
  *   way while a sheet is built, then are read by the analysis (N=100, 30k
@@ -37,7 +37,7 @@
 #else
 #define KIRI_BIG ((size_t)256 << 10)
 #endif
-#define KIRI_MID ((size_t)16 << 10) /* blocks from here on go to the arena (or are populated) */
+#define KIRI_MID ((size_t)16 << 10) /* fresh blocks from here on go to the arena */
 #define ARENA_MAX ((size_t)1 << 20) /* and up to here; from here on each has its own mapping */
 #define BIG_SLOTS 1024
 #define BIG_ALIGN ((size_t)2 << 20) /* a huge page: every mapped block starts on one */
@@ -417,21 +417,6 @@ static size_t arena_find(void *p, int release)
     return size ? size : 1;
 }
 
-/* Fault in a malloc'd block's whole pages with one call (see above). */
-static void *populate(void *p, size_t size)
-{
-#if defined(MADV_POPULATE_WRITE) && !defined(__SANITIZE_ADDRESS__)
-    if (p && size >= KIRI_MID) {
-        uintptr_t a = ((uintptr_t)p + 4095) & ~(uintptr_t)4095, b = ((uintptr_t)p + size) & ~(uintptr_t)4095;
-        if (b > a)
-            madvise((void *)a, b - a, MADV_POPULATE_WRITE);
-    }
-#else
-    (void)size;
-#endif
-    return p;
-}
-
 /* Where a fresh block of size bytes comes from: the arena, its own
  * mapping, or (NULL) malloc. */
 static void *fresh_block(size_t size, int zero)
@@ -448,7 +433,7 @@ void *kiri_malloc(size_t size)
     if (should_fail())
         return NULL;
     void *p = fresh_block(size, 0);
-    return p ? p : populate(malloc(size ? size : 1), size);
+    return p ? p : malloc(size ? size : 1);
 }
 
 void *kiri_calloc(size_t n, size_t size)
@@ -458,7 +443,7 @@ void *kiri_calloc(size_t n, size_t size)
     if (should_fail())
         return NULL;
     void *p = fresh_block(n * size, 1); /* (mappings come zeroed) */
-    return p ? p : populate(calloc(n ? n : 1, size ? size : 1), n * size);
+    return p ? p : calloc(n ? n : 1, size ? size : 1);
 }
 
 void *kiri_realloc_array(void *p, size_t n, size_t size)
