@@ -18,6 +18,13 @@ sizes="100 316"
 [ -n "${KIRI_BENCH_QUICK:-}" ] && sizes="100"
 [ -n "${KIRI_BENCH_BIG:-}" ] && sizes="$sizes 1000"
 ALL="$OUT/bench.csv"
+# ShapeOp 0.1's figures on this machine (issue 4), as an awk rule:
+# ref[n "," bending] = "init_s ms_omp peak_mb" (ms: the lower end of its range)
+SHAPEOP_REF='BEGIN {
+    ref["100,0"] = "0.018 1.6 27";  ref["100,1"] = "0.066 4.5 58";
+    ref["316,0"] = "0.41 27 269";   ref["316,1"] = "3.2 130 753";
+    ref["1000,0"] = "15 605 1960";  ref["1000,1"] = "210 1900 5600";
+}'
 rm -f "$OUT"/case_*.csv "$ALL"
 fail=0
 
@@ -48,14 +55,15 @@ for n in $sizes; do
             fi
             k=$((k + 1))
         done
-        sort -n "$OUT/init_runs.txt" | awk -v n="$n" -v b="$b" '
+        sort -n "$OUT/init_runs.txt" | awk -v n="$n" -v b="$b" "$SHAPEOP_REF"'
             { t[NR] = $1 }
             END {
                 if (NR == 0) exit;
-                ref = n == 100 ? (b ? 0.066 : 0.018) : (b ? 3.2 : 0.41);
+                split(ref[n "," b], r, " ");
+                init = r[1];
                 med = NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2;
                 printf "| N=%d %s | %.4f | %.4f | %.4f | %s | %.1fx |\n", n, b ? "edges+bending" : "edges",
-                       t[1], med, t[NR], ref, ref / med;
+                       t[1], med, t[NR], init, init / med;
             }'
     done
 done
@@ -84,13 +92,7 @@ done
 echo "== against ShapeOp 0.1 (Eigen SimplicialLDLT, OpenMP 2 threads; issue 4's figures) =="
 echo "| case | init s (ShapeOp) | ratio | init again | ms/iter (ShapeOp) | ratio | bound ms | local / global ms | peak MB (ShapeOp) | E after 1 / 10 / 100 / 1000 |"
 echo "|---|---|---|---|---|---|---|---|---|---|"
-# ShapeOp's figures: n bending init ms_omp peak_mb (ms: the lower end of the range)
-awk -F, '
-BEGIN {
-    ref["100,0"] = "0.018 1.6 27";  ref["100,1"] = "0.066 4.5 58";
-    ref["316,0"] = "0.41 27 269";   ref["316,1"] = "3.2 130 753";
-    ref["1000,0"] = "15 605 1960";  ref["1000,1"] = "210 1900 5600";
-}
+awk -F, "$SHAPEOP_REF"'
 NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
 {
     key = $col["n"] "," $col["bending"];
