@@ -83,8 +83,19 @@ test: $(TEST_BIN) $(BIN)
 check:
 	$(MAKE) BUILD=build/check SAN=1 test
 
-bench: $(BIN)
-	sh tests/bench.sh $(BIN)
+# The same-run reference: ShapeOp 0.1's scheme restated with Eigen 3.4
+# (tests/bench_eigen_ref.cpp), built as the issue's figures were: -O3
+# -march=native. Without Eigen (libeigen3-dev) and g++ the bench says so and
+# compares with the issue's figures alone.
+CXX        ?= c++
+EIGEN_CFLAGS := $(shell $(PKG_CONFIG) --cflags-only-I eigen3 2>/dev/null | sed 's/-I/-isystem /g')
+EIGEN_REF  := $(BUILD)/bench/eigen_ref
+$(EIGEN_REF): tests/bench_eigen_ref.cpp
+	@mkdir -p $(@D)
+	$(CXX) -std=c++14 -O3 -march=native -fopenmp $(EIGEN_CFLAGS) -Wall -Wextra -Werror -o $@ $<
+
+bench: $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
+	sh tests/bench.sh $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
 
 FUZZ_SECONDS ?= 60
 FUZZ_SRC := $(wildcard tests/fuzz_*.c)

@@ -1,5 +1,5 @@
 #!/bin/sh
-# bench.sh - `make bench` (about 2 minutes on 2 cores): issue 4's comparison sheet, each case plain and
+# bench.sh - `make bench` (about 5 minutes on 2 cores): issue 4's comparison sheet, each case plain and
 # accelerated, set beside ShapeOp 0.1's figures on this machine; CSV under
 # build/bench/; then the speed-versus-accuracy tables.
 #   KIRI_BENCH_BIG=1     also N=1000 (1M points; minutes, about 2.5 GB with bending)
@@ -7,8 +7,20 @@
 #   KIRI_BENCH_THREADS=T threads (default: all cores)
 #   KIRI_BENCH_QUICK=1   N=100 only, no accuracy tables (a smoke run)
 #   KIRI_BENCH_INIT_RUNS=K fresh processes for the initialisation table (default 9)
+#   KIRI_BENCH_REF_RUNS=K fresh processes of the Eigen reference at N=316 (default 3)
+# The second argument is the same-run reference (tests/bench_eigen_ref.cpp,
+# built by `make bench` when Eigen is installed): ShapeOp 0.1's scheme with
+# the same Eigen calls, measured in this run beside kiri.
 set -u
 KIRI=${1:-build/kiri}
+REF=${2:-}
+[ -n "$REF" ] && [ ! -x "$REF" ] && REF=""
+# The reference once with glibc's allocator as ShapeOp gets it, once with its
+# heap on huge pages and padded (what kiri's own allocator does for itself):
+# on this VM a first touch of a 4 KB page costs about 11 us, which is most of
+# Eigen's initialisation at N=100.
+REF_TUNED="glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864"
+REF_RUNS=${KIRI_BENCH_REF_RUNS:-3}
 OUT=build/bench
 mkdir -p "$OUT"
 ITERS=${KIRI_BENCH_ITERS:-1000}
@@ -36,15 +48,38 @@ echo
 # processes, its spread and its median against ShapeOp's figure (first:
 # the whole run takes minutes, and the machine's pace drifts).
 INIT_RUNS=${KIRI_BENCH_INIT_RUNS:-9}
+# min, median and max of a file of numbers, one a line
+spread() {
+    sort -n "$1" | awk '{ t[NR] = $1 }
+        END { if (NR == 0) { print "- - -"; exit }
+              printf "%.4f %.4f %.4f\n", t[1], NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2, t[NR] }'
+}
+# one fresh process of the reference (N, bending, glibc tunables or ""):
+# its init_s, or nothing
+ref_init() {
+    GLIBC_TUNABLES=$3 "$REF" "$1" "$2" 0 "$THREADS" 2>/dev/null | awk -F': ' '$1 == "init_s" { print $2 }'
+}
 echo "== initialisation in $INIT_RUNS fresh processes (plain; analyse + factorize) =="
-echo "| case | min s | median s | max s | ShapeOp s | ratio at the median |"
-echo "|---|---|---|---|---|---|"
+if [ -n "$REF" ]; then
+    echo "kiri, then in the same rounds the Eigen restatement of ShapeOp (stock allocator / huge-page heap;"
+    echo "$INIT_RUNS processes each at N=100, $REF_RUNS at N=316); ratios at the medians"
+    echo "| case | min s | median s | max s | ShapeOp s (issue) | ratio | Eigen ref s, stock / huge-page | ratio now, stock / huge-page |"
+    echo "|---|---|---|---|---|---|---|---|"
+else
+    echo "(no same-run reference: install g++ and libeigen3-dev, then make bench)"
+    echo "| case | min s | median s | max s | ShapeOp s (issue) | ratio |"
+    echo "|---|---|---|---|---|---|"
+fi
 for n in $sizes; do
     [ "$n" -ge 1000 ] && continue
     for b in 0 1; do
         bend=""
         [ "$b" = 1 ] && bend="--bending"
         : >"$OUT/init_runs.txt"
+        : >"$OUT/ref_stock.txt"
+        : >"$OUT/ref_tuned.txt"
+        refk=$INIT_RUNS
+        [ "$n" -gt 100 ] && refk=$REF_RUNS
         k=0
         while [ $k -lt "$INIT_RUNS" ]; do
             if "$KIRI" bench --n "$n" $bend --accel off --threads "$THREADS" --iters 1 --csv "$OUT/init_run.csv" >/dev/null; then
@@ -53,20 +88,27 @@ for n in $sizes; do
             else
                 fail=1
             fi
+            if [ -n "$REF" ] && [ $k -lt "$refk" ]; then
+                ref_init "$n" "$b" "" >>"$OUT/ref_stock.txt"
+                ref_init "$n" "$b" "$REF_TUNED" >>"$OUT/ref_tuned.txt"
+            fi
             k=$((k + 1))
         done
-        sort -n "$OUT/init_runs.txt" | awk -v n="$n" -v b="$b" "$SHAPEOP_REF"'
-            { t[NR] = $1 }
-            END {
-                if (NR == 0) exit;
+        echo "$(spread "$OUT/init_runs.txt") $(spread "$OUT/ref_stock.txt") $(spread "$OUT/ref_tuned.txt")" |
+            awk -v n="$n" -v b="$b" -v same_run="$REF" "$SHAPEOP_REF"'
+            {
+                if ($1 == "-") exit;
                 split(ref[n "," b], r, " ");
-                init = r[1];
-                med = NR % 2 ? t[(NR + 1) / 2] : (t[NR / 2] + t[NR / 2 + 1]) / 2;
-                printf "| N=%d %s | %.4f | %.4f | %.4f | %s | %.1fx |\n", n, b ? "edges+bending" : "edges",
-                       t[1], med, t[NR], init, init / med;
+                init = r[1]; med = $2;
+                line = sprintf("| N=%d %s | %.4f | %.4f | %.4f | %s | %.1fx |", n, b ? "edges+bending" : "edges",
+                               $1, med, $3, init, init / med);
+                if (same_run != "")
+                    line = line ($5 == "-" ? " - | - |" : sprintf(" %.4f / %.4f | %.1fx / %.1fx |", $5, $8, $5 / med, $8 / med));
+                print line;
             }'
     done
 done
+rm -f "$OUT/ref_stock.txt" "$OUT/ref_tuned.txt"
 rm -f "$OUT/init_runs.txt" "$OUT/init_run.csv"
 echo
 for n in $sizes; do
@@ -111,6 +153,43 @@ NR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
 }' "$ALL"
 echo
 echo "CSV: $ALL (one row per case; per-case files $OUT/case_*.csv)"
+
+if [ -n "$REF" ]; then
+    echo
+    echo "== per iteration, the Eigen restatement of ShapeOp in this run (plain; 100 iterations, N=1000: 10, edges only) =="
+    echo "| case | kiri ms/iter | Eigen ref ms/iter | ref local / global ms | ratio | ref init s | ref peak MB | energies vs kiri's, largest relative difference |"
+    echo "|---|---|---|---|---|---|---|---|"
+    for n in $sizes; do
+        for b in 0 1; do
+            it=100
+            if [ "$n" -ge 1000 ]; then
+                [ "$b" = 1 ] && continue # 210 s to factorize
+                it=10
+            fi
+            "$REF" "$n" "$b" "$it" "$THREADS" >"$OUT/ref_case.txt" 2>&1 || { echo "bench: reference N=$n bending=$b failed" >&2; fail=1; continue; }
+            awk -F, -v n="$n" -v b="$b" '
+                FNR == NR { split($0, kv, ": "); ref[kv[1]] = kv[2]; next }
+                FNR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
+                $col["n"] == n && $col["bending"] == b && $col["accel"] == 0 {
+                    d = 0; m = "";
+                    split("1 10 100", ks, " ");
+                    for (k = 1; k <= 3; k++) {
+                        e = $col["energy_" ks[k]]; r = ref["energy_" ks[k]];
+                        if (e == "" || r == "") continue;
+                        rel = (e - r) / r; if (rel < 0) rel = -rel;
+                        if (rel > d) d = rel;
+                        m = m (m == "" ? "" : ", ") ks[k];
+                    }
+                    ms = $col["ms_per_iter"];
+                    printf "| N=%d %s | %.2f | %.2f | %.2f / %.2f | %.1fx | %.3f | %.0f | %s |\n", n,
+                        b ? "edges+bending" : "edges", ms, ref["ms_per_iter"], ref["local_ms"], ref["global_ms"],
+                        (ms > 0 ? ref["ms_per_iter"] / ms : 0), ref["init_s"], ref["peak_rss_mb"],
+                        m == "" ? "-" : sprintf("%.1e (after %s)", d, m);
+                }' "$OUT/ref_case.txt" "$ALL"
+        done
+    done
+    rm -f "$OUT/ref_case.txt"
+fi
 
 
 if [ -z "${KIRI_BENCH_QUICK:-}" ]; then
