@@ -37,7 +37,7 @@ SHAPEOP_REF='BEGIN {
     ref["316,0"] = "0.41 27 269";   ref["316,1"] = "3.2 130 753";
     ref["1000,0"] = "15 605 1960";  ref["1000,1"] = "210 1900 5600";
 }'
-rm -f "$OUT"/case_*.csv "$ALL"
+rm -f "$OUT"/case_*.csv "$OUT"/ref_n*.txt "$ALL"
 fail=0
 
 echo "kiri solver benchmark: issue 4's sheet, $(nproc) cores, load $(cut -d' ' -f1-3 /proc/loadavg)"
@@ -126,6 +126,14 @@ for n in $sizes; do
             fi
             echo
             if [ -f "$ALL" ]; then tail -n +2 "$f" >>"$ALL"; else cat "$f" >"$ALL"; fi
+            # the reference right after kiri's plain case, so the two are
+            # minutes closer than a table at the end would make them
+            if [ -n "$REF" ] && [ "$a" = off ] && { [ "$n" -lt 1000 ] || [ "$b" = 0 ]; }; then
+                rit=100
+                [ "$n" -ge 1000 ] && rit=10 # N=1000 with bending: 210 s to factorize, left out
+                "$REF" "$n" "$b" "$rit" "$THREADS" >"$OUT/ref_n${n}_b${b}.txt" 2>&1 ||
+                    { echo "bench: reference N=$n bending=$b failed" >&2; fail=1; rm -f "$OUT/ref_n${n}_b${b}.txt"; }
+            fi
         done
     done
 done
@@ -156,17 +164,12 @@ echo "CSV: $ALL (one row per case; per-case files $OUT/case_*.csv)"
 
 if [ -n "$REF" ]; then
     echo
-    echo "== per iteration, the Eigen restatement of ShapeOp in this run (plain; 100 iterations, N=1000: 10, edges only) =="
+    echo "== per iteration, the Eigen restatement of ShapeOp, run right after kiri's plain case (100 iterations, N=1000: 10, edges only) =="
     echo "| case | kiri ms/iter | Eigen ref ms/iter | ref local / global ms | ratio | ref init s | ref peak MB | energies vs kiri's, largest relative difference |"
     echo "|---|---|---|---|---|---|---|---|"
     for n in $sizes; do
         for b in 0 1; do
-            it=100
-            if [ "$n" -ge 1000 ]; then
-                [ "$b" = 1 ] && continue # 210 s to factorize
-                it=10
-            fi
-            "$REF" "$n" "$b" "$it" "$THREADS" >"$OUT/ref_case.txt" 2>&1 || { echo "bench: reference N=$n bending=$b failed" >&2; fail=1; continue; }
+            [ -f "$OUT/ref_n${n}_b${b}.txt" ] || continue
             awk -F, -v n="$n" -v b="$b" '
                 FNR == NR { split($0, kv, ": "); ref[kv[1]] = kv[2]; next }
                 FNR == 1 { for (i = 1; i <= NF; i++) col[$i] = i; next }
@@ -185,10 +188,9 @@ if [ -n "$REF" ]; then
                         b ? "edges+bending" : "edges", ms, ref["ms_per_iter"], ref["local_ms"], ref["global_ms"],
                         (ms > 0 ? ref["ms_per_iter"] / ms : 0), ref["init_s"], ref["peak_rss_mb"],
                         m == "" ? "-" : sprintf("%.1e (after %s)", d, m);
-                }' "$OUT/ref_case.txt" "$ALL"
+                }' "$OUT/ref_n${n}_b${b}.txt" "$ALL"
         done
     done
-    rm -f "$OUT/ref_case.txt"
 fi
 
 
