@@ -188,9 +188,11 @@ void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
  * the ABI between the clones. */
 typedef double v4d __attribute__((vector_size(32)));
 typedef double v4du __attribute__((vector_size(32), aligned(8), may_alias));
-typedef float v4fu __attribute__((vector_size(16), aligned(4), may_alias));
 #define load4_d(p) (*(const v4du *)(p))
-#define load4_f(p) __builtin_convertvector(*(const v4fu *)(p), v4d)
+/* four floats as doubles: spelt element by element, GCC 12 makes it the one
+ * vcvtps2pd from memory; __builtin_convertvector of a float vector became a
+ * load, a shuffle, two half conversions and an insert */
+#define load4_f(p) ((v4d){(p)[0], (p)[1], (p)[2], (p)[3]})
 #define store4(p, v) (*(v4du *)(p) = (v))
 #define hsum4(v) (((v)[0] + (v)[1]) + ((v)[2] + (v)[3]))
 
