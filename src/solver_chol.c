@@ -298,6 +298,8 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
     else if (m)
         dense_update(X, nr, nc, m, U, par && (double)m * m * nc > 4e6);
     if (xbuf) {
+        if (nc <= PD_INV_MAX_COLS)
+            pd_dense_trinv(X, nr, nc); /* X is scratch here: the float copy is the factor */
         float *xf = f->xf + px[s];
         for (size_t q = 0; q < (size_t)nr * nc; q++)
             xf[q] = (float)X[q];

@@ -226,3 +226,53 @@ PD_CLONES void pd_dense_syrk(double *U, int m, const double *B, int ld, int k)
 {
     upd(U, m, B, ld, 0, 0, m, m, k, 1);
 }
+
+/* The inverse of a lower triangle in place, row by row: row i of L^-1 is
+ * (e_i - sum_k<i l_ik row_k) / l_ii, each row held as 4W values in W
+ * vectors that stay in registers (W a constant where it is inlined: 4 up
+ * to 16 columns, 8 up to 32). (Column by column over X, as LAPACK's dtrti2
+ * goes, the loops were so short that the N=100 sheet's blocks took 0.25 ms
+ * to invert; so 0.14.) */
+__attribute__((always_inline)) static inline void trinv_rows(v4d (*R)[PD_INV_MAX_COLS / 4], const double *X,
+                                                             int nr, int nc, int W)
+{
+    for (int i = 0; i < nc; i++) {
+        /* two chains over k, so that the FMAs' latency overlaps */
+        v4d a[PD_INV_MAX_COLS / 4] = {{0}}, b[PD_INV_MAX_COLS / 4] = {{0}};
+        int k = 0;
+        for (; k + 2 <= i; k += 2) {
+            double l = X[(size_t)k * nr + i], m = X[(size_t)(k + 1) * nr + i];
+#pragma GCC unroll 8
+            for (int v = 0; v < W; v++)
+                a[v] -= l * R[k][v], b[v] -= m * R[k + 1][v];
+        }
+        if (k < i) {
+            double l = X[(size_t)k * nr + i];
+#pragma GCC unroll 8
+            for (int v = 0; v < W; v++)
+                a[v] -= l * R[k][v];
+        }
+        double d = 1 / X[(size_t)i * nr + i];
+#pragma GCC unroll 8
+        for (int v = 0; v < W; v++) {
+            v4d e = {4 * v == i, 4 * v + 1 == i, 4 * v + 2 == i, 4 * v + 3 == i}; /* e_i */
+            R[i][v] = (e + (a[v] + b[v])) * d;
+        }
+    }
+}
+
+PD_CLONES void pd_dense_trinv(double *X, int nr, int nc)
+{
+    v4d R[PD_INV_MAX_COLS][PD_INV_MAX_COLS / 4];
+    if (nc <= 16)
+        trinv_rows(R, X, nr, nc, 4);
+    else
+        trinv_rows(R, X, nr, nc, PD_INV_MAX_COLS / 4);
+    for (int j = 0; j < nc; j++) { /* column j: zeros above the diagonal, read by the solves */
+        double *c = X + (size_t)j * nr;
+        for (int i = 0; i < j; i++)
+            c[i] = 0;
+        for (int i = j; i < nc; i++)
+            c[i] = R[i][j / 4][j % 4];
+    }
+}

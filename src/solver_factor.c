@@ -259,6 +259,10 @@ static void to_float_in_place(pd_factor *f)
     cholmod_factor *L = f->L;
     size_t n = L->xsize;
     char *base = L->x;
+    const int *pi = L->pi, *px = L->px, *super = L->super;
+    for (size_t s = 0; s < L->nsuper; s++) /* the float factor's small diagonal blocks are inverted */
+        if (super[s + 1] - super[s] <= PD_INV_MAX_COLS)
+            pd_dense_trinv((double *)(void *)base + px[s], pi[s + 1] - pi[s], super[s + 1] - super[s]);
     double in[512];
     float out[512];
     for (size_t i = 0; i < n; i += 512) {

@@ -151,6 +151,19 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err);
 extern int pd_dense_max_rows;
 int pd_dense_panel(double *X, int nr, int nc);
 void pd_dense_syrk(double *U, int m, const double *B, int ld, int k);
+/* The float factor's diagonal blocks of up to PD_INV_MAX_COLS columns hold
+ * their inverses: the solves multiply by them (independent rows) instead of
+ * substituting (a chain of nc dependent steps, the larger part of a small
+ * supernode's time). The N=100 sheet: 1166 of its 1198 supernodes have up
+ * to 16 columns, 20 more up to 32; its global step 0.263 -> 0.231 ms
+ * (median of 5 alternating runs), the factorization 1.85 -> 2.0 ms. Wider
+ * blocks' rows no longer fit in registers, and their substitution's chains
+ * are long enough to overlap. */
+#define PD_INV_MAX_COLS 32
+/* The top nc x nc block of X (ld nr; nc <= PD_INV_MAX_COLS), a lower
+ * triangle with a positive diagonal, replaced by its inverse; its strict
+ * upper part set to zero. */
+void pd_dense_trinv(double *X, int nr, int nc);
 int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err);
 void pd_chol_free(pd_factor *f);
 

@@ -327,17 +327,21 @@ done:
 #define KT double
 #define KNAME(x) x##_d
 #define KLOAD4 load4_d
+#define KINV 0
 #include "solver_kernel.h"
 #undef KT
 #undef KNAME
 #undef KLOAD4
+#undef KINV
 #define KT float
 #define KNAME(x) x##_f
 #define KLOAD4 load4_f
+#define KINV 1
 #include "solver_kernel.h"
 #undef KT
 #undef KNAME
 #undef KLOAD4
+#undef KINV
 
 void pd_ksolve_run(pd_factor *f, int T)
 {

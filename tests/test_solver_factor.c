@@ -619,6 +619,42 @@ static void test_dense_kernels(void **state)
     }
 }
 
+/* The float factor's small diagonal blocks are inverted: L11 times its
+ * inverse is the identity, the strict upper part zeros, the rows below
+ * untouched. */
+static void test_triangle_inverse(void **state)
+{
+    (void)state;
+    const int sizes[][2] = {{1, 0}, {1, 3}, {2, 0}, {3, 4}, {5, 1}, {7, 9}, {8, 0}, {12, 18}, {15, 2}, {PD_INV_MAX_COLS, 30}};
+    for (size_t c = 0; c < sizeof sizes / sizeof *sizes; c++) {
+        int nc = sizes[c][0], nr = nc + sizes[c][1];
+        double *L = malloc((size_t)nr * nc * sizeof *L), *X = malloc((size_t)nr * nc * sizeof *X);
+        for (int j = 0; j < nc; j++)
+            for (int i = 0; i < nr; i++) /* a Cholesky-like triangle: diagonal 1..2, entries small */
+                L[i + (size_t)j * nr] = i < j ? 7.0 : i == j ? 1 + urand() : (urand() - 0.5) / sqrt(nc);
+        memcpy(X, L, (size_t)nr * nc * sizeof *X);
+        pd_dense_trinv(X, nr, nc);
+        double worst = 0;
+        for (int j = 0; j < nc; j++)
+            for (int i = 0; i < nr; i++) {
+                double xij = X[i + (size_t)j * nr];
+                if (i < j) {
+                    assert_true(xij == 0.0);
+                } else if (i >= nc) {
+                    assert_true(xij == L[i + (size_t)j * nr]);
+                } else {
+                    double v = 0; /* (L11 X)_ij */
+                    for (int p = j; p <= i; p++)
+                        v += L[i + (size_t)p * nr] * X[p + (size_t)j * nr];
+                    worst = fmax(worst, fabs(v - (i == j)));
+                }
+            }
+        if (!(worst <= 1e-12 * nc))
+            fail_msg("triangle of %d columns: L11 times its inverse is off the identity by %g", nc, worst);
+        free(L), free(X);
+    }
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -630,6 +666,7 @@ int main(void)
         cmocka_unit_test(test_factor_random_graphs),
         cmocka_unit_test(test_factor_out_of_memory),
         cmocka_unit_test(test_dense_kernels),
+        cmocka_unit_test(test_triangle_inverse),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
