@@ -221,6 +221,7 @@ int bench_run(const bench_case *c, bench_result *r, kiri_error *err)
     r->ordering_s = rep.t_ordering;
     r->symbolic_s = rep.t_symbolic;
     r->plan_s = rep.t_plan;
+    r->scratch_s = rep.t_scratch;
     double *sn = kiri_malloc(2 * (size_t)c->n * sizeof(double));
     if (!sn) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (bench)");
@@ -292,7 +293,7 @@ int bench_csv_header(char *buf, size_t size)
                     "global_ms,energy_1,energy_10,energy_100,energy_1000,max_rel_edge_err,nnz_factor,"
                     "peak_rss_mb,threads,iters,accel_ms,edge_err_1,edge_err_10,edge_err_100,edge_err_1000,"
                     "final_energy,factor_mb,bandwidth_gbs,bound_ms,ordering,backend,precision,"
-                    "parallel_tasks,parallel_share,accel_rejected,threads_local,threads_global,init_again_s,pattern_s,ordering_s,symbolic_s,plan_s\n");
+                    "parallel_tasks,parallel_share,accel_rejected,threads_local,threads_global,init_again_s,pattern_s,ordering_s,symbolic_s,plan_s,scratch_s\n");
 }
 
 static int put_num(char *buf, size_t size, double v, const char *fmt)
@@ -329,7 +330,7 @@ int bench_csv_row(const bench_result *r, char *buf, size_t size)
         r->bound_ms, r->ordering, r->backend, r->precision, r->parallel_tasks, r->parallel_share,
         r->accel_rejected, r->threads_local, r->threads_global);
     PUTN(r->init_again_s, ",%.4f");
-    PUT(",%.5f,%.5f,%.5f,%.5f", r->pattern_s, r->ordering_s, r->symbolic_s, r->plan_s);
+    PUT(",%.5f,%.5f,%.5f,%.5f,%.5f", r->pattern_s, r->ordering_s, r->symbolic_s, r->plan_s, r->scratch_s);
     PUT("\n");
 #undef PUT
 #undef PUTN

@@ -39,6 +39,7 @@ typedef struct bench_result {
     double analyse_s;   /* pattern, ordering, symbolic analysis (everything before factorize) */
     double factorize_s; /* numeric factorization */
     double pattern_s, ordering_s, symbolic_s, plan_s; /* analyse_s's parts (the rest: set-up) */
+    double scratch_s; /* of analyse_s: the iteration's scratch, allocated and first touched */
     double init_again_s; /* analyse + factorize of an identical sheet built afterwards in the same
                             process: what a re-analysis costs once the process's memory, threads
                             and libraries are warm (the live loop's case) */

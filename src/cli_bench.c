@@ -108,8 +108,8 @@ static void print_case(const bench_result *r)
            r->threads, r->threads_local, r->threads_global);
     printf("  init: analyse %.3f s + factorize %.3f s  (ordering %s, backend %s, %s factor)\n", r->analyse_s,
            r->factorize_s, r->ordering, r->backend, r->precision);
-    printf("  analyse: pattern %.4f s, ordering %.4f s, symbolic %.4f s, plan %.4f s\n", r->pattern_s,
-           r->ordering_s, r->symbolic_s, r->plan_s);
+    printf("  analyse: pattern %.4f s, ordering %.4f s, symbolic %.4f s, plan %.4f s, scratch %.4f s\n",
+           r->pattern_s, r->ordering_s, r->symbolic_s, r->plan_s, r->scratch_s);
     if (!isnan(r->init_again_s))
         printf("  init again, same process: %.3f s  (an identical sheet analysed and factorized afterwards)\n",
                r->init_again_s);

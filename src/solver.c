@@ -202,18 +202,30 @@ int pd_set_positions(pd_solver *pd, const double *x, kiri_error *err)
 /* ------------------------------------------------------------------------ */
 /* The iteration. */
 
+/* A block of scratch, written once through: on this VM a page's first touch
+ * costs about 11 us, and pd_prepare allocates the iteration's scratch so
+ * that pd_solve's clock (and a wall-clock budget) starts with none of that
+ * left (N=316, accelerated: 22 MB, 12-54 ms in the first iterations). */
+static void *scratch_block(size_t bytes)
+{
+    void *p = kiri_malloc(bytes);
+    if (p)
+        memset(p, 0, bytes);
+    return p;
+}
+
 static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_error *err)
 {
     size_t n3 = 3 * (size_t)pd->n;
     if (!pd->r)
-        pd->r = kiri_malloc(n3 * sizeof(double));
+        pd->r = scratch_block(n3 * sizeof(double));
     if (!pd->xprev)
-        pd->xprev = kiri_malloc(n3 * sizeof(double));
+        pd->xprev = scratch_block(n3 * sizeof(double));
     if (!pd->r || !pd->xprev)
         goto nomem;
     /* the prediction and the velocities only exist in dynamic mode */
     if (pd->mode == PD_DYNAMIC && !pd->s)
-        pd->s = kiri_malloc(n3 * sizeof(double));
+        pd->s = scratch_block(n3 * sizeof(double));
     if (pd->mode == PD_DYNAMIC && !pd->v)
         pd->v = kiri_calloc(n3, sizeof(double));
     if (pd->mode == PD_DYNAMIC && (!pd->s || !pd->v))
@@ -221,19 +233,24 @@ static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_err
     if (pd->tbuf_threads < threads - 1) {
         kiri_free(pd->tbuf);
         pd->tbuf_threads = 0;
-        pd->tbuf = kiri_calloc((size_t)(threads - 1) * n3, sizeof(double));
+        pd->tbuf = scratch_block((size_t)(threads - 1) * n3 * sizeof(double)); /* zeros: read as such */
         if (!pd->tbuf)
             goto nomem;
         pd->tbuf_threads = threads - 1;
     }
-    kiri_free(pd->lscratch);
-    pd->lscratch = kiri_malloc((size_t)threads * 6 * (size_t)pd->kmax * sizeof(double));
-    if (!pd->lscratch)
-        goto nomem;
+    size_t ls = (size_t)threads * 6 * (size_t)pd->kmax; /* kmax: the constraints' largest */
+    if (pd->lscratch_n < ls || !pd->lscratch) {
+        kiri_free(pd->lscratch);
+        pd->lscratch_n = 0;
+        pd->lscratch = kiri_malloc((ls ? ls : 1) * sizeof(double));
+        if (!pd->lscratch)
+            goto nomem;
+        pd->lscratch_n = ls;
+    }
     if (accel && pd->aa_m < m) {
         kiri_free(pd->aa_df), kiri_free(pd->aa_dg);
-        pd->aa_df = kiri_malloc((size_t)m * n3 * sizeof(float));
-        pd->aa_dg = kiri_malloc((size_t)m * n3 * sizeof(float));
+        pd->aa_df = scratch_block((size_t)m * n3 * sizeof(float));
+        pd->aa_dg = scratch_block((size_t)m * n3 * sizeof(float));
         pd->aa_m = 0;
         if (!pd->aa_df || !pd->aa_dg)
             goto nomem;
@@ -241,15 +258,24 @@ static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_err
     }
     for (int k = 0; accel && k < 2; k++) {
         if (!pd->aa_f[k])
-            pd->aa_f[k] = kiri_malloc(n3 * sizeof(double));
+            pd->aa_f[k] = scratch_block(n3 * sizeof(double));
         if (!pd->aa_g[k])
-            pd->aa_g[k] = kiri_malloc(n3 * sizeof(double));
+            pd->aa_g[k] = scratch_block(n3 * sizeof(double));
         if (!pd->aa_f[k] || !pd->aa_g[k])
             goto nomem;
     }
     return KIRI_OK;
 nomem:
     return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver workspace)");
+}
+
+/* What an iteration under s needs: threads, acceleration and its window. */
+static void iter_shape(const pd_solver *pd, const pd_settings *s, int *T, int *accel, int *m)
+{
+    *T = pd_threads(s->threads);
+    /* (on by default in static mode: it measures faster to the same answer, see README) */
+    *accel = s->accel < 0 ? pd->mode == PD_STATIC : s->accel != 0;
+    *m = s->accel_window < 1 ? 1 : s->accel_window > PD_ACCEL_MAX ? PD_ACCEL_MAX : s->accel_window;
 }
 
 /* The residual r = K (x_next - x) of one plain step, and E(x), with the
@@ -443,7 +469,18 @@ int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_erro
         s = *s_in;
     else
         pd_settings_default(&s);
-    return pd_factor_prepare(pd, &s, rep, err);
+    int rc = pd_factor_prepare(pd, &s, rep, err);
+    if (rc)
+        return rc;
+    /* and the iteration's scratch, so that pd_solve starts with nothing to
+     * allocate or first touch */
+    int T, accel, m;
+    iter_shape(pd, &s, &T, &accel, &m);
+    double t0 = pd_now();
+    rc = ensure_scratch(pd, T, accel, m, err);
+    if (rep)
+        rep->t_scratch = pd_now() - t0;
+    return rc;
 }
 
 double pd_energy(pd_solver *pd)
@@ -503,12 +540,10 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     memset(&rep, 0, sizeof rep);
     rep.max_violation_id = -1;
     double t_start = pd_now();
-    int T = pd_threads(s.threads);
+    int T, accel, m;
+    iter_shape(pd, &s, &T, &accel, &m);
     int adapt = s.threads == 0; /* automatic: measured per stage */
     rep.threads = T;
-    int accel = s.accel < 0 ? pd->mode == PD_STATIC : s.accel != 0;
-    /* (on by default in static mode: it measures faster to the same answer, see README) */
-    int m = s.accel_window < 1 ? 1 : s.accel_window > PD_ACCEL_MAX ? PD_ACCEL_MAX : s.accel_window;
     rep.accel = accel;
     size_t n3 = 3 * (size_t)pd->n;
     int rc;

@@ -136,6 +136,8 @@ typedef struct pd_report {
     double t_pattern;                     /* t_analyse's stages: K's pattern, */
     double t_ordering, t_symbolic, t_plan;/* the ordering, the symbolic factor, and kiri's
                                              solve and factorization plans */
+    double t_scratch;                     /* pd_prepare: the iteration's scratch allocated
+                                             and first touched (not in t_analyse) */
     double t_local, t_global, t_accel;    /* seconds in the iterations' stages */
     double t_total;
     long n_analyse, n_factorize, n_iterations; /* counters since pd_new */

@@ -118,6 +118,7 @@ struct pd_solver {
     double *tbuf; /* residual buffers of threads 1.., (threads - 1) * 3n, kept zero */
     int tbuf_threads;   /* how many of them */
     double *lscratch;   /* per-thread projection scratch, threads * 6 * kmax */
+    size_t lscratch_n;  /* its size in doubles */
     int kmax;           /* largest centred constraint (4, or the largest plane) */
     /* Anderson history */
     float *aa_df, *aa_dg;       /* m * 3n each: the last m differences */

@@ -986,6 +986,35 @@ static void test_accel_same_answer(void **state)
     }
 }
 
+/* pd_prepare leaves the solve nothing to allocate (and so nothing to first
+ * touch inside its clock or a wall-clock budget): with every allocation
+ * failing after it, plain and accelerated solves run, on one thread and two. */
+static void test_prepare_then_solve_allocates_nothing(void **state)
+{
+    (void)state;
+    for (int c = 0; c < 4; c++) {
+        pd_solver *pd = pulled_sheet(12, c % 2);
+        pd_settings s;
+        pd_settings_default(&s);
+        s.accel = c < 2;
+        s.threads = 1 + c % 2;
+        s.max_iters = 20;
+        s.tol_x = s.tol_e = 0;
+        pd_report rep;
+        kiri_error err = {0};
+        assert_int_equal(pd_prepare(pd, &s, &rep, &err), KIRI_OK);
+        assert_true(rep.t_scratch >= 0);
+        kiri_alloc_fail_after(0);
+        int rc = pd_solve(pd, &s, &rep, &err);
+        kiri_alloc_fail_after(-1);
+        if (rc != KIRI_OK)
+            fail_msg("case %d (accel %d, %d threads): the solve needed memory: %s", c, s.accel, s.threads,
+                     err.message);
+        assert_int_equal(rep.iterations, 20);
+        pd_free(&pd);
+    }
+}
+
 /* One implicit time step, plain and accelerated: the same positions. */
 static void test_accel_dynamic(void **state)
 {
@@ -1378,6 +1407,7 @@ int main(void)
         cmocka_unit_test(test_live_changes),
         cmocka_unit_test(test_cancel_and_limits),
         cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_prepare_then_solve_allocates_nothing),
         cmocka_unit_test(test_cholmod_out_of_memory),
         cmocka_unit_test(test_static_forces_and_planes),
     };
