@@ -5,14 +5,17 @@
  * hold their inverses, as the float factor's do) defined. Not a header of
  * its own: no include guard. */
 
-/* t (m x 3, by coordinate) = off-diagonal rows (m x nc) times z (nc x 3, interleaved) */
+/* t (m x 3, by coordinate) = off-diagonal rows (m x nc) times z (nc x 3,
+ * interleaved). With tri (a constant where inlined) off is instead the
+ * diagonal block's inverse, lower triangular with zeros above (KINV; m =
+ * nc): each block of rows stops at the column of its last row. */
 __attribute__((always_inline)) static inline void KNAME(offmul)(const KT *off, int nr, int nc, int m, const double *z,
-                                double *t0, double *t1, double *t2)
+                                double *t0, double *t1, double *t2, int tri)
 {
     int r = 0;
     for (; r + 8 <= m; r += 8) {
         v4d a0 = {0}, a1 = {0}, b0 = {0}, b1 = {0}, c0 = {0}, c1 = {0};
-        for (int jj = 0; jj < nc; jj++) {
+        for (int jj = 0; jj < (tri ? r + 8 : nc); jj++) {
             const KT *col = off + (size_t)jj * nr + r;
             v4d l0 = KLOAD4(col), l1 = KLOAD4(col + 4);
             double za = z[3 * jj], zb = z[3 * jj + 1], zc = z[3 * jj + 2];
@@ -24,7 +27,7 @@ __attribute__((always_inline)) static inline void KNAME(offmul)(const KT *off, i
     }
     for (; r + 4 <= m; r += 4) {
         v4d a0 = {0}, b0 = {0}, c0 = {0};
-        for (int jj = 0; jj < nc; jj++) {
+        for (int jj = 0; jj < (tri ? r + 4 : nc); jj++) {
             v4d l0 = KLOAD4(off + (size_t)jj * nr + r);
             a0 += l0 * z[3 * jj], b0 += l0 * z[3 * jj + 1], c0 += l0 * z[3 * jj + 2];
         }
@@ -32,22 +35,25 @@ __attribute__((always_inline)) static inline void KNAME(offmul)(const KT *off, i
     }
     for (; r < m; r++) {
         double a = 0, b = 0, c = 0;
-        for (int jj = 0; jj < nc; jj++) {
+        for (int jj = 0; jj < (tri ? r + 1 : nc); jj++) {
             double l = off[(size_t)jj * nr + r];
             a += l * z[3 * jj], b += l * z[3 * jj + 1], c += l * z[3 * jj + 2];
         }
         t0[r] = a, t1[r] = b, t2[r] = c;
     }
 }
-/* u (nc x 3, interleaved) = off-diagonal rows transposed times g (m x 3, by coordinate) */
+/* u (nc x 3, interleaved) = off-diagonal rows transposed times g (m x 3, by
+ * coordinate). With tri, off is the diagonal block's inverse, as offmul's:
+ * each pair of columns starts at the block of 4 rows its diagonal is in. */
 __attribute__((always_inline)) static inline void KNAME(offtmul)(const KT *off, int nr, int nc, int m, const double *g0,
-                                 const double *g1, const double *g2, double *u)
+                                 const double *g1, const double *g2, double *u, int tri)
 {
     int jj = 0, m4 = m & ~3;
     for (; jj + 2 <= nc; jj += 2) {
         const KT *p = off + (size_t)jj * nr, *q = p + nr;
         v4d a0 = {0}, b0 = {0}, c0 = {0}, a1 = {0}, b1 = {0}, c1 = {0};
-        for (int r = 0; r < m4; r += 4) {
+        int r = tri ? jj & ~3 : 0;
+        for (; r < m4; r += 4) {
             v4d x0 = load4_d(g0 + r), x1 = load4_d(g1 + r), x2 = load4_d(g2 + r);
             v4d l0 = KLOAD4(p + r), l1 = KLOAD4(q + r);
             a0 += l0 * x0, b0 += l0 * x1, c0 += l0 * x2;
@@ -55,7 +61,7 @@ __attribute__((always_inline)) static inline void KNAME(offtmul)(const KT *off, 
         }
         double sa0 = hsum4(a0), sb0 = hsum4(b0), sc0 = hsum4(c0);
         double sa1 = hsum4(a1), sb1 = hsum4(b1), sc1 = hsum4(c1);
-        for (int r = m4; r < m; r++) {
+        for (; r < m; r++) {
             double lp = p[r], lq = q[r];
             sa0 += lp * g0[r], sb0 += lp * g1[r], sc0 += lp * g2[r];
             sa1 += lq * g0[r], sb1 += lq * g1[r], sc1 += lq * g2[r];
@@ -66,77 +72,7 @@ __attribute__((always_inline)) static inline void KNAME(offtmul)(const KT *off, 
     for (; jj < nc; jj++) {
         const KT *p = off + (size_t)jj * nr;
         double sa = 0, sb = 0, sc = 0;
-        for (int r = 0; r < m; r++)
-            sa += p[r] * g0[r], sb += p[r] * g1[r], sc += p[r] * g2[r];
-        u[3 * jj] = sa, u[3 * jj + 1] = sb, u[3 * jj + 2] = sc;
-    }
-}
-/* With KINV the diagonal block holds L11^-1 (lower, zeros above): t (nc x
- * 3, by coordinate) = L11^-1 z, rows in blocks of 8 and 4 over the columns
- * left of their last one (the rest are zeros). */
-__attribute__((always_inline)) static inline void KNAME(trimul)(const KT *T, int nr, int nc, const double *z,
-                                double *t0, double *t1, double *t2)
-{
-    int r = 0;
-    for (; r + 8 <= nc; r += 8) {
-        v4d a0 = {0}, a1 = {0}, b0 = {0}, b1 = {0}, c0 = {0}, c1 = {0};
-        for (int jj = 0; jj < r + 8; jj++) {
-            const KT *col = T + (size_t)jj * nr + r;
-            v4d l0 = KLOAD4(col), l1 = KLOAD4(col + 4);
-            double za = z[3 * jj], zb = z[3 * jj + 1], zc = z[3 * jj + 2];
-            a0 += l0 * za, a1 += l1 * za, b0 += l0 * zb, b1 += l1 * zb;
-            c0 += l0 * zc, c1 += l1 * zc;
-        }
-        store4(t0 + r, a0), store4(t0 + r + 4, a1), store4(t1 + r, b0);
-        store4(t1 + r + 4, b1), store4(t2 + r, c0), store4(t2 + r + 4, c1);
-    }
-    for (; r + 4 <= nc; r += 4) {
-        v4d a0 = {0}, b0 = {0}, c0 = {0};
-        for (int jj = 0; jj < r + 4; jj++) {
-            v4d l0 = KLOAD4(T + (size_t)jj * nr + r);
-            a0 += l0 * z[3 * jj], b0 += l0 * z[3 * jj + 1], c0 += l0 * z[3 * jj + 2];
-        }
-        store4(t0 + r, a0), store4(t1 + r, b0), store4(t2 + r, c0);
-    }
-    for (; r < nc; r++) {
-        double a = 0, b = 0, c = 0;
-        for (int jj = 0; jj <= r; jj++) {
-            double l = T[(size_t)jj * nr + r];
-            a += l * z[3 * jj], b += l * z[3 * jj + 1], c += l * z[3 * jj + 2];
-        }
-        t0[r] = a, t1[r] = b, t2[r] = c;
-    }
-}
-/* u (nc x 3, interleaved) = (L11^-1)^T g, g by coordinate: offtmul's pairs
- * of columns, each from the block of 4 rows its diagonal lies in. */
-__attribute__((always_inline)) static inline void KNAME(tritmul)(const KT *T, int nr, int nc, const double *g0,
-                                 const double *g1, const double *g2, double *u)
-{
-    int jj = 0, n4 = nc & ~3;
-    for (; jj + 2 <= nc; jj += 2) {
-        const KT *p = T + (size_t)jj * nr, *q = p + nr;
-        v4d a0 = {0}, b0 = {0}, c0 = {0}, a1 = {0}, b1 = {0}, c1 = {0};
-        int r = jj & ~3;
-        for (; r < n4; r += 4) {
-            v4d x0 = load4_d(g0 + r), x1 = load4_d(g1 + r), x2 = load4_d(g2 + r);
-            v4d l0 = KLOAD4(p + r), l1 = KLOAD4(q + r);
-            a0 += l0 * x0, b0 += l0 * x1, c0 += l0 * x2;
-            a1 += l1 * x0, b1 += l1 * x1, c1 += l1 * x2;
-        }
-        double sa0 = hsum4(a0), sb0 = hsum4(b0), sc0 = hsum4(c0);
-        double sa1 = hsum4(a1), sb1 = hsum4(b1), sc1 = hsum4(c1);
-        for (; r < nc; r++) {
-            double lp = p[r], lq = q[r];
-            sa0 += lp * g0[r], sb0 += lp * g1[r], sc0 += lp * g2[r];
-            sa1 += lq * g0[r], sb1 += lq * g1[r], sc1 += lq * g2[r];
-        }
-        u[3 * jj] = sa0, u[3 * jj + 1] = sb0, u[3 * jj + 2] = sc0;
-        u[3 * jj + 3] = sa1, u[3 * jj + 4] = sb1, u[3 * jj + 5] = sc1;
-    }
-    for (; jj < nc; jj++) {
-        const KT *p = T + (size_t)jj * nr;
-        double sa = 0, sb = 0, sc = 0;
-        for (int r = jj; r < nc; r++)
+        for (int r = tri ? jj : 0; r < m; r++)
             sa += p[r] * g0[r], sb += p[r] * g1[r], sc += p[r] * g2[r];
         u[3 * jj] = sa, u[3 * jj + 1] = sb, u[3 * jj + 2] = sc;
     }
@@ -150,7 +86,7 @@ PD_CLONES static void KNAME(fwd)(const cholmod_factor *L, const KT *Lx, const do
     double *z = y + 3 * (size_t)k1;
     if (KINV && nc <= PD_INV_MAX_COLS) {
         double *t0 = ws, *t1 = ws + nc, *t2 = ws + 2 * nc;
-        KNAME(trimul)(X, nr, nc, z, t0, t1, t2);
+        KNAME(offmul)(X, nr, nc, nc, z, t0, t1, t2, 1);
         for (int jj = 0; jj < nc; jj++)
             z[3 * jj] = t0[jj], z[3 * jj + 1] = t1[jj], z[3 * jj + 2] = t2[jj];
     } else {
@@ -182,7 +118,7 @@ PD_CLONES static void KNAME(fwd)(const cholmod_factor *L, const KT *Lx, const do
     if (m == 0)
         return;
     double *t0 = ws, *t1 = ws + m, *t2 = ws + 2 * m;
-    KNAME(offmul)(X + nc, nr, nc, m, z, t0, t1, t2);
+    KNAME(offmul)(X + nc, nr, nc, m, z, t0, t1, t2, 0);
     const int *rows = Ls + psi + nc;
     int r = 0;
     for (; r < m && rows[r] <= lim; r++) {
@@ -208,14 +144,14 @@ PD_CLONES static void KNAME(bwd)(const cholmod_factor *L, const KT *Lx, const do
     }
     double *z = y + 3 * (size_t)k1;
     if (m)
-        KNAME(offtmul)(X + nc, nr, nc, m, g0, g1, g2, u);
+        KNAME(offtmul)(X + nc, nr, nc, m, g0, g1, g2, u, 0);
     if (KINV && nc <= PD_INV_MAX_COLS) {
         double *h0 = u + 3 * (size_t)nc, *h1 = h0 + nc, *h2 = h1 + nc;
         for (int jj = 0; jj < nc; jj++) {
             double ua = m ? u[3 * jj] : 0, ub = m ? u[3 * jj + 1] : 0, uc = m ? u[3 * jj + 2] : 0;
             h0[jj] = z[3 * jj] - ua, h1[jj] = z[3 * jj + 1] - ub, h2[jj] = z[3 * jj + 2] - uc;
         }
-        KNAME(tritmul)(X, nr, nc, h0, h1, h2, z);
+        KNAME(offtmul)(X, nr, nc, nc, h0, h1, h2, z, 1);
         return;
     }
     v4du *zv = (v4du *)(ws + 3 * (size_t)m + 3 * (size_t)nc);
