@@ -227,7 +227,7 @@ static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_err
     if (pd->mode == PD_DYNAMIC && !pd->s)
         pd->s = scratch_block(n3 * sizeof(double));
     if (pd->mode == PD_DYNAMIC && !pd->v)
-        pd->v = kiri_calloc(n3, sizeof(double));
+        pd->v = scratch_block(n3 * sizeof(double)); /* zeros: at rest */
     if (pd->mode == PD_DYNAMIC && (!pd->s || !pd->v))
         goto nomem;
     if (pd->tbuf_threads < threads - 1) {
