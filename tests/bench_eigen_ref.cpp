@@ -75,7 +75,7 @@ struct Sheet {
         for (int k = 0; k < 3; k++)
             d[k] = p(b)[k] - p(a)[k], l2 += d[k] * d[k];
         double rest = std::sqrt(l2);
-        edges.push_back({a, b, rest, std::sqrt(rest)});
+        edges.push_back({a, b, rest, std::sqrt(rest)}); // weight 1
     }
 
     // cotangent weights of the mean-curvature vector across edge (v0, v1),
@@ -175,7 +175,7 @@ struct Sheet {
             for (int c = 0; c < ne; c++) {
                 const Edge &e = edges[c];
                 Eigen::Vector3d d = (X.col(e.j) - X.col(e.i)) / e.rest;
-                double l = d.norm(), cl = clampd(l, 1, 1);
+                double l = d.norm(), cl = clampd(l, 1, 1); /* the sheet's range: [1, 1] */
                 Eigen::Vector3d pr = l > 0 ? Eigen::Vector3d(d * (cl / l)) : Eigen::Vector3d(cl, 0, 0);
                 P.col(c) = e.sw * pr;
                 energy += e.sw * e.sw * (d - pr).squaredNorm();
@@ -195,7 +195,8 @@ struct Sheet {
                     h += b.cw[k] * X.col(b.v[k]);
                 Eigen::Vector3d pr = Eigen::Vector3d::Zero();
                 double l = h.norm();
-                // flat at rest: driven flat (ShapeOp's rule)
+                // flat at rest: driven flat (ShapeOp's rule); else the
+                // sheet's range [1, 1] times the rest value
                 if (!(b.h0 <= 1e-6 * std::sqrt(3.0) / b.sc) && l > 0)
                     pr = h * (clampd(l, b.h0, b.h0) / l);
                 P.col(ne + nc + c) = b.s * pr;
