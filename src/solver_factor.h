@@ -155,7 +155,7 @@ void pd_dense_syrk(double *U, int m, const double *B, int ld, int k);
  * their inverses: the solves multiply by them (independent rows) instead of
  * substituting (a chain of nc dependent steps, the larger part of a small
  * supernode's time). The N=100 sheet: 1166 of its 1198 supernodes have up
- * to 16 columns, 20 more up to 32; its global step 0.263 -> 0.231 ms
+ * to 16 columns, 25 more up to 32; its global step 0.263 -> 0.231 ms
  * (median of 5 alternating runs), the factorization 1.85 -> 2.0 ms. Wider
  * blocks' rows no longer fit in registers, and their substitution's chains
  * are long enough to overlap. */
