@@ -1,5 +1,5 @@
 #!/bin/sh
-# bench.sh - `make bench` (about 5 minutes on 2 cores): issue 4's comparison sheet, each case plain and
+# bench.sh - `make bench` (about 3 minutes on 2 cores; 5 with N=1000): issue 4's comparison sheet, each case plain and
 # accelerated, set beside ShapeOp 0.1's figures on this machine; CSV under
 # build/bench/; then the speed-versus-accuracy tables.
 #   KIRI_BENCH_BIG=1     also N=1000 (1M points; minutes, about 2.5 GB with bending)
