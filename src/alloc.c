@@ -43,9 +43,8 @@
 #define BIG_ALIGN ((size_t)2 << 20) /* a huge page: every mapped block starts on one */
 
 typedef struct big_block {
-    void *p;
-    void *map;
-    size_t len; /* of the mapping */
+    void *p;     /* the mapping's start: every mapping is trimmed to its huge pages */
+    size_t len;  /* of the mapping */
     size_t size; /* asked for */
 } big_block;
 
@@ -53,13 +52,6 @@ static big_block big[BIG_SLOTS];
 static atomic_int big_live;
 static pthread_mutex_t big_lock = PTHREAD_MUTEX_INITIALIZER;
 
-/* A mapped block of size bytes aligned to 2 MB (so that it can sit in huge
- * pages), zero-filled; NULL when mapping fails or the table is full (the
- * caller falls back to malloc). With populate, the pages are faulted in by
- * one call before returning: one trap for the block instead of one per page
- * (46 MB: 5 ms instead of 70 ms touched in huge pages, 166 ms in 4 KB ones;
- * scratch program, this machine). Growth leaves it off, so the spare
- * capacity of a growing array costs no memory. */
 /* Mappings freed lately, kept for the next blocks: each fresh 2 MB page
  * costs 0.13 ms at its first touch here, and now and then several ms (the
  * host backing it), so the iterations' buffers that follow a
@@ -104,6 +96,14 @@ static void spare_put(char *p, size_t len)
         munmap(p, len);
 }
 
+/* A mapped block of size bytes aligned to 2 MB (so that it can sit in huge
+ * pages), from a spare or a new mapping; zero-filled with zero (a new
+ * mapping always is); NULL when mapping fails or the table is full (the
+ * caller falls back to malloc). With populate, a new mapping's pages are
+ * faulted in by one call before returning: one trap for the block instead
+ * of one per page (46 MB: 5 ms instead of 70 ms touched in huge pages, 166
+ * ms in 4 KB ones; scratch program, this machine). Growth leaves it off, so
+ * the spare capacity of a growing array costs no memory. */
 static void *big_alloc(size_t size, int populate, int zero)
 {
     size_t align = BIG_ALIGN;
@@ -150,7 +150,7 @@ static void *big_alloc(size_t size, int populate, int zero)
             }
         }
         if (p) {
-            big[slot] = (big_block){p, p, whole, size};
+            big[slot] = (big_block){p, whole, size};
             atomic_fetch_add(&big_live, 1);
         }
     }
@@ -174,7 +174,7 @@ static size_t big_find(void *p, int release)
         if (big[i].p == p) {
             size = big[i].size;
             if (release) {
-                spare_put(big[i].map, big[i].len);
+                spare_put(big[i].p, big[i].len);
                 big[i] = (big_block){0};
                 atomic_fetch_sub(&big_live, 1);
             }
@@ -362,9 +362,12 @@ static void arena_hole_put(arena_chunk *ch, size_t off, size_t len)
         ch->used = ch->hole[--ch->nholes].off;
 }
 
+/* The stretch a block of size bytes takes: its header, and 64-byte steps. */
+static size_t arena_need(size_t size) { return ARENA_HEAD + ((size + 63) & ~(size_t)63); }
+
 static void *arena_alloc(size_t size, int zero)
 {
-    size_t need = ARENA_HEAD + ((size + 63) & ~(size_t)63), off;
+    size_t need = arena_need(size), off;
     int fresh;
     pthread_mutex_lock(&arena_lock);
     int c = arena_room(need, &off, &fresh);
@@ -400,7 +403,7 @@ static size_t arena_find(void *p, int release)
         pthread_mutex_lock(&arena_lock);
         if (--arena[c].live > 0) {
             size_t off = (size_t)((char *)p - ARENA_HEAD - arena[c].base);
-            arena_hole_put(&arena[c], off, ARENA_HEAD + ((size + 63) & ~(size_t)63));
+            arena_hole_put(&arena[c], off, arena_need(size));
         } else {
             int kept = 0;
             for (int i = 0; i < arena_top; i++)
