@@ -18,7 +18,6 @@
 #include "solver_factor.h"
 
 #include "alloc.h"
-#include "solver_symbolic.h"
 
 #include <math.h>
 #include <string.h>
@@ -60,6 +59,43 @@ static size_t upd_size(const cholmod_factor *L, int s)
     return m * m;
 }
 
+/* The lower triangle of P A P^T by columns, diagonal included (column j:
+ * rows i >= j), A the upper triangle, iperm the inverse order: Lp (n + 1),
+ * and *Li, *Lq allocated, Lq each entry's position in A; fill is n ints of
+ * scratch. Returns -1 when out of memory. */
+static int lower_pattern(const cholmod_sparse *A, const int *iperm, int *Lp, int **Li_out, int **Lq_out,
+                         int *fill)
+{
+    int n = (int)A->ncol;
+    const int *Ap = A->p, *Ai = A->i;
+    memset(Lp, 0, ((size_t)n + 1) * sizeof *Lp);
+    for (int j = 0; j < n; j++)
+        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
+            int a = iperm[Ai[q]], b = iperm[j];
+            Lp[(a < b ? a : b) + 1]++;
+        }
+    for (int j = 0; j < n; j++)
+        Lp[j + 1] += Lp[j];
+    int *Li = kiri_malloc(((size_t)Lp[n] + 1) * sizeof *Li);
+    int *Lq = kiri_malloc(((size_t)Lp[n] + 1) * sizeof *Lq);
+    if (!Li || !Lq) {
+        kiri_free(Li);
+        kiri_free(Lq);
+        return -1;
+    }
+    memcpy(fill, Lp, (size_t)n * sizeof *fill);
+    for (int j = 0; j < n; j++)
+        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
+            int a = iperm[Ai[q]], b = iperm[j];
+            int at = fill[a < b ? a : b]++;
+            Li[at] = a < b ? b : a;
+            Lq[at] = q;
+        }
+    *Li_out = Li;
+    *Lq_out = Lq;
+    return 0;
+}
+
 int pd_chol_analyse(pd_factor *f, kiri_error *err)
 {
     pd_chol_free(f);
@@ -74,14 +110,14 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
     f->kid_p = kiri_calloc((size_t)ns + 1, sizeof *f->kid_p);
     f->kid = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->kid);
     f->uptr = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *f->uptr);
-    int *at = kiri_malloc((size_t)n * sizeof *at); /* fill positions */
+    int *at = kiri_malloc((size_t)n * sizeof *at); /* fill positions, twice */
     if (iperm)
         for (int k = 0; k < n; k++)
             iperm[perm[k]] = k;
     /* K's lower triangle in the factor's order, each entry pointing at its
      * value in A (upper, original order): refactoring only gathers values */
     if (!iperm || !at || !f->cp || !f->kid_p || !f->kid || !f->uptr ||
-        pd_lower_pattern(A, iperm, 1, f->cp, &f->ci, &f->cq)) {
+        lower_pattern(A, iperm, f->cp, &f->ci, &f->cq, at)) {
         kiri_free(iperm);
         kiri_free(at);
         pd_chol_free(f);

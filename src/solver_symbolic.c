@@ -29,46 +29,6 @@
 
 #include <string.h>
 
-int pd_lower_pattern(const cholmod_sparse *A, const int *iperm, int diag, int *Lp, int **Li_out, int **Lq_out)
-{
-    int n = (int)A->ncol;
-    const int *Ap = A->p, *Ai = A->i;
-    memset(Lp, 0, ((size_t)n + 1) * sizeof *Lp);
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
-            int a = iperm[Ai[q]], b = iperm[j];
-            if (diag || a != b)
-                Lp[(a < b ? a : b) + 1]++;
-        }
-    for (int j = 0; j < n; j++)
-        Lp[j + 1] += Lp[j];
-    int *Li = kiri_malloc(((size_t)Lp[n] + 1) * sizeof *Li);
-    int *Lq = Lq_out ? kiri_malloc(((size_t)Lp[n] + 1) * sizeof *Lq) : NULL;
-    int *fill = kiri_malloc(((size_t)n + 1) * sizeof *fill);
-    if (!Li || !fill || (Lq_out && !Lq)) {
-        kiri_free(Li);
-        kiri_free(Lq);
-        kiri_free(fill);
-        return -1;
-    }
-    memcpy(fill, Lp, (size_t)n * sizeof *fill);
-    for (int j = 0; j < n; j++)
-        for (int q = Ap[j]; q < Ap[j + 1]; q++) {
-            int a = iperm[Ai[q]], b = iperm[j];
-            if (diag || a != b) {
-                int at = fill[a < b ? a : b]++;
-                Li[at] = a < b ? b : a;
-                if (Lq)
-                    Lq[at] = q;
-            }
-        }
-    kiri_free(fill);
-    *Li_out = Li;
-    if (Lq_out)
-        *Lq_out = Lq;
-    return 0;
-}
-
 /* Least common ancestor bookkeeping for the column counts (Gilbert, Ng,
  * Peyton): is j a leaf of row i's subtree, and if a later one, where does
  * it meet the previous leaf. Returns the meeting node, or -1. */

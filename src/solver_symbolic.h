@@ -16,10 +16,4 @@
  * free with cholmod_free_factor. NULL with err set on failure. */
 cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm, cholmod_common *c, kiri_error *err);
 
-/* The lower triangle of P A P^T by columns (column j: rows i > j, and j
- * itself with diag), A the upper triangle, iperm the inverse order: Lp
- * (n + 1, the caller's), *Li (allocated) and, when Lq is given, *Lq
- * (allocated): each entry's position in A. Returns -1 when out of memory. */
-int pd_lower_pattern(const cholmod_sparse *A, const int *iperm, int diag, int *Lp, int **Li, int **Lq);
-
 #endif
