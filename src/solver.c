@@ -152,7 +152,11 @@ void pd_free(pd_solver **pdp)
     kiri_free(pd->rest);
     kiri_free(pd->v);
     kiri_free(pd->close);
-    kiri_free(pd->edge);
+    kiri_free(pd->edge.v);
+    kiri_free(pd->edge.sw);
+    kiri_free(pd->edge.rest);
+    kiri_free(pd->edge.min);
+    kiri_free(pd->edge.max);
     kiri_free(pd->tri);
     kiri_free(pd->area);
     kiri_free(pd->bend);
@@ -165,6 +169,12 @@ void pd_free(pd_solver **pdp)
     kiri_free(pd->r);
     kiri_free(pd->s);
     kiri_free(pd->xprev);
+    kiri_free(pd->xs);
+    kiri_free(pd->sperm);
+    kiri_free(pd->hidx);
+    pd_local_split_free(pd);
+    for (int t = 0; t < PD_T_COUNT; t++)
+        kiri_free(pd->cpos[t]), kiri_free(pd->cid[t]);
     kiri_free(pd->tbuf);
     kiri_free(pd->lscratch);
     kiri_free(pd->aa_df);
@@ -187,7 +197,18 @@ int pd_constraint_count(const pd_solver *pd)
     return (int)t;
 }
 
-const double *pd_positions(const pd_solver *pd) { return pd->x; }
+/* During a solve (a progress callback) x lags the iterate, which is kept in
+ * the iteration's order: asking for it brings it up to date. The solver is
+ * not const then, only the caller's view of it. */
+const double *pd_positions(const pd_solver *pd)
+{
+    if (pd->x_stale) {
+        pd_solver *m = (pd_solver *)pd;
+        pd_from_order(m, m->xs, m->x);
+        m->x_stale = 0;
+    }
+    return pd->x;
+}
 const double *pd_velocities(const pd_solver *pd) { return pd->v; }
 
 int pd_set_positions(pd_solver *pd, const double *x, kiri_error *err)
@@ -221,7 +242,9 @@ static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_err
         pd->r = scratch_block(n3 * sizeof(double));
     if (!pd->xprev)
         pd->xprev = scratch_block(n3 * sizeof(double));
-    if (!pd->r || !pd->xprev)
+    if (!pd->xs)
+        pd->xs = scratch_block(n3 * sizeof(double));
+    if (!pd->r || !pd->xprev || !pd->xs)
         goto nomem;
     /* the prediction and the velocities only exist in dynamic mode */
     if (pd->mode == PD_DYNAMIC && !pd->s)
@@ -279,33 +302,37 @@ static void iter_shape(const pd_solver *pd, const pd_settings *s, int *T, int *a
 }
 
 /* The residual r = K (x_next - x) of one plain step, and E(x), with the
- * inertia (dynamic: towards s) or the forces (static). */
-static double evaluate(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *lo)
+ * inertia (dynamic: towards s) or the forces (static). x, r and s are in
+ * the iteration's order: position k is point sperm[k]. */
+static double evaluate(pd_solver *pd, const double *x, double *r, int zeroed, int threads, pd_local_out *lo)
 {
     int n = pd->n;
+    const int *sp = pd->sperm;
     double extra = 0;
     if (pd->mode == PD_DYNAMIC) {
         double ih2 = 1 / (pd->h * pd->h);
-        for (int i = 0; i < n; i++) {
+        for (int k = 0; k < n; k++) {
+            int i = sp ? sp[k] : k;
             double m = (pd->mass ? pd->mass[i] : 1.0) * ih2;
             for (int c = 0; c < 3; c++) {
-                size_t q = 3 * (size_t)i + c;
+                size_t q = 3 * (size_t)k + c;
                 double d = pd->s[q] - x[q];
                 r[q] = m * d;
                 extra += m * d * d;
             }
         }
     } else if (pd->has_gravity || pd->force) {
-        for (int i = 0; i < n; i++) {
+        for (int k = 0; k < n; k++) {
+            int i = sp ? sp[k] : k;
             double m = pd->mass ? pd->mass[i] : 1.0;
             for (int c = 0; c < 3; c++) {
-                size_t q = 3 * (size_t)i + c;
-                double f = m * pd->gravity[c] + (pd->force ? pd->force[q] : 0);
+                size_t q = 3 * (size_t)k + c;
+                double f = m * pd->gravity[c] + (pd->force ? pd->force[3 * (size_t)i + c] : 0);
                 r[q] = f;
                 extra -= 2 * f * x[q];
             }
         }
-    } else {
+    } else if (!zeroed) { /* (a plain step leaves r zero) */
         memset(r, 0, 3 * (size_t)n * sizeof(double));
     }
     pd_local_step(pd, x, r, threads, lo);
@@ -477,7 +504,8 @@ int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_erro
     int T, accel, m;
     iter_shape(pd, &s, &T, &accel, &m);
     double t0 = pd_now();
-    rc = ensure_scratch(pd, T, accel, m, err);
+    if (!(rc = ensure_scratch(pd, T, accel, m, err)) && !(rc = pd_hot_order(pd, err)))
+        rc = pd_local_split(pd, T, err);
     if (rep)
         rep->t_scratch = pd_now() - t0;
     return rc;
@@ -485,12 +513,13 @@ int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_erro
 
 double pd_energy(pd_solver *pd)
 {
-    if (ensure_scratch(pd, 1, 0, 0, NULL))
-        return NAN;
+    if (pd->x_stale || ensure_scratch(pd, 1, 0, 0, NULL) || pd_hot_order(pd, NULL))
+        return NAN; /* (inside a solve its scratch is the iterate) */
     pd_mode m = pd->mode;
     pd->mode = PD_STATIC; /* no inertia outside a step */
     pd_local_out lo;
-    double e = evaluate(pd, pd->x, pd->r, 1, &lo);
+    pd_to_order(pd, pd->x, pd->xs);
+    double e = evaluate(pd, pd->xs, pd->r, 0, 1, &lo);
     pd->mode = m;
     return e;
 }
@@ -558,18 +587,24 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
      * and front buffers, freed when it ends) */
     if ((rc = pd_factor_prepare(pd, &s, &rep, err)))
         goto fail;
-    if ((rc = ensure_scratch(pd, T, accel, m, err)))
+    if ((rc = ensure_scratch(pd, T, accel, m, err)) || (rc = pd_hot_order(pd, err)) ||
+        (rc = pd_local_split(pd, T, err)))
         goto fail;
-    double *x = pd->x, *r = pd->r, *xp = pd->xprev;
-    memcpy(xp, x, n3 * sizeof(double)); /* to restore on error, and for velocities */
+    /* the iterate lives in the iteration's order (xs) until the end */
+    double *x = pd->xs, *r = pd->r, *xp = pd->xprev;
+    memcpy(xp, pd->x, n3 * sizeof(double)); /* to restore on error, and for velocities */
+    pd_to_order(pd, pd->x, x);
+    pd->x_stale = 1;
     if (pd->mode == PD_DYNAMIC) {
         double h = pd->h;
-        for (int i = 0; i < pd->n; i++) {
+        const int *sp = pd->sperm;
+        for (int k = 0; k < pd->n; k++) {
+            int i = sp ? sp[k] : k;
             double im = 1 / (pd->mass ? pd->mass[i] : 1.0);
             for (int c = 0; c < 3; c++) {
-                size_t q = 3 * (size_t)i + c;
-                double acc = pd->gravity[c] + (pd->force ? pd->force[q] * im : 0);
-                pd->s[q] = x[q] + h * pd->v[q] + h * h * acc;
+                size_t q = 3 * (size_t)k + c, qi = 3 * (size_t)i + c;
+                double acc = pd->gravity[c] + (pd->force ? pd->force[qi] * im : 0);
+                pd->s[q] = x[q] + h * pd->v[qi] + h * h * acc;
                 x[q] = pd->s[q];
             }
         }
@@ -577,7 +612,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     pd_local_out lo;
     double t0 = pd_now();
     int Tl = adapt_pick(&pd->adapt_local, T, adapt);
-    double E = evaluate(pd, x, r, Tl, &lo);
+    double E = evaluate(pd, x, r, 0, Tl, &lo);
     adapt_note(&pd->adapt_local, pd_now() - t0);
     rep.t_local += pd_now() - t0;
     rep.energy_start = E;
@@ -601,7 +636,8 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         t0 = pd_now();
         int Tg = adapt_pick(&pd->adapt_global, T, adapt);
         double dmax = 0; /* the plain step's largest move */
-        if ((rc = pd_factor_solve(pd, r, Tg, &dmax, err)))
+        /* without acceleration the solve takes the step itself: x += d, r = 0 */
+        if ((rc = accel ? pd_factor_solve(pd, r, Tg, &dmax, err) : pd_factor_step(pd, r, x, Tg, &dmax, err)))
             goto fail_restore;
         adapt_note(&pd->adapt_global, pd_now() - t0);
         rep.t_global += pd_now() - t0;
@@ -621,7 +657,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         if (used_acc) {
             t0 = pd_now();
             Tl = adapt_pick(&pd->adapt_local, T, adapt);
-            Enew = evaluate(pd, x, r, Tl, &lon);
+            Enew = evaluate(pd, x, r, 0, Tl, &lon);
             adapt_note(&pd->adapt_local, pd_now() - t0);
             rep.t_local += pd_now() - t0;
             /* the safeguard (Peng et al.): keep it only if the energy did not
@@ -636,15 +672,11 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             }
         }
         if (!used_acc) {
-            if (accel) {
-                memcpy(x, g, n3 * sizeof(double));
-            } else {
-                for (size_t i = 0; i < n3; i++)
-                    x[i] += r[i];
-            }
+            if (accel)
+                memcpy(x, g, n3 * sizeof(double)); /* (plain: the solve took the step) */
             t0 = pd_now();
             Tl = adapt_pick(&pd->adapt_local, T, adapt);
-            Enew = evaluate(pd, x, r, Tl, &lon);
+            Enew = evaluate(pd, x, r, !accel, Tl, &lon);
             adapt_note(&pd->adapt_local, pd_now() - t0);
             rep.t_local += pd_now() - t0;
             /* a plain step never raises the energy but by rounding; when a
@@ -699,10 +731,12 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             }
         }
     }
+    pd_from_order(pd, x, pd->x);
+    pd->x_stale = 0;
     if (pd->mode == PD_DYNAMIC) {
         double k = (1 - pd->damping) / pd->h;
         for (size_t i = 0; i < n3; i++)
-            pd->v[i] = k * (x[i] - xp[i]);
+            pd->v[i] = k * (pd->x[i] - xp[i]);
     }
     rep.energy = E;
     rep.threads_local = adapt && T > 1 ? (pd->adapt_local.best ? T : 1) : T;
@@ -714,6 +748,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     return KIRI_OK;
 fail_restore:
     memcpy(pd->x, pd->xprev, n3 * sizeof(double));
+    pd->x_stale = 0;
 fail:
     rep.stop = PD_STOP_ERROR;
     rep.t_total = pd_now() - t_start;

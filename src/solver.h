@@ -77,7 +77,9 @@ typedef enum pd_precision {
 } pd_precision;
 
 /* Called after every iteration with the energy at the new positions; return
- * nonzero to cancel the solve. */
+ * nonzero to cancel the solve. pd_positions gives those positions there (a
+ * copy made on asking: the iteration keeps them in the solve's own order);
+ * nothing else of the solver's may be called from it. */
 typedef int (*pd_progress_fn)(void *data, int iteration, double energy, double seconds);
 
 typedef struct pd_settings {
@@ -210,7 +212,8 @@ int pd_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *
  * positions are left as they were and rep->stop is PD_STOP_ERROR. */
 int pd_solve(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
 
-/* The objective E at the current positions (one local step, no solve). */
+/* The objective E at the current positions (one local step, no solve); NAN
+ * from inside a solve's progress callback. */
 double pd_energy(pd_solver *pd);
 
 const char *pd_stop_name(pd_stop stop);

@@ -66,6 +66,25 @@ static int grow(pd_solver *pd, int t, void **arr, size_t elem, kiri_error *err)
     return (int)pd->cnt[t]++;
 }
 
+/* Room for one more edge: each field grows to the same capacity. */
+static int grow_edge(pd_solver *pd, kiri_error *err)
+{
+    size_t cnt = pd->cnt[PD_T_EDGE], cap = pd->cap[PD_T_EDGE], c;
+    if (cnt >= (size_t)PD_ID_MASK)
+        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "too many %s constraints",
+                              type_names[PD_T_EDGE]);
+    pd_edges *e = &pd->edge;
+    void **f[4] = {(void **)&e->sw, (void **)&e->rest, (void **)&e->min, (void **)&e->max};
+    int bad = (c = cap, kiri_grow((void **)&e->v, &c, cnt + 1, 2 * sizeof *e->v));
+    for (int q = 0; q < 4 && !bad; q++)
+        bad = (c = cap, kiri_grow(f[q], &c, cnt + 1, sizeof(double)));
+    if (bad) /* (the fields grown so far are only larger than cap says) */
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (%s constraint)",
+                              type_names[PD_T_EDGE]);
+    pd->cap[PD_T_EDGE] = c;
+    return (int)pd->cnt[PD_T_EDGE]++;
+}
+
 static const double *R(const pd_solver *pd, int i) { return pd->rest + 3 * (size_t)i; }
 
 static void sub3(const double *a, const double *b, double *c)
@@ -105,20 +124,20 @@ pd_id pd_add_edge_strain(pd_solver *pd, int i, int j, double weight, double min,
     if ((rc = check_vertices(pd, v, 2, "edge strain", err)) || (rc = check_weight(weight, "edge strain", err)) ||
         (rc = check_range(min, max, "edge strain", err)))
         return rc;
-    int k = grow(pd, PD_T_EDGE, (void **)&pd->edge, sizeof *pd->edge, err);
+    int k = grow_edge(pd, err);
     if (k < 0)
         return k;
-    pd_edge *e = &pd->edge[k];
-    e->v[0] = i, e->v[1] = j;
-    e->sw = sqrt(weight);
+    pd_edges *e = &pd->edge;
+    e->v[2 * k] = i, e->v[2 * k + 1] = j;
+    e->sw[k] = sqrt(weight);
     double d[3];
     sub3(R(pd, j), R(pd, i), d);
-    e->rest = norm3(d);
-    if (!(e->rest > 1e-12 * pd->scale)) {
-        e->rest = 0;
+    e->rest[k] = norm3(d);
+    if (!(e->rest[k] > 1e-12 * pd->scale)) {
+        e->rest[k] = 0;
         pd->degenerate++;
     }
-    e->min = min, e->max = max;
+    e->min[k] = min, e->max[k] = max;
     pd->structure_dirty = 1;
     return PD_ID(PD_T_EDGE, k);
 }
@@ -312,6 +331,8 @@ static int lookup(const pd_solver *pd, pd_id id, int *type, size_t *idx, kiri_er
     *idx = (size_t)(id & PD_ID_MASK);
     if (*type >= PD_T_COUNT || *idx >= pd->cnt[*type])
         return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "no constraint with id %d", id);
+    if (*idx < pd->cmap_n[*type]) /* stored in the iteration's order */
+        *idx = (size_t)pd->cpos[*type][*idx];
     return KIRI_OK;
 }
 
@@ -324,7 +345,7 @@ int pd_set_weight(pd_solver *pd, pd_id id, double weight, kiri_error *err)
     double sw = sqrt(weight), *p = NULL;
     switch (type) {
     case PD_T_CLOSE: p = &pd->close[k].sw; break;
-    case PD_T_EDGE: p = &pd->edge[k].sw; break;
+    case PD_T_EDGE: p = &pd->edge.sw[k]; break;
     case PD_T_TRI: p = &pd->tri[k].sw; break;
     case PD_T_AREA: p = &pd->area[k].sw; break;
     case PD_T_BEND: p = &pd->bend[k].sw; break;
@@ -346,7 +367,7 @@ int pd_set_range(pd_solver *pd, pd_id id, double min, double max, kiri_error *er
     if ((rc = lookup(pd, id, &type, &k, err)) || (rc = check_range(min, max, type_names[type], err)))
         return rc;
     switch (type) {
-    case PD_T_EDGE: pd->edge[k].min = min, pd->edge[k].max = max; break;
+    case PD_T_EDGE: pd->edge.min[k] = min, pd->edge.max[k] = max; break;
     case PD_T_TRI: pd->tri[k].min = min, pd->tri[k].max = max; break;
     case PD_T_AREA: pd->area[k].min = min, pd->area[k].max = max; break;
     case PD_T_BEND: pd->bend[k].min = min, pd->bend[k].max = max; break;
@@ -458,3 +479,229 @@ int pd_set_force(pd_solver *pd, int i, const double f[3], kiri_error *err)
     return KIRI_OK;
 }
 
+/* ------------------------------------------------------------------------ */
+/* The iteration's order of the points and the constraints' points in it. */
+
+const int pd_hot_per[PD_T_COUNT] = {1, 2, 3, 3, 4, 4, 4, 0};
+
+/* hidx is current when it was built for this analysis, with the order it
+ * asks for, and has room for exactly today's constraints (they are only
+ * ever added, so their count says whether they changed). */
+static int hot_current(const pd_solver *pd, const int *perm)
+{
+    if (!pd->hot_valid || pd->hot_analyse != pd->n_analyse || (perm != NULL) != (pd->sperm != NULL))
+        return 0;
+    size_t need = 0;
+    for (int t = 0; t < PD_T_COUNT; t++) {
+        if (pd->hoff[t] != need)
+            return 0;
+        need += (size_t)pd_hot_per[t] * pd->cnt[t];
+    }
+    return pd->hidx_n == need + pd->plane_v_cnt;
+}
+
+/* A constraint's first point (the points' own numbers). */
+static int first_point(const pd_solver *pd, int t, size_t c)
+{
+    switch (t) {
+    case PD_T_CLOSE: return pd->close[c].v;
+    case PD_T_EDGE: return pd->edge.v[2 * c];
+    case PD_T_TRI: return pd->tri[c].v[0];
+    case PD_T_AREA: return pd->area[c].v[0];
+    case PD_T_BEND: return pd->bend[c].v[0];
+    case PD_T_RECT: return pd->rect[c].v[0];
+    case PD_T_PARA: return pd->para[c].v[0];
+    default: return pd->plane_v[pd->plane[c].first];
+    }
+}
+
+/* Move element ord[p] of arr (cnt of elem bytes, at most 128) to p in
+ * place, cycle by cycle (seen: cnt bits, cleared here): a copy of the
+ * largest array would have set the peak memory at N=1000. */
+_Static_assert(sizeof(pd_close) <= 128 && sizeof(pd_tri) <= 128 && sizeof(pd_bend) <= 128 &&
+                   sizeof(pd_quad) <= 128 && sizeof(pd_plane) <= 128,
+               "permute holds one record");
+static void permute(void *arr, size_t elem, size_t cnt, const uint32_t *ord, unsigned char *seen)
+{
+    char *a = arr, hold[128];
+    memset(seen, 0, (cnt + 7) / 8);
+    for (size_t p = 0; p < cnt; p++) {
+        if (seen[p / 8] & (1u << (p % 8)) || ord[p] == p)
+            continue;
+        memcpy(hold, a + p * elem, elem);
+        size_t q = p;
+        for (;;) {
+            seen[q / 8] |= (unsigned char)(1u << (q % 8));
+            size_t src = ord[q];
+            if (src == p) {
+                memcpy(a + q * elem, hold, elem);
+                break;
+            }
+            memcpy(a + q * elem, a + src * elem, elem);
+            q = src;
+        }
+    }
+}
+
+/* Sort type t's storage by its first points' positions in the iteration's
+ * order (ip: point -> position), stably, so that the local step walks the
+ * points in the solve's order (N=316, the sheet: its local step took 2.3 ms
+ * with the constraints in the users' order and the points in the solve's,
+ * against 1.2 with both in the users'). The ids stay: cpos maps an id's
+ * index to its position, cid back. */
+static int reorder(pd_solver *pd, int t, const int *ip, kiri_error *err)
+{
+    static const size_t elem[PD_T_COUNT] = {sizeof(pd_close), 0, sizeof(pd_tri), sizeof(pd_tri),
+                                           sizeof(pd_bend), sizeof(pd_quad), sizeof(pd_quad),
+                                           sizeof(pd_plane)};
+    void *const rec[PD_T_COUNT] = {pd->close, NULL,     pd->tri,  pd->area,
+                                   pd->bend,  pd->rect, pd->para, pd->plane};
+    size_t cnt = pd->cnt[t], n = (size_t)pd->n;
+    int sorted = 1;
+    for (size_t c = 1; c < cnt && sorted; c++)
+        sorted = ip[first_point(pd, t, c - 1)] <= ip[first_point(pd, t, c)];
+    if (sorted)
+        return KIRI_OK;
+    uint32_t *start = kiri_calloc(n + 1, sizeof *start), *ord = kiri_malloc(cnt * sizeof *ord);
+    int32_t *cid = kiri_malloc(cnt * sizeof *cid), *cpos = kiri_malloc(cnt * sizeof *cpos);
+    unsigned char *seen = kiri_malloc((cnt + 7) / 8);
+    int rc = KIRI_OK;
+    if (!start || !ord || !cid || !cpos || !seen) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (constraint order)");
+        goto out;
+    }
+    for (size_t c = 0; c < cnt; c++)
+        start[ip[first_point(pd, t, c)] + 1]++;
+    for (size_t k = 0; k < n; k++)
+        start[k + 1] += start[k];
+    for (size_t c = 0; c < cnt; c++)
+        ord[start[ip[first_point(pd, t, c)]]++] = (uint32_t)c;
+    if (t == PD_T_EDGE) {
+        pd_edges *e = &pd->edge;
+        permute(e->v, 2 * sizeof *e->v, cnt, ord, seen);
+        double *f[4] = {e->sw, e->rest, e->min, e->max};
+        for (int q = 0; q < 4; q++)
+            permute(f[q], sizeof(double), cnt, ord, seen);
+    } else {
+        permute(rec[t], elem[t], cnt, ord, seen);
+    }
+    for (size_t p = 0; p < cnt; p++) {
+        size_t q = ord[p];
+        cid[p] = q < pd->cmap_n[t] ? pd->cid[t][q] : (int32_t)q;
+    }
+    for (size_t p = 0; p < cnt; p++)
+        cpos[cid[p]] = (int32_t)p;
+    kiri_free(pd->cid[t]), kiri_free(pd->cpos[t]);
+    pd->cid[t] = cid, pd->cpos[t] = cpos, pd->cmap_n[t] = cnt;
+    cid = cpos = NULL;
+out:
+    kiri_free(start), kiri_free(ord), kiri_free(cid), kiri_free(cpos), kiri_free(seen);
+    return rc;
+}
+
+pd_id pd_public_id(const pd_solver *pd, pd_id pos)
+{
+    if (pos < 0)
+        return pos;
+    int t = pos >> PD_ID_SHIFT;
+    size_t p = (size_t)(pos & PD_ID_MASK);
+    return p < pd->cmap_n[t] ? PD_ID(t, pd->cid[t][p]) : pos;
+}
+
+int pd_hot_order(pd_solver *pd, kiri_error *err)
+{
+    const int *perm = pd_factor_perm(pd);
+    if (hot_current(pd, perm))
+        return KIRI_OK;
+    pd->hot_valid = 0;
+    size_t total = pd->plane_v_cnt;
+    for (int t = 0; t < PD_T_COUNT; t++)
+        total += (size_t)pd_hot_per[t] * pd->cnt[t];
+    int32_t *h = kiri_malloc((total ? total : 1) * sizeof *h);
+    int *sp = perm ? kiri_malloc((size_t)pd->n * sizeof *sp) : NULL;
+    int *ip = perm ? kiri_malloc((size_t)pd->n * sizeof *ip) : NULL;
+    if (!h || (perm && (!sp || !ip))) {
+        kiri_free(h), kiri_free(sp), kiri_free(ip);
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (constraint order)");
+    }
+    if (perm) {
+        memcpy(sp, perm, (size_t)pd->n * sizeof *sp);
+        for (int k = 0; k < pd->n; k++)
+            ip[sp[k]] = k;
+        int rc = KIRI_OK;
+        for (int t = 0; t < PD_T_COUNT && !rc; t++)
+            rc = reorder(pd, t, ip, err);
+        if (rc) {
+            kiri_free(h), kiri_free(sp), kiri_free(ip);
+            return rc;
+        }
+    }
+#define TO(v) (ip ? ip[(v)] : (v))
+    size_t o = 0;
+    for (int t = 0; t < PD_T_COUNT; t++) {
+        pd->hoff[t] = o;
+        for (size_t c = 0; c < pd->cnt[t]; c++) {
+            switch (t) {
+            case PD_T_CLOSE: h[o++] = TO(pd->close[c].v); break;
+            case PD_T_EDGE:
+                for (int k = 0; k < 2; k++)
+                    h[o++] = TO(pd->edge.v[2 * c + k]);
+                break;
+            case PD_T_TRI:
+            case PD_T_AREA:
+                for (int k = 0; k < 3; k++)
+                    h[o++] = TO((t == PD_T_TRI ? pd->tri : pd->area)[c].v[k]);
+                break;
+            case PD_T_BEND:
+                for (int k = 0; k < 4; k++)
+                    h[o++] = TO(pd->bend[c].v[k]);
+                break;
+            case PD_T_RECT:
+            case PD_T_PARA:
+                for (int k = 0; k < 4; k++)
+                    h[o++] = TO((t == PD_T_RECT ? pd->rect : pd->para)[c].v[k]);
+                break;
+            default: break; /* planes: their points follow */
+            }
+        }
+    }
+    for (size_t q = 0; q < pd->plane_v_cnt; q++)
+        h[o++] = TO(pd->plane_v[q]);
+#undef TO
+    kiri_free(ip);
+    kiri_free(pd->hidx);
+    kiri_free(pd->sperm);
+    pd->hidx = h;
+    pd->hidx_n = o;
+    pd->sperm = sp;
+    pd->hot_analyse = pd->n_analyse;
+    pd->hot_valid = 1;
+    pd->hot_builds++;
+    return KIRI_OK;
+}
+
+void pd_to_order(const pd_solver *pd, const double *x, double *xo)
+{
+    const int *sp = pd->sperm;
+    if (!sp) {
+        memcpy(xo, x, 3 * (size_t)pd->n * sizeof *xo);
+        return;
+    }
+    for (int k = 0; k < pd->n; k++) {
+        const double *p = x + 3 * (size_t)sp[k];
+        xo[3 * k] = p[0], xo[3 * k + 1] = p[1], xo[3 * k + 2] = p[2];
+    }
+}
+
+void pd_from_order(const pd_solver *pd, const double *xo, double *x)
+{
+    const int *sp = pd->sperm;
+    if (!sp) {
+        memcpy(x, xo, 3 * (size_t)pd->n * sizeof *x);
+        return;
+    }
+    for (int k = 0; k < pd->n; k++) {
+        double *p = x + 3 * (size_t)sp[k];
+        p[0] = xo[3 * k], p[1] = xo[3 * k + 1], p[2] = xo[3 * k + 2];
+    }
+}

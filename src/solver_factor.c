@@ -446,33 +446,64 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
     return KIRI_OK;
 }
 
+const int *pd_factor_perm(const pd_solver *pd)
+{
+    const pd_factor *f = pd->f;
+    if (!f || !f->L || pd->structure_dirty || f->backend != PD_SOLVE_KIRI)
+        return NULL;
+    return f->L->Perm;
+}
+
+int pd_factor_owner(const pd_solver *pd, int T, unsigned char *own)
+{
+    const pd_factor *f = pd->f;
+    if (!pd_factor_perm(pd) || !f->factored)
+        return 0;
+    return pd_ksolve_owner(f, T, own);
+}
+
+/* The solve (and with x the step, x += d, r = 0) in kiri's backend. */
+static void ksolve(pd_solver *pd, double *r, int threads, double *x, double *dmax)
+{
+    pd_factor *f = pd->f;
+    int T = pd_threads(threads);
+    double mx = pd_ksolve_run(f, r, T, x);
+    if (dmax && !x) {
+        for (int k = 0; k < pd->n; k++) {
+            const double *z = r + 3 * (size_t)k;
+            double d2 = z[0] * z[0] + z[1] * z[1] + z[2] * z[2];
+            if (d2 > mx)
+                mx = d2;
+        }
+    }
+    if (dmax)
+        *dmax = sqrt(mx);
+}
+
+int pd_factor_step(pd_solver *pd, double *r, double *x, int threads, double *dmax, kiri_error *err)
+{
+    if (pd->f->backend == PD_SOLVE_KIRI) {
+        ksolve(pd, r, threads, x, dmax);
+        return KIRI_OK;
+    }
+    int rc = pd_factor_solve(pd, r, threads, dmax, err);
+    if (rc)
+        return rc;
+    for (size_t i = 0; i < 3 * (size_t)pd->n; i++) {
+        x[i] += r[i];
+        r[i] = 0;
+    }
+    return KIRI_OK;
+}
+
 int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_error *err)
 {
     pd_factor *f = pd->f;
     int n = pd->n;
-    const int *perm = f->L->Perm;
     cholmod_err = err;
     if (f->backend == PD_SOLVE_KIRI) {
-        double *y = f->y;
-        int T = pd_threads(threads), par = T > 1 && n > 4000;
-#pragma omp parallel for num_threads(T) if (par)
-        for (int k = 0; k < n; k++) {
-            const double *q = r + 3 * (size_t)perm[k];
-            y[3 * k] = q[0], y[3 * k + 1] = q[1], y[3 * k + 2] = q[2];
-        }
-        pd_ksolve_run(f, T);
-        double mx = 0;
-#pragma omp parallel for num_threads(T) if (par) reduction(max : mx)
-        for (int k = 0; k < n; k++) {
-            double *q = r + 3 * (size_t)perm[k];
-            const double *z = y + 3 * k;
-            double d2 = z[0] * z[0] + z[1] * z[1] + z[2] * z[2];
-            if (d2 > mx)
-                mx = d2;
-            q[0] = z[0], q[1] = z[1], q[2] = z[2];
-        }
-        if (dmax)
-            *dmax = sqrt(mx);
+        /* r is in the factor's order already (pd->sperm) */
+        ksolve(pd, r, threads, NULL, dmax);
         return KIRI_OK;
     }
     if (!f->B) {

@@ -71,7 +71,6 @@ struct pd_factor {
     float *xf;      /* the float copy of the factor, in L->x itself (NULL: double) */
     int float_failed; /* a float step raised the energy: double from now on */
     double *dinv;   /* n: 1 / L_jj */
-    double *y;      /* 3n: the permuted right-hand side, x then y then z */
     double *ws;     /* per thread: ws_size doubles (7 x the most rows of a supernode) */
     size_t ws_size;
     int ws_threads;
@@ -117,16 +116,21 @@ void pd_cholmod_errors_to(kiri_error *err);
 int pd_matrix_pattern(pd_solver *pd, kiri_error *err);
 int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err);
 
-/* solver_ksolve.c: kiri's supernodal solves of L L^T y = y in place (y is
- * f->y, permuted, x y z interleaved), subtrees of the elimination tree on
- * the threads. */
+/* solver_ksolve.c: kiri's supernodal solves of L L^T y = y in place (y in
+ * the factor's order, x y z interleaved: the iteration works in that order),
+ * subtrees of the elimination tree on the threads. */
 int pd_ksolve_tree(pd_factor *f, kiri_error *err);
 int pd_ksolve_partition(pd_factor *f, int threads, kiri_error *err);
 /* Split a postordered tree (ns nodes, parents sparent, node weights w) for T
  * threads; out is empty (n = 0) when serial is best. */
 int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *out, kiri_error *err);
 void pd_split_free(pd_split *sp);
-void pd_ksolve_run(pd_factor *f, int threads);
+/* With x (3n, the same order), also take the plain step: x += y, y = 0;
+ * returns the step's largest |y_i|^2 (0 without x). */
+double pd_ksolve_run(pd_factor *f, double *y, int threads, double *x);
+/* own[k] (n) = the thread whose subtrees hold column k (the top's: 0) in
+ * the solve's partition for T threads; 0 when it has none. */
+int pd_ksolve_owner(const pd_factor *f, int T, unsigned char *own);
 void pd_ksolve_free(pd_factor *f);
 /* Forget the float factor (freeing it when it is its own block). */
 void pd_float_drop(pd_factor *f);

@@ -31,12 +31,15 @@ typedef struct pd_close {
     double t[3]; /* target */
 } pd_close;
 
-typedef struct pd_edge {
-    int32_t v[2];
-    double sw;   /* sqrt(weight) */
-    double rest; /* rest length; 0 marks a degenerate (disabled) edge */
-    double min, max;
-} pd_edge;
+/* Edge strain, field by field: the local step reads each field as vectors
+ * (N=100, one thread: 4.8 ns an edge against 5.4 from records, and records
+ * read beside the points' order, hidx, spilled to 7.2). */
+typedef struct pd_edges {
+    int32_t *v;   /* 2 per edge */
+    double *sw;   /* sqrt(weight) */
+    double *rest; /* rest length; 0 marks a degenerate (disabled) edge */
+    double *min, *max;
+} pd_edges;
 
 /* Triangle strain and area: the 2D deformation gradient F = E R of the
  * triangle's edge vectors E = [x1 - x0, x2 - x0] in its rest plane. */
@@ -87,7 +90,7 @@ struct pd_solver {
     double scale;    /* rest bounding-box diagonal (> 0) */
 
     pd_close *close;
-    pd_edge *edge;
+    pd_edges edge;
     pd_tri *tri;  /* strain */
     pd_tri *area;
     pd_bend *bend;
@@ -113,8 +116,42 @@ struct pd_solver {
 
     pd_factor *f;
 
+    /* The iteration's order of the points: the factor's, so that the solve
+     * works in place on r with no permutation on the way in or out (N=100:
+     * the two passes were an eighth of an iteration). Position k holds point
+     * sperm[k] (NULL: the points' own order). hidx holds every constraint's
+     * points in that order, type by type from hoff[type], as the records'
+     * v fields (the planes' as plane_v). Built by pd_hot_order for the
+     * structure and the analysis it was current for. */
+    int *sperm;
+    int32_t *hidx;
+    size_t hidx_n, hoff[PD_T_COUNT];
+    long hot_analyse; /* n_analyse when built */
+    int hot_valid;
+
+    long hot_builds;
+    /* The constraints are stored in that order too, each type sorted by its
+     * first point (pd_hot_order): cpos[type][i] is the position of the one
+     * with id index i, cid[type][p] the id index at position p; indices from
+     * cmap_n[type] on (added since) are their own positions. */
+    int32_t *cpos[PD_T_COUNT], *cid[PD_T_COUNT];
+    size_t cmap_n[PD_T_COUNT];
+
+    /* The local step's split between lsplit_threads threads (0: an even
+     * share of each type), the solve's: a thread takes the constraints whose
+     * first point is in rows it solves, and sums those rows, so they stay in
+     * its core's cache. Its runs of type ty are [lrun[2q], lrun[2q + 1]) for
+     * q from lrun_off[t * PD_T_COUNT + ty] to the next offset; vrun holds
+     * runs of points (from, to, thread). Made for lsplit_asked threads and
+     * the hidx of build lsplit_hot. */
+    int lsplit_threads, lsplit_asked;
+    long lsplit_hot;
+    size_t *lrun, *lrun_off, *vrun, vrun_n;
+
     /* iteration scratch (3n each, allocated on first solve) */
     double *r, *s, *xprev;
+    double *xs;  /* the iterate in the iteration's order during a solve */
+    int x_stale; /* x lags xs: pd_positions brings it up to date */
     double *tbuf; /* residual buffers of threads 1.., (threads - 1) * 3n, kept zero */
     int tbuf_threads;   /* how many of them */
     double *lscratch;   /* per-thread projection scratch, threads * 6 * kmax */
@@ -156,15 +193,41 @@ typedef struct pd_local_out {
 } pd_local_out;
 
 /* Project every constraint at x; add sum A_i^T (P_i - A_i x) into r (3n,
- * which the caller zeroed). Threads share the work, each with its own
- * residual buffer (tbuf). */
+ * which the caller zeroed). Both are in the iteration's order (hidx).
+ * Threads share the work, each with its own residual buffer (tbuf). */
 void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out);
+
+/* Make the local step's split for T threads (solver_proj.c), after
+ * pd_hot_order; and free it. */
+int pd_local_split(pd_solver *pd, int T, kiri_error *err);
+void pd_local_split_free(pd_solver *pd);
+/* Points per constraint of each type in hidx (planes: their plane_v). */
+extern const int pd_hot_per[PD_T_COUNT];
+/* Bring sperm and hidx up to date, the constraints' storage sorted to the
+ * order (solver_constraint.c). */
+int pd_hot_order(pd_solver *pd, kiri_error *err);
+/* The id of the constraint stored at position id pos (type and position). */
+pd_id pd_public_id(const pd_solver *pd, pd_id pos);
+/* x (3n, the points' order) into the iteration's order, and back. */
+void pd_to_order(const pd_solver *pd, const double *x, double *xo);
+void pd_from_order(const pd_solver *pd, const double *xo, double *x);
 
 /* ---- the factor (solver_factor.c) ---- */
 int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
-/* Solve K d = r in place (r is 3n interleaved); *dmax = the largest |d_i|
- * when non-NULL. */
+/* Solve K d = r in place (r is 3n interleaved, in the iteration's order);
+ * *dmax = the largest |d_i| when non-NULL. */
 int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_error *err);
+/* The plain step: x += K^-1 r, r = 0 (ready for the next residual), *dmax
+ * as pd_factor_solve's. kiri's solve takes it row by row on the threads
+ * that solved the rows. */
+int pd_factor_step(pd_solver *pd, double *r, double *x, int threads, double *dmax, kiri_error *err);
+/* The order the current factor solves in (its fill-reducing permutation)
+ * when its solve takes r in that order, else NULL. */
+const int *pd_factor_perm(const pd_solver *pd);
+/* own[k] (n) = the thread that solves position k of the iteration's order
+ * in the current factor's parallel solve for T threads; returns 0 (own
+ * untouched) when that solve is not split. */
+int pd_factor_owner(const pd_solver *pd, int T, unsigned char *own);
 /* The diagonal regularisation weight of point i in the current factor (0 if none). */
 double pd_factor_reg(const pd_solver *pd, int i);
 void pd_factor_free(pd_factor **f);

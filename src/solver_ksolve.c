@@ -34,7 +34,6 @@ void pd_ksolve_free(pd_factor *f)
 {
     pd_float_drop(f);
     kiri_free(f->dinv), f->dinv = NULL;
-    kiri_free(f->y), f->y = NULL;
     kiri_free(f->sparent), f->sparent = NULL;
     kiri_free(f->sfirst), f->sfirst = NULL;
     kiri_free(f->sweight), f->sweight = NULL;
@@ -57,10 +56,9 @@ int pd_ksolve_tree(pd_factor *f, kiri_error *err)
     f->sparent = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
     f->sfirst = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
     f->sweight = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(double));
-    f->y = kiri_malloc(3 * (size_t)n * sizeof(double));
     f->dinv = kiri_malloc((size_t)n * sizeof(double));
     f->topmap = kiri_malloc((size_t)n * sizeof(int));
-    if (!smap || !cnt || !f->sparent || !f->sfirst || !f->sweight || !f->y || !f->dinv || !f->topmap) {
+    if (!smap || !cnt || !f->sparent || !f->sfirst || !f->sweight || !f->dinv || !f->topmap) {
         kiri_free(smap);
         kiri_free(cnt);
         pd_ksolve_free(f);
@@ -343,11 +341,38 @@ done:
 #undef KLOAD4
 #undef KINV
 
-void pd_ksolve_run(pd_factor *f, int T)
+int pd_ksolve_owner(const pd_factor *f, int T, unsigned char *own)
+{
+    const cholmod_factor *L = f->L;
+    if (f->ntasks == 0 || T <= 1 || T != f->part_threads)
+        return 0;
+    memset(own, 0, L->n); /* the top's columns: thread 0, which solves them */
+    const int *super = L->super;
+    for (int q = 0; q < f->ntasks; q++)
+        memset(own + super[f->tasks[q].first], f->tasks[q].thread % T,
+               (size_t)(super[f->tasks[q].root + 1] - super[f->tasks[q].first]));
+    return 1;
+}
+
+/* Rows lo..hi of the plain step taken: x += d, d's rows zeroed (the next
+ * residual is summed into them); returns their largest |d|^2. */
+static double take_step(double *y, double *x, int lo, int hi)
+{
+    double mx = 0;
+    for (size_t k = 3 * (size_t)lo; k < 3 * (size_t)hi; k += 3) {
+        double d2 = y[k] * y[k] + y[k + 1] * y[k + 1] + y[k + 2] * y[k + 2];
+        if (d2 > mx)
+            mx = d2;
+        x[k] += y[k], x[k + 1] += y[k + 1], x[k + 2] += y[k + 2];
+        y[k] = y[k + 1] = y[k + 2] = 0;
+    }
+    return mx;
+}
+
+double pd_ksolve_run(pd_factor *f, double *y, int T, double *x)
 {
     const cholmod_factor *L = f->L;
     int n = (int)L->n, ns = (int)L->nsuper;
-    double *y = f->y;
     const double *Lxd = L->x, *dinv = f->dinv;
     const float *Lxf = f->xf;
     size_t wsz = f->ws_size;
@@ -360,7 +385,7 @@ void pd_ksolve_run(pd_factor *f, int T)
             FWD(s, n, NULL, f->ws);
         for (int s = ns - 1; s >= 0; s--)
             BWD(s, f->ws);
-        return;
+        return x ? take_step(y, x, 0, n) : 0;
     }
     memset(f->acc, 0, (size_t)T * 3 * (size_t)nacc * sizeof(double));
 #pragma omp parallel num_threads(T)
@@ -387,7 +412,13 @@ void pd_ksolve_run(pd_factor *f, int T)
         FWD(f->top[q], n, NULL, f->ws);
     for (int q = f->ntop - 1; q >= 0; q--)
         BWD(f->top[q], f->ws);
-#pragma omp parallel num_threads(T)
+    /* with x, each thread takes the step on the rows it has just solved, so
+     * they stay in its cache for the local step, which gives every thread
+     * the constraints on its own rows (pd_local_split); a subtree's rows are
+     * read by no other subtree */
+    double mx = 0;
+    const int *super = L->super;
+#pragma omp parallel num_threads(T) reduction(max : mx)
     {
         int t, nthr;
         pd_team(&t, &nthr);
@@ -397,9 +428,19 @@ void pd_ksolve_run(pd_factor *f, int T)
                 continue;
             for (int s = f->tasks[q].root; s >= f->tasks[q].first; s--)
                 BWD(s, ws);
+            if (x) {
+                double m = take_step(y, x, super[f->tasks[q].first], super[f->tasks[q].root + 1]);
+                mx = m > mx ? m : mx;
+            }
         }
+    }
+    /* the top's rows last: every subtree's backward solve reads them */
+    for (int q = 0; x && q < f->ntop; q++) {
+        double m = take_step(y, x, super[f->top[q]], super[f->top[q] + 1]);
+        mx = m > mx ? m : mx;
     }
 #undef FWD
 #undef BWD
+    return mx;
 }
 

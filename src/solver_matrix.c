@@ -33,7 +33,7 @@ static void tri_block(const pd_tri *t, double *blk)
 
 /* Which constraints add to K: the values and the pattern's walk both ask
  * these, so that the pattern always holds every block's entries. */
-static int edge_active(const pd_edge *e) { return e->rest > 0; }
+static int edge_active(const pd_edges *e, size_t c) { return e->rest[c] > 0; }
 static int tri_active(const pd_tri *t) { return t->sa > 0; }
 static int bend_active(const pd_bend *b) { return b->sc > 0; }
 
@@ -114,11 +114,9 @@ static inline void pattern_set(const int32_t *v, int k, int *col, int *rows)
  * without their blocks and without a call per constraint. */
 static void pattern_pass(const pd_solver *pd, int *col, int *rows)
 {
-    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
-        const pd_edge *e = &pd->edge[c];
-        if (edge_active(e))
-            pattern_pair(e->v[0], e->v[1], col, rows);
-    }
+    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++)
+        if (edge_active(&pd->edge, c))
+            pattern_pair(pd->edge.v[2 * c], pd->edge.v[2 * c + 1], col, rows);
     for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
         const pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
         for (size_t c = 0; c < pd->cnt[ty]; c++)
@@ -315,13 +313,13 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
         Ax[Ap[i + 1] - 1] += pd->close[c].sw * pd->close[c].sw;
     }
     for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
-        const pd_edge *e = &pd->edge[c];
-        if (!edge_active(e))
+        const pd_edges *e = &pd->edge;
+        if (!edge_active(e, c))
             continue;
-        double w = e->sw * e->sw / e->rest;
-        int i = e->v[0], j = e->v[1];
+        double w = e->sw[c] * e->sw[c] / e->rest[c];
+        int i = e->v[2 * c], j = e->v[2 * c + 1];
         if (i > j)
-            i = e->v[1], j = e->v[0];
+            i = e->v[2 * c + 1], j = e->v[2 * c];
         Ax[Ap[i + 1] - 1] += w; /* (its points are distinct: check_vertices) */
         Ax[Ap[j + 1] - 1] += w;
         Ax[find_row(Ai, Ap[j], Ap[j + 1] - 1, i)] -= w;

@@ -2,6 +2,8 @@
  * point) and the parallel local step that applies them and builds the residual. */
 #include "solver_internal.h"
 
+#include "alloc.h"
+
 #include <math.h>
 #include <string.h>
 
@@ -393,11 +395,14 @@ static void note_violation(acc *a, double v, pd_id id)
     }
 }
 
-static void local_close(const pd_solver *pd, const double *x, double *r, size_t lo, size_t hi, acc *a)
+/* Each kernel reads its constraints' points from hv (hidx, the iteration's
+ * order), not from the records. */
+static void local_close(const pd_solver *pd, const int32_t *hv, const double *x, double *r, size_t lo,
+                        size_t hi, acc *a)
 {
     for (size_t c = lo; c < hi; c++) {
         const pd_close *k = &pd->close[c];
-        const double *p = x + 3 * (size_t)k->v;
+        const double *p = x + 3 * (size_t)hv[c];
         double w = k->sw * k->sw;
         double d[3] = {k->t[0] - p[0], k->t[1] - p[1], k->t[2] - p[2]};
         double dd = dot3(d, d);
@@ -405,31 +410,33 @@ static void local_close(const pd_solver *pd, const double *x, double *r, size_t 
         double dist = sqrt(dd);
         if (dist > a->maxc)
             a->maxc = dist;
-        double *rv = r + 3 * (size_t)k->v;
+        double *rv = r + 3 * (size_t)hv[c];
         rv[0] += w * d[0], rv[1] += w * d[1], rv[2] += w * d[2];
     }
 }
 
 /* The hot loop of the common sheet, in blocks: the gathers of a block are
- * scalar, its projections one vectorised loop over contiguous arrays, then
- * the scatter into r (edges share vertices, so it stays scalar). The sums
- * stay in registers. */
+ * scalar, its projections one vectorised loop over the fields' arrays, then
+ * the scatter into r (edges share points, so it stays scalar; an edge's
+ * first point is usually the last one's, and its sum is kept in registers
+ * until the point changes). The sums stay in registers. */
 #define EDGE_BLOCK 32
-PD_CLONES static void local_edge(const pd_solver *pd, const double *restrict x, double *restrict r,
-                                 size_t lo, size_t hi, acc *a)
+PD_CLONES static void local_edge(const pd_edges *edge, const int32_t *restrict hv, const double *restrict x,
+                                 double *restrict r, size_t lo, size_t hi, acc *a)
 {
     double energy = 0, maxv = 0;
     size_t arg = SIZE_MAX;
-    const pd_edge *restrict edge = pd->edge;
+    int cur = -1; /* the point whose sum is held */
+    double q0 = 0, q1 = 0, q2 = 0;
     for (size_t c0 = lo; c0 < hi; c0 += EDGE_BLOCK) {
         int nb = hi - c0 < EDGE_BLOCK ? (int)(hi - c0) : EDGE_BLOCK;
-        double d0[EDGE_BLOCK], d1[EDGE_BLOCK], d2[EDGE_BLOCK], rest[EDGE_BLOCK], w[EDGE_BLOCK];
-        double mn[EDGE_BLOCK], mx[EDGE_BLOCK], vio[EDGE_BLOCK];
+        double d0[EDGE_BLOCK], d1[EDGE_BLOCK], d2[EDGE_BLOCK], vio[EDGE_BLOCK];
+        const int32_t *restrict v = hv + 2 * c0;
+        const double *restrict rest = edge->rest + c0, *restrict sw = edge->sw + c0;
+        const double *restrict mn = edge->min + c0, *restrict mx = edge->max + c0;
         for (int k = 0; k < nb; k++) {
-            const pd_edge *e = &edge[c0 + k];
-            const double *pi = x + 3 * (size_t)e->v[0], *pj = x + 3 * (size_t)e->v[1];
+            const double *pi = x + 3 * (size_t)v[2 * k], *pj = x + 3 * (size_t)v[2 * k + 1];
             d0[k] = pj[0] - pi[0], d1[k] = pj[1] - pi[1], d2[k] = pj[2] - pi[2];
-            rest[k] = e->rest, w[k] = e->sw * e->sw, mn[k] = e->min, mx[k] = e->max;
         }
 #pragma omp simd reduction(+ : energy)
         for (int k = 0; k < nb; k++) {
@@ -440,7 +447,7 @@ PD_CLONES static void local_edge(const pd_solver *pd, const double *restrict x, 
             double cl = clampd(l, mn[k], mx[k]);
             double s = cl / (l > 0 ? l : 1) - 1;
             double s0 = l > 0 ? a0 * s : cl, s1 = l > 0 ? a1 * s : 0, s2 = l > 0 ? a2 * s : 0;
-            double ww = on ? w[k] : 0;
+            double ww = on ? sw[k] * sw[k] : 0;
             energy += ww * rest[k] * (s0 * s0 + s1 * s1 + s2 * s2);
             vio[k] = on ? fabs(l - cl) : 0;
             d0[k] = ww * s0, d1[k] = ww * s1, d2[k] = ww * s2;
@@ -450,11 +457,21 @@ PD_CLONES static void local_edge(const pd_solver *pd, const double *restrict x, 
                 maxv = vio[k];
                 arg = c0 + (size_t)k;
             }
-            const pd_edge *e = &edge[c0 + k];
-            double *ri = r + 3 * (size_t)e->v[0], *rj = r + 3 * (size_t)e->v[1];
+            double *rj = r + 3 * (size_t)v[2 * k + 1];
             rj[0] += d0[k], rj[1] += d1[k], rj[2] += d2[k];
-            ri[0] -= d0[k], ri[1] -= d1[k], ri[2] -= d2[k];
+            if (v[2 * k] != cur) {
+                if (cur >= 0) {
+                    double *ri = r + 3 * (size_t)cur;
+                    ri[0] -= q0, ri[1] -= q1, ri[2] -= q2;
+                }
+                cur = v[2 * k], q0 = q1 = q2 = 0;
+            }
+            q0 += d0[k], q1 += d1[k], q2 += d2[k];
         }
+    }
+    if (cur >= 0) {
+        double *ri = r + 3 * (size_t)cur;
+        ri[0] -= q0, ri[1] -= q1, ri[2] -= q2;
     }
     a->energy += energy;
     if (maxv > a->maxe)
@@ -463,15 +480,15 @@ PD_CLONES static void local_edge(const pd_solver *pd, const double *restrict x, 
         note_violation(a, maxv, PD_ID(PD_T_EDGE, (int)arg));
 }
 
-static void local_tri(const pd_tri *arr, int type, const double *x, double *r,
+static void local_tri(const pd_tri *arr, int type, const int32_t *hv, const double *x, double *r,
                       size_t lo, size_t hi, acc *a)
 {
     for (size_t c = lo; c < hi; c++) {
         const pd_tri *t = &arr[c];
         if (!(t->sa > 0))
             continue;
-        const double *p0 = x + 3 * (size_t)t->v[0], *p1 = x + 3 * (size_t)t->v[1],
-                     *p2 = x + 3 * (size_t)t->v[2];
+        const int32_t *v = hv + 3 * c;
+        const double *p0 = x + 3 * (size_t)v[0], *p1 = x + 3 * (size_t)v[1], *p2 = x + 3 * (size_t)v[2];
         double e1[3] = {p1[0] - p0[0], p1[1] - p0[1], p1[2] - p0[2]};
         double e2[3] = {p2[0] - p0[0], p2[1] - p0[1], p2[2] - p0[2]};
         double g[6], pr[6];
@@ -501,7 +518,7 @@ static void local_tri(const pd_tri *arr, int type, const double *x, double *r,
         note_violation(a, viol, PD_ID(type, (int)c));
         double s2 = t->sw * t->sw * t->sa * t->sa;
         a->energy += s2 * dd;
-        double *r0 = r + 3 * (size_t)t->v[0], *r1 = r + 3 * (size_t)t->v[1], *r2 = r + 3 * (size_t)t->v[2];
+        double *r0 = r + 3 * (size_t)v[0], *r1 = r + 3 * (size_t)v[1], *r2 = r + 3 * (size_t)v[2];
         for (int k = 0; k < 3; k++) {
             double g1 = s2 * (t->r[0] * d[k] + t->r[2] * d[3 + k]);
             double g2 = s2 * (t->r[1] * d[k] + t->r[3] * d[3 + k]);
@@ -512,15 +529,17 @@ static void local_tri(const pd_tri *arr, int type, const double *x, double *r,
     }
 }
 
-static void local_bend(const pd_solver *pd, const double *x, double *r, size_t lo, size_t hi, acc *a)
+static void local_bend(const pd_solver *pd, const int32_t *hv, const double *x, double *r, size_t lo,
+                       size_t hi, acc *a)
 {
     for (size_t c = lo; c < hi; c++) {
         const pd_bend *b = &pd->bend[c];
         if (!(b->sc > 0))
             continue;
+        const int32_t *v = hv + 4 * c;
         double h[3] = {0, 0, 0};
         for (int k = 0; k < 4; k++) {
-            const double *p = x + 3 * (size_t)b->v[k];
+            const double *p = x + 3 * (size_t)v[k];
             h[0] += b->cw[k] * p[0], h[1] += b->cw[k] * p[1], h[2] += b->cw[k] * p[2];
         }
         double len_scale = 1 / b->sc, pr[3];
@@ -535,7 +554,7 @@ static void local_bend(const pd_solver *pd, const double *x, double *r, size_t l
         double s2 = b->sw * b->sw * b->sc * b->sc;
         a->energy += s2 * dd;
         for (int k = 0; k < 4; k++) {
-            double *rv = r + 3 * (size_t)b->v[k];
+            double *rv = r + 3 * (size_t)v[k];
             double f = s2 * b->cw[k];
             rv[0] += f * d[0], rv[1] += f * d[1], rv[2] += f * d[2];
         }
@@ -588,52 +607,140 @@ static chunk part(size_t n, int t, int nt)
     return c;
 }
 
-static void local_range(const pd_solver *pd, const double *x, double *r, int t, int nt, acc *out,
+/* Constraints lo..hi of one type. */
+static void local_span(const pd_solver *pd, int type, size_t lo, size_t hi, const double *x, double *r, acc *a,
+                       double *buf)
+{
+    const int32_t *hv = pd->hidx + pd->hoff[type];
+    switch (type) {
+    case PD_T_CLOSE: local_close(pd, hv, x, r, lo, hi, a); break;
+    case PD_T_EDGE: local_edge(&pd->edge, hv, x, r, lo, hi, a); break;
+    case PD_T_TRI: local_tri(pd->tri, PD_T_TRI, hv, x, r, lo, hi, a); break;
+    case PD_T_AREA: local_tri(pd->area, PD_T_AREA, hv, x, r, lo, hi, a); break;
+    case PD_T_BEND: local_bend(pd, hv, x, r, lo, hi, a); break;
+    case PD_T_RECT:
+    case PD_T_PARA: {
+        const pd_quad *qd = type == PD_T_RECT ? pd->rect : pd->para;
+        for (size_t q = lo; q < hi; q++)
+            local_centred(hv + 4 * q, 4, qd[q].sw, type, PD_ID(type, (int)q), x, r, a, buf);
+        break;
+    }
+    default:
+        for (size_t q = lo; q < hi; q++) {
+            const pd_plane *pl = &pd->plane[q];
+            local_centred(hv + pl->first, pl->count, pl->sw, PD_T_PLANE, PD_ID(PD_T_PLANE, (int)q), x, r, a,
+                          buf);
+        }
+        break;
+    }
+}
+
+/* Thread t of nt's constraints: its runs of the solve's split (split), or
+ * an even share of each type. */
+static void local_range(const pd_solver *pd, const double *x, double *r, int t, int nt, int split, acc *out,
                         double *buf)
 {
     acc la = *out, *a = &la; /* on this thread's stack while it works */
-    chunk c;
-    if (pd->cnt[PD_T_CLOSE]) {
-        c = part(pd->cnt[PD_T_CLOSE], t, nt);
-        local_close(pd, x, r, c.lo, c.hi, a);
-    }
-    if (pd->cnt[PD_T_EDGE]) {
-        c = part(pd->cnt[PD_T_EDGE], t, nt);
-        local_edge(pd, x, r, c.lo, c.hi, a);
-    }
-    if (pd->cnt[PD_T_TRI]) {
-        c = part(pd->cnt[PD_T_TRI], t, nt);
-        local_tri(pd->tri, PD_T_TRI, x, r, c.lo, c.hi, a);
-    }
-    if (pd->cnt[PD_T_AREA]) {
-        c = part(pd->cnt[PD_T_AREA], t, nt);
-        local_tri(pd->area, PD_T_AREA, x, r, c.lo, c.hi, a);
-    }
-    if (pd->cnt[PD_T_BEND]) {
-        c = part(pd->cnt[PD_T_BEND], t, nt);
-        local_bend(pd, x, r, c.lo, c.hi, a);
-    }
-    if (pd->cnt[PD_T_RECT]) {
-        c = part(pd->cnt[PD_T_RECT], t, nt);
-        for (size_t q = c.lo; q < c.hi; q++)
-            local_centred(pd->rect[q].v, 4, pd->rect[q].sw, PD_T_RECT, PD_ID(PD_T_RECT, (int)q), x,
-                          r, a, buf);
-    }
-    if (pd->cnt[PD_T_PARA]) {
-        c = part(pd->cnt[PD_T_PARA], t, nt);
-        for (size_t q = c.lo; q < c.hi; q++)
-            local_centred(pd->para[q].v, 4, pd->para[q].sw, PD_T_PARA, PD_ID(PD_T_PARA, (int)q), x,
-                          r, a, buf);
-    }
-    if (pd->cnt[PD_T_PLANE]) {
-        c = part(pd->cnt[PD_T_PLANE], t, nt);
-        for (size_t q = c.lo; q < c.hi; q++) {
-            const pd_plane *pl = &pd->plane[q];
-            local_centred(pd->plane_v + pl->first, pl->count, pl->sw, PD_T_PLANE,
-                          PD_ID(PD_T_PLANE, (int)q), x, r, a, buf);
+    for (int ty = 0; ty < PD_T_COUNT; ty++) {
+        if (!pd->cnt[ty])
+            continue;
+        if (split) {
+            const size_t *o = pd->lrun_off + (size_t)t * PD_T_COUNT + ty;
+            for (size_t q = o[0]; q < o[1]; q++)
+                local_span(pd, ty, pd->lrun[2 * q], pd->lrun[2 * q + 1], x, r, a, buf);
+        } else {
+            chunk c = part(pd->cnt[ty], t, nt);
+            local_span(pd, ty, c.lo, c.hi, x, r, a, buf);
         }
     }
     *out = la;
+}
+
+/* A constraint's first point in the iteration's order. */
+static int first_point(const pd_solver *pd, int type, size_t c)
+{
+    const int32_t *hv = pd->hidx + pd->hoff[type];
+    return type == PD_T_PLANE ? hv[pd->plane[c].first] : hv[(size_t)pd_hot_per[type] * c];
+}
+
+void pd_local_split_free(pd_solver *pd)
+{
+    kiri_free(pd->lrun), pd->lrun = NULL;
+    kiri_free(pd->lrun_off), pd->lrun_off = NULL;
+    kiri_free(pd->vrun), pd->vrun = NULL;
+    pd->vrun_n = 0;
+    pd->lsplit_threads = 0;
+}
+
+/* Runs of equal owners: constraints of each type by their first point's
+ * owner (pass 0 counts, pass 1 writes), then the points. */
+static size_t split_runs(const pd_solver *pd, const unsigned char *own, int T, size_t *off, size_t *run)
+{
+    size_t nr = 0;
+    for (int t = 0; t < T; t++)
+        for (int ty = 0; ty < PD_T_COUNT; ty++) {
+            if (off)
+                off[(size_t)t * PD_T_COUNT + ty] = nr;
+            for (size_t c = 0; c < pd->cnt[ty];) {
+                if (own[first_point(pd, ty, c)] != t) {
+                    c++;
+                    continue;
+                }
+                size_t lo = c;
+                while (c < pd->cnt[ty] && own[first_point(pd, ty, c)] == t)
+                    c++;
+                if (run)
+                    run[2 * nr] = lo, run[2 * nr + 1] = c;
+                nr++;
+            }
+        }
+    if (off)
+        off[(size_t)T * PD_T_COUNT] = nr;
+    return nr;
+}
+
+int pd_local_split(pd_solver *pd, int T, kiri_error *err)
+{
+    if (pd->lsplit_asked == T && pd->lsplit_hot == pd->hot_builds)
+        return KIRI_OK;
+    pd_local_split_free(pd);
+    pd->lsplit_asked = T;
+    pd->lsplit_hot = pd->hot_builds;
+    if (T < 2 || T > PD_MAX_THREADS || !pd->hidx)
+        return KIRI_OK;
+    int n = pd->n, rc = KIRI_OK;
+    unsigned char *own = kiri_malloc((size_t)n);
+    if (!own)
+        goto nomem;
+    if (!pd_factor_owner(pd, T, own))
+        goto done; /* no split solve: an even share of each type */
+    size_t nr = split_runs(pd, own, T, NULL, NULL), nv = 0;
+    for (int k = 0; k < n; k++)
+        nv += k == 0 || own[k] != own[k - 1];
+    pd->lrun = kiri_malloc((2 * nr + 1) * sizeof *pd->lrun);
+    pd->lrun_off = kiri_malloc(((size_t)T * PD_T_COUNT + 1) * sizeof *pd->lrun_off);
+    pd->vrun = kiri_malloc(3 * nv * sizeof *pd->vrun);
+    if (!pd->lrun || !pd->lrun_off || !pd->vrun) {
+        pd_local_split_free(pd);
+        goto nomem;
+    }
+    split_runs(pd, own, T, pd->lrun_off, pd->lrun);
+    /* the points' runs: from, to, owner */
+    for (int k = 0; k < n; k++) {
+        if (k == 0 || own[k] != own[k - 1]) {
+            pd->vrun[3 * pd->vrun_n] = (size_t)k;
+            pd->vrun[3 * pd->vrun_n + 2] = own[k];
+            pd->vrun_n++;
+        }
+        pd->vrun[3 * (pd->vrun_n - 1) + 1] = (size_t)k + 1;
+    }
+    pd->lsplit_threads = T;
+    goto done;
+nomem:
+    rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (local step split)");
+done:
+    kiri_free(own);
+    return rc;
 }
 
 void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out)
@@ -660,11 +767,19 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
         pd_team(&t, &nthr);
         if (t == 0)
             used = nthr;
+        int split = nthr == pd->lsplit_threads;
         double *rt = t == 0 ? r : pd->tbuf + (size_t)(t - 1) * n3;
-        local_range(pd, x, rt, t, nthr, &accs[t], pd->lscratch + (size_t)t * 6 * (size_t)pd->kmax);
+        local_range(pd, x, rt, t, nthr, split, &accs[t], pd->lscratch + (size_t)t * 6 * (size_t)pd->kmax);
 #pragma omp barrier
-        if (nthr > 1) {
+        /* the sums: with the solve's split, of the rows this thread then
+         * solves; else of an even share */
+        for (size_t v = 0; nthr > 1 && v < (split ? pd->vrun_n : 1); v++) {
             chunk c = part(n3, t, nthr);
+            if (split) {
+                if (pd->vrun[3 * v + 2] != (size_t)t)
+                    continue;
+                c.lo = 3 * pd->vrun[3 * v], c.hi = 3 * pd->vrun[3 * v + 1];
+            }
             for (int q = 1; q < nthr; q++) {
                 double *b = pd->tbuf + (size_t)(q - 1) * n3;
                 for (size_t i = c.lo; i < c.hi; i++) {
@@ -681,7 +796,7 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
         out->energy += accs[t].energy;
         if (accs[t].maxv_id >= 0 && (out->max_violation_id < 0 || accs[t].maxv > out->max_violation)) {
             out->max_violation = accs[t].maxv;
-            out->max_violation_id = accs[t].maxv_id;
+            out->max_violation_id = pd_public_id(pd, accs[t].maxv_id);
         }
         if (accs[t].maxe > out->max_edge_error)
             out->max_edge_error = accs[t].maxe;

@@ -1160,6 +1160,104 @@ static void test_nested_threads(void **state)
 #endif
 }
 
+/* The iteration stores the constraints in the solve's order of the points
+ * (each type sorted by its first point): ids given out before still name
+ * the same constraints, in changes and in the report. */
+static void test_reordered_ids(void **state)
+{
+    (void)state;
+    int N = 30;
+    grid g = make_grid(N, N, 1);
+    pd_solver *pd = pd_new(g.n, g.x, NULL);
+    add_grid_edges(pd, &g, 1, 1, 1);
+    for (int i = 0; i < N; i++)
+        assert_true(pd_add_closeness(pd, GV(g, i, 0), 1e3, g.x + 3 * GV(g, i, 0), NULL) >= 0);
+    /* one edge asked to double: the most violated after a step */
+    pd_id e = pd_add_edge_strain(pd, GV(g, 3, 20), GV(g, 4, 20), 1, 2, 2, NULL);
+    /* a handle in the middle */
+    int hv = GV(g, 17, 11);
+    pd_id h = pd_add_closeness(pd, hv, 1e6, g.x + 3 * hv, NULL);
+    assert_true(e >= 0 && h >= 0);
+    pd_settings s;
+    pd_settings_default(&s);
+    s.accel = 0;
+    s.max_iters = 1;
+    s.tol_x = s.tol_e = 0;
+    pd_report rep;
+    assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+    /* (the storage did move: else this test proves nothing) */
+    assert_true(pd->cmap_n[PD_T_EDGE] > 0 && pd->cmap_n[PD_T_CLOSE] > 0);
+    assert_int_equal(rep.max_violation_id, e);
+    double t[3] = {g.x[3 * hv] + 0.5, g.x[3 * hv + 1] - 0.25, 2};
+    assert_int_equal(pd_set_target(pd, h, t, NULL), KIRI_OK);
+    assert_int_equal(pd_set_range(pd, e, 1, 1, NULL), KIRI_OK);
+    pd_settings_default(&s);
+    s.accel = 0;
+    assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+    assert_true(dist(pd_positions(pd) + 3 * hv, t, 3) < 1e-3);
+    /* the edge's range is back to its rest length: it is no longer the worst */
+    assert_true(rep.max_violation_id != e);
+    free(g.x);
+    pd_free(&pd);
+}
+
+/* A progress callback sees the iterate in the points' order, the same as a
+ * solve stopped there (the iteration keeps it in the solve's order). */
+typedef struct seen_ctx {
+    const pd_solver *pd;
+    int at, n3;
+    double *x;
+} seen_ctx;
+
+static int seen_cb(void *data, int it, double energy, double seconds)
+{
+    (void)energy, (void)seconds;
+    seen_ctx *c = data;
+    if (it == c->at)
+        memcpy(c->x, pd_positions(c->pd), (size_t)c->n3 * sizeof(double));
+    return 0;
+}
+
+static void test_progress_positions(void **state)
+{
+    (void)state;
+    for (int accel = 0; accel <= 1; accel++) {
+        pd_solver *pd = pulled_sheet(40, 1);
+        int n3 = 3 * pd_count(pd);
+        double *x0 = malloc((size_t)n3 * sizeof(double)), *mid = malloc((size_t)n3 * sizeof(double));
+        double *end = malloc((size_t)n3 * sizeof(double));
+        memcpy(x0, pd_positions(pd), (size_t)n3 * sizeof(double));
+        pd_settings s;
+        pd_settings_default(&s);
+        s.accel = accel;
+        s.threads = 2;
+        s.tol_x = s.tol_e = 0;
+        s.max_iters = 12;
+        seen_ctx c = {pd, 7, n3, mid};
+        s.progress = seen_cb;
+        s.progress_data = &c;
+        pd_report rep;
+        assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+        memcpy(end, pd_positions(pd), (size_t)n3 * sizeof(double));
+        /* the same 7 iterations alone */
+        assert_int_equal(pd_set_positions(pd, x0, NULL), KIRI_OK);
+        s.progress = NULL;
+        s.max_iters = 7;
+        assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+        assert_memory_equal(pd_positions(pd), mid, (size_t)n3 * sizeof(double));
+        /* and on to 12: the callback's reads changed nothing */
+        s.max_iters = 5;
+        assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+        double worst = 0;
+        for (int i = 0; i < n3; i++)
+            worst = fmax(worst, fabs(pd_positions(pd)[i] - end[i]));
+        /* (a second solve restarts Anderson's history) */
+        assert_true(accel ? worst < 1 : worst == 0);
+        free(x0), free(mid), free(end);
+        pd_free(&pd);
+    }
+}
+
 static void test_live_changes(void **state)
 {
     (void)state;
@@ -1405,6 +1503,8 @@ int main(void)
         cmocka_unit_test(test_parallel_solve),
         cmocka_unit_test(test_nested_threads),
         cmocka_unit_test(test_live_changes),
+        cmocka_unit_test(test_reordered_ids),
+        cmocka_unit_test(test_progress_positions),
         cmocka_unit_test(test_cancel_and_limits),
         cmocka_unit_test(test_out_of_memory),
         cmocka_unit_test(test_prepare_then_solve_allocates_nothing),
