@@ -515,32 +515,22 @@ static int first_point(const pd_solver *pd, int t, size_t c)
     }
 }
 
-/* Move element ord[p] of arr (cnt of elem bytes, at most 128) to p in
- * place, cycle by cycle (seen: cnt bits, cleared here): a copy of the
- * largest array would have set the peak memory at N=1000. */
-_Static_assert(sizeof(pd_close) <= 128 && sizeof(pd_tri) <= 128 && sizeof(pd_bend) <= 128 &&
-                   sizeof(pd_quad) <= 128 && sizeof(pd_plane) <= 128,
-               "permute holds one record");
-static void permute(void *arr, size_t elem, size_t cnt, const uint32_t *ord, unsigned char *seen)
+/* Move element ord[p] of arr (cnt of elem bytes) to p, through tmp (as
+ * large): independent loads, where following the permutation's cycles in
+ * place chained one cache miss to the next (N=100: 0.8 ms for the edges'
+ * fields against 0.1). */
+static void permute(void *arr, size_t elem, size_t cnt, const uint32_t *ord, void *tmp)
 {
-    char *a = arr, hold[128];
-    memset(seen, 0, (cnt + 7) / 8);
-    for (size_t p = 0; p < cnt; p++) {
-        if (seen[p / 8] & (1u << (p % 8)) || ord[p] == p)
-            continue;
-        memcpy(hold, a + p * elem, elem);
-        size_t q = p;
-        for (;;) {
-            seen[q / 8] |= (unsigned char)(1u << (q % 8));
-            size_t src = ord[q];
-            if (src == p) {
-                memcpy(a + q * elem, hold, elem);
-                break;
-            }
-            memcpy(a + q * elem, a + src * elem, elem);
-            q = src;
-        }
+    if (elem == sizeof(uint64_t)) { /* the edges' fields: no call per element */
+        const uint64_t *a = arr;
+        uint64_t *t = tmp;
+        for (size_t p = 0; p < cnt; p++)
+            t[p] = a[ord[p]];
+    } else {
+        for (size_t p = 0; p < cnt; p++)
+            memcpy((char *)tmp + p * elem, (const char *)arr + ord[p] * elem, elem);
     }
+    memcpy(arr, tmp, cnt * elem);
 }
 
 /* Sort type t's storage by its first points' positions in the iteration's
@@ -562,28 +552,39 @@ static int reorder(pd_solver *pd, int t, const int *ip, kiri_error *err)
         sorted = ip[first_point(pd, t, c - 1)] <= ip[first_point(pd, t, c)];
     if (sorted)
         return KIRI_OK;
-    uint32_t *start = kiri_calloc(n + 1, sizeof *start), *ord = kiri_malloc(cnt * sizeof *ord);
+    /* the counts and the order, and the moves' buffer, in the iteration's
+     * residual and iterate, free until a solve starts, when large enough
+     * (at N=1000 buffers of their own set the peak memory; at N=100 their
+     * first touches were a fifth of the reorder) */
+    size_t big = cnt * (t == PD_T_EDGE ? sizeof(double) : elem[t]), room = 3 * n * sizeof(double);
+    int fits = pd->xs && big <= room, fits_ord = pd->r && (n + 1 + cnt) * sizeof(uint32_t) <= room;
+    uint32_t *own_ord = fits_ord ? NULL : kiri_malloc((n + 1 + cnt) * sizeof(uint32_t));
+    uint32_t *start = fits_ord ? (uint32_t *)pd->r : own_ord, *ord = start ? start + n + 1 : NULL;
     int32_t *cid = kiri_malloc(cnt * sizeof *cid), *cpos = kiri_malloc(cnt * sizeof *cpos);
-    unsigned char *seen = kiri_malloc((cnt + 7) / 8);
+    void *own = fits ? NULL : kiri_malloc(big), *tmp = fits ? (void *)pd->xs : own;
     int rc = KIRI_OK;
-    if (!start || !ord || !cid || !cpos || !seen) {
+    if (!start || !cid || !cpos || !tmp) {
         rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (constraint order)");
         goto out;
     }
-    for (size_t c = 0; c < cnt; c++)
-        start[ip[first_point(pd, t, c)] + 1]++;
+    memset(start, 0, (n + 1) * sizeof *start);
+    int32_t *key = cpos; /* (filled last) */
+    for (size_t c = 0; c < cnt; c++) {
+        key[c] = ip[first_point(pd, t, c)];
+        start[key[c] + 1]++;
+    }
     for (size_t k = 0; k < n; k++)
         start[k + 1] += start[k];
     for (size_t c = 0; c < cnt; c++)
-        ord[start[ip[first_point(pd, t, c)]]++] = (uint32_t)c;
+        ord[start[key[c]]++] = (uint32_t)c;
     if (t == PD_T_EDGE) {
         pd_edges *e = &pd->edge;
-        permute(e->v, 2 * sizeof *e->v, cnt, ord, seen);
+        permute(e->v, 2 * sizeof *e->v, cnt, ord, tmp);
         double *f[4] = {e->sw, e->rest, e->min, e->max};
         for (int q = 0; q < 4; q++)
-            permute(f[q], sizeof(double), cnt, ord, seen);
+            permute(f[q], sizeof(double), cnt, ord, tmp);
     } else {
-        permute(rec[t], elem[t], cnt, ord, seen);
+        permute(rec[t], elem[t], cnt, ord, tmp);
     }
     for (size_t p = 0; p < cnt; p++) {
         size_t q = ord[p];
@@ -595,7 +596,7 @@ static int reorder(pd_solver *pd, int t, const int *ip, kiri_error *err)
     pd->cid[t] = cid, pd->cpos[t] = cpos, pd->cmap_n[t] = cnt;
     cid = cpos = NULL;
 out:
-    kiri_free(start), kiri_free(ord), kiri_free(cid), kiri_free(cpos), kiri_free(seen);
+    kiri_free(own_ord), kiri_free(cid), kiri_free(cpos), kiri_free(own);
     return rc;
 }
 
