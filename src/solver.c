@@ -525,10 +525,14 @@ double pd_energy(pd_solver *pd)
 }
 
 /* Automatic threads: a stage (local step, global solve) times itself with
- * one thread and with all, keeps the faster, and tries the other every 16th
- * call, since small systems and a machine busy with other work make threads
- * cost more than they save (one parallel region can wait a scheduler
- * quantum when a core is taken). */
+ * one thread and with all, keeps the faster, and tries the other for
+ * ADAPT_TRIAL calls in every 64, since small systems and a machine busy
+ * with other work make threads cost more than they save (one parallel
+ * region can wait a scheduler quantum when a core is taken). A trial's
+ * first call pays for the switch (threads asleep, rows in the other core's
+ * cache): with trials of one call, N=100 settled on one thread in 3 of 8
+ * runs, at 0.43-0.49 ms an iteration against 0.35-0.38 on two. */
+#define ADAPT_TRIAL 4
 static int adapt_pick(pd_adapt *a, int T, int on)
 {
     if (!on || T <= 1) {
@@ -536,7 +540,7 @@ static int adapt_pick(pd_adapt *a, int T, int on)
         return T;
     }
     int idx = a->best;
-    if (!a->seen[1 - idx] ? a->calls >= 1 : a->calls % 64 == 63)
+    if (a->seen[1 - idx] < ADAPT_TRIAL ? a->calls >= 1 : a->calls % 64 >= 64 - ADAPT_TRIAL)
         idx = 1 - idx;
     a->calls++;
     a->last = idx;
@@ -553,7 +557,8 @@ static void adapt_note(pd_adapt *a, double t)
      * stage to the slower choice (N=100, 2 cores: 0.72-0.78 ms an iteration
      * with a plain average, 0.62 with both cores fixed). */
     a->t[idx] = !a->seen[idx] || t < a->t[idx] ? t : 0.95 * a->t[idx] + 0.05 * t;
-    a->seen[idx] = 1;
+    if (a->seen[idx] < ADAPT_TRIAL)
+        a->seen[idx]++;
     if (a->seen[0] && a->seen[1])
         a->best = a->t[1] < a->t[0];
 }

@@ -76,7 +76,7 @@ typedef struct pd_factor pd_factor;
 /* A stage's choice between one thread (0) and all (1), from timings. */
 typedef struct pd_adapt {
     double t[2];
-    int seen[2];
+    int seen[2]; /* calls timed, up to a trial's */
     int best; /* starts at 0: serial until parallel proves faster */
     int last;
     long calls;
