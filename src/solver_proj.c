@@ -529,36 +529,65 @@ static void local_tri(const pd_tri *arr, int type, const int32_t *hv, const doub
     }
 }
 
-static void local_bend(const pd_solver *pd, const int32_t *hv, const double *x, double *r, size_t lo,
-                       size_t hi, acc *a)
+/* Bending, in blocks as the edges: the mean-curvature vectors of a block
+ * gathered, their projections onto the lengths [min, max] x rest (or zero
+ * when flat at rest, as ShapeOp drives those flat) one vectorised loop,
+ * then the scatter. N=100 with bending: 33 ns a hinge on each thread,
+ * one at a time. */
+#define BEND_BLOCK 32
+PD_CLONES static void local_bend(const pd_solver *pd, const int32_t *restrict hv, const double *restrict x,
+                                 double *restrict r, size_t lo, size_t hi, acc *a)
 {
-    for (size_t c = lo; c < hi; c++) {
-        const pd_bend *b = &pd->bend[c];
-        if (!(b->sc > 0))
-            continue;
-        const int32_t *v = hv + 4 * c;
-        double h[3] = {0, 0, 0};
-        for (int k = 0; k < 4; k++) {
-            const double *p = x + 3 * (size_t)v[k];
-            h[0] += b->cw[k] * p[0], h[1] += b->cw[k] * p[1], h[2] += b->cw[k] * p[2];
+    const pd_bend *restrict bend = pd->bend;
+    double energy = 0, maxv = 0;
+    size_t arg = SIZE_MAX;
+    for (size_t c0 = lo; c0 < hi; c0 += BEND_BLOCK) {
+        int nb = hi - c0 < BEND_BLOCK ? (int)(hi - c0) : BEND_BLOCK;
+        double h0[BEND_BLOCK], h1[BEND_BLOCK], h2[BEND_BLOCK], lo_[BEND_BLOCK], hi_[BEND_BLOCK];
+        double s2[BEND_BLOCK], ref[BEND_BLOCK], vio[BEND_BLOCK];
+        for (int k = 0; k < nb; k++) {
+            const pd_bend *b = &bend[c0 + k];
+            const int32_t *v = hv + 4 * (c0 + k);
+            double e0 = 0, e1 = 0, e2 = 0;
+            for (int q = 0; q < 4; q++) {
+                const double *p = x + 3 * (size_t)v[q];
+                e0 += b->cw[q] * p[0], e1 += b->cw[q] * p[1], e2 += b->cw[q] * p[2];
+            }
+            h0[k] = e0, h1[k] = e1, h2[k] = e2;
+            int on = b->sc > 0; /* a degenerate hinge contributes nothing */
+            double len_scale = on ? 1 / b->sc : 1;
+            int flat = b->h0 <= 1e-6 * sqrt(3.0) * len_scale;
+            lo_[k] = flat ? 0 : b->min * b->h0, hi_[k] = flat ? 0 : b->max * b->h0;
+            s2[k] = on ? b->sw * b->sw * b->sc * b->sc : 0;
+            ref[k] = on ? (b->h0 > len_scale ? b->h0 : len_scale) : 0;
         }
-        double len_scale = 1 / b->sc, pr[3];
-        if (b->h0 <= 1e-6 * sqrt(3.0) * len_scale)
-            pr[0] = pr[1] = pr[2] = 0; /* flat at rest: drive it flat, as ShapeOp does */
-        else
-            pd_proj_length(h, b->min * b->h0, b->max * b->h0, pr);
-        double d[3] = {pr[0] - h[0], pr[1] - h[1], pr[2] - h[2]};
-        double dd = dot3(d, d);
-        double ref = b->h0 > len_scale ? b->h0 : len_scale;
-        note_violation(a, sqrt(dd) / ref, PD_ID(PD_T_BEND, (int)c));
-        double s2 = b->sw * b->sw * b->sc * b->sc;
-        a->energy += s2 * dd;
-        for (int k = 0; k < 4; k++) {
-            double *rv = r + 3 * (size_t)v[k];
-            double f = s2 * b->cw[k];
-            rv[0] += f * d[0], rv[1] += f * d[1], rv[2] += f * d[2];
+#pragma omp simd reduction(+ : energy)
+        for (int k = 0; k < nb; k++) {
+            double l = sqrt(h0[k] * h0[k] + h1[k] * h1[k] + h2[k] * h2[k]);
+            double cl = clampd(l, lo_[k], hi_[k]);
+            double sc = l > 0 ? cl / l : 0;
+            double d0 = (l > 0 ? h0[k] * sc : cl) - h0[k], d1 = h1[k] * sc - h1[k], d2 = h2[k] * sc - h2[k];
+            double dd = d0 * d0 + d1 * d1 + d2 * d2;
+            energy += s2[k] * dd;
+            vio[k] = ref[k] > 0 ? sqrt(dd) / ref[k] : 0;
+            h0[k] = s2[k] * d0, h1[k] = s2[k] * d1, h2[k] = s2[k] * d2;
+        }
+        for (int k = 0; k < nb; k++) {
+            if (vio[k] > maxv) {
+                maxv = vio[k];
+                arg = c0 + (size_t)k;
+            }
+            const pd_bend *b = &bend[c0 + k];
+            const int32_t *v = hv + 4 * (c0 + k);
+            for (int q = 0; q < 4; q++) {
+                double *rv = r + 3 * (size_t)v[q], f = b->cw[q];
+                rv[0] += f * h0[k], rv[1] += f * h1[k], rv[2] += f * h2[k];
+            }
         }
     }
+    a->energy += energy;
+    if (arg != SIZE_MAX)
+        note_violation(a, maxv, PD_ID(PD_T_BEND, (int)arg));
 }
 
 /* Rectangle, parallelogram and plane share the centring rows. */

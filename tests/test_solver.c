@@ -1201,6 +1201,41 @@ static void test_reordered_ids(void **state)
     pd_free(&pd);
 }
 
+/* The report names the hinge that is furthest from its range: a folded
+ * hinge beside a flat one, both asked to be flat, every point held. */
+static void test_bending_violation_reported(void **state)
+{
+    (void)state;
+    /* hinge h: points 4h..4h+3 at x = 10h; hinge 2 folded 90 degrees */
+    double p[5][4][3];
+    for (int h = 0; h < 5; h++) {
+        double q[4][3] = {{0, 0, 0}, {1, 0, 0}, {0.5, 1, 0}, {0.5, h == 2 ? 0 : -1, h == 2 ? 1 : 0}};
+        for (int k = 0; k < 4; k++)
+            for (int c = 0; c < 3; c++)
+                p[h][k][c] = q[k][c] + (c == 0 ? 10 * h : 0);
+    }
+    pd_solver *pd = pd_new(20, &p[0][0][0], NULL);
+    pd_id fold = -1;
+    for (int h = 0; h < 5; h++) {
+        pd_id id = pd_add_bending(pd, 4 * h, 4 * h + 1, 4 * h + 2, 4 * h + 3, 1e-6, 0, 0, NULL);
+        assert_true(id >= 0);
+        if (h == 2)
+            fold = id;
+    }
+    for (int i = 0; i < 20; i++)
+        assert_true(pd_add_closeness(pd, i, 1e8, &p[i / 4][i % 4][0], NULL) >= 0);
+    pd_settings s;
+    pd_settings_default(&s);
+    s.max_iters = 1;
+    s.tol_x = s.tol_e = 0;
+    pd_report rep;
+    assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+    assert_int_equal(rep.max_violation_id, fold);
+    /* |H| against its length scale: of order one for a right angle */
+    assert_true(rep.max_violation > 0.3 && rep.max_violation <= 1 + 1e-9);
+    pd_free(&pd);
+}
+
 /* A progress callback sees the iterate in the points' order, the same as a
  * solve stopped there (the iteration keeps it in the solve's order). */
 typedef struct seen_ctx {
@@ -1504,6 +1539,7 @@ int main(void)
         cmocka_unit_test(test_nested_threads),
         cmocka_unit_test(test_live_changes),
         cmocka_unit_test(test_reordered_ids),
+        cmocka_unit_test(test_bending_violation_reported),
         cmocka_unit_test(test_progress_positions),
         cmocka_unit_test(test_cancel_and_limits),
         cmocka_unit_test(test_out_of_memory),
