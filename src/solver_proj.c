@@ -796,7 +796,7 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
         pd_team(&t, &nthr);
         if (t == 0)
             used = nthr;
-        int split = nthr == pd->lsplit_threads;
+        int split = nthr == pd->lsplit_threads && pd->lsplit_hot == pd->hot_builds;
         double *rt = t == 0 ? r : pd->tbuf + (size_t)(t - 1) * n3;
         local_range(pd, x, rt, t, nthr, split, &accs[t], pd->lscratch + (size_t)t * 6 * (size_t)pd->kmax);
 #pragma omp barrier
