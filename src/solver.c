@@ -152,11 +152,7 @@ void pd_free(pd_solver **pdp)
     kiri_free(pd->rest);
     kiri_free(pd->v);
     kiri_free(pd->close);
-    kiri_free(pd->edge.v);
-    kiri_free(pd->edge.sw);
-    kiri_free(pd->edge.rest);
-    kiri_free(pd->edge.min);
-    kiri_free(pd->edge.max);
+    kiri_free(pd->edge.v); /* (the block of every edge field) */
     kiri_free(pd->tri);
     kiri_free(pd->area);
     kiri_free(pd->bend);

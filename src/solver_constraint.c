@@ -66,22 +66,33 @@ static int grow(pd_solver *pd, int t, void **arr, size_t elem, kiri_error *err)
     return (int)pd->cnt[t]++;
 }
 
-/* Room for one more edge: each field grows to the same capacity. */
+/* Room for one more edge. The fields share one block (v first, then sw,
+ * rest, min, max, cap of each): five blocks of their own each took a huge
+ * page from 256 KB on (N=100: 6 MB more at the peak). It grows by
+ * reallocation, which leaves the spare capacity untouched (no memory), and
+ * the fields move out to their new places, the last first. */
 static int grow_edge(pd_solver *pd, kiri_error *err)
 {
-    size_t cnt = pd->cnt[PD_T_EDGE], cap = pd->cap[PD_T_EDGE], c;
+    size_t cnt = pd->cnt[PD_T_EDGE], cap = pd->cap[PD_T_EDGE];
     if (cnt >= (size_t)PD_ID_MASK)
         return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "too many %s constraints",
                               type_names[PD_T_EDGE]);
-    pd_edges *e = &pd->edge;
-    void **f[4] = {(void **)&e->sw, (void **)&e->rest, (void **)&e->min, (void **)&e->max};
-    int bad = (c = cap, kiri_grow((void **)&e->v, &c, cnt + 1, 2 * sizeof *e->v));
-    for (int q = 0; q < 4 && !bad; q++)
-        bad = (c = cap, kiri_grow(f[q], &c, cnt + 1, sizeof(double)));
-    if (bad) /* (the fields grown so far are only larger than cap says) */
+    if (cnt < cap)
+        return (int)pd->cnt[PD_T_EDGE]++;
+    size_t nc = cap ? 2 * cap : 64, rec = 2 * sizeof(int32_t) + 4 * sizeof(double);
+    char *blk = kiri_realloc_array(pd->edge.v, nc, rec);
+    if (!blk)
         return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (%s constraint)",
                               type_names[PD_T_EDGE]);
-    pd->cap[PD_T_EDGE] = c;
+    pd_edges *e = &pd->edge;
+    double *from = (double *)(void *)(blk + cap * 2 * sizeof(int32_t));
+    e->v = (int32_t *)(void *)blk;
+    e->sw = (double *)(void *)(blk + nc * 2 * sizeof(int32_t));
+    e->rest = e->sw + nc, e->min = e->rest + nc, e->max = e->min + nc;
+    double *to[4] = {e->sw, e->rest, e->min, e->max};
+    for (int q = 3; q >= 0 && cnt; q--)
+        memmove(to[q], from + (size_t)q * cap, cnt * sizeof(double));
+    pd->cap[PD_T_EDGE] = nc;
     return (int)pd->cnt[PD_T_EDGE]++;
 }
 

@@ -35,7 +35,7 @@ typedef struct pd_close {
  * (N=100, one thread: 4.8 ns an edge against 5.4 from records, and records
  * read beside the points' order, hidx, spilled to 7.2). */
 typedef struct pd_edges {
-    int32_t *v;   /* 2 per edge */
+    int32_t *v;   /* 2 per edge; the start of the one block of all fields */
     double *sw;   /* sqrt(weight) */
     double *rest; /* rest length; 0 marks a degenerate (disabled) edge */
     double *min, *max;
