@@ -692,28 +692,19 @@ int pd_hot_order(pd_solver *pd, kiri_error *err)
     return KIRI_OK;
 }
 
-void pd_to_order(const pd_solver *pd, const double *x, double *xo)
+/* Points from src to dst: into the iteration's order (to) or out of it. */
+static void move_points(const pd_solver *pd, const double *src, double *dst, int to)
 {
     const int *sp = pd->sperm;
     if (!sp) {
-        memcpy(xo, x, 3 * (size_t)pd->n * sizeof *xo);
+        memcpy(dst, src, 3 * (size_t)pd->n * sizeof *dst);
         return;
     }
     for (int k = 0; k < pd->n; k++) {
-        const double *p = x + 3 * (size_t)sp[k];
-        xo[3 * k] = p[0], xo[3 * k + 1] = p[1], xo[3 * k + 2] = p[2];
+        size_t o = 3 * (size_t)k, i = 3 * (size_t)sp[k], f = to ? i : o, t = to ? o : i;
+        dst[t] = src[f], dst[t + 1] = src[f + 1], dst[t + 2] = src[f + 2];
     }
 }
 
-void pd_from_order(const pd_solver *pd, const double *xo, double *x)
-{
-    const int *sp = pd->sperm;
-    if (!sp) {
-        memcpy(x, xo, 3 * (size_t)pd->n * sizeof *x);
-        return;
-    }
-    for (int k = 0; k < pd->n; k++) {
-        double *p = x + 3 * (size_t)sp[k];
-        p[0] = xo[3 * k], p[1] = xo[3 * k + 1], p[2] = xo[3 * k + 2];
-    }
-}
+void pd_to_order(const pd_solver *pd, const double *x, double *xo) { move_points(pd, x, xo, 1); }
+void pd_from_order(const pd_solver *pd, const double *xo, double *x) { move_points(pd, xo, x, 0); }
