@@ -511,20 +511,23 @@ static int hot_current(const pd_solver *pd, const int *perm)
     return pd->hidx_n == need + pd->plane_v_cnt;
 }
 
-/* A constraint's first point (the points' own numbers). */
-static int first_point(const pd_solver *pd, int t, size_t c)
+/* A constraint's points (the points' own numbers): pd_hot_per[t] of them,
+ * a plane's its count. */
+static const int32_t *points_of(const pd_solver *pd, int t, size_t c)
 {
     switch (t) {
-    case PD_T_CLOSE: return pd->close[c].v;
-    case PD_T_EDGE: return pd->edge.v[2 * c];
-    case PD_T_TRI: return pd->tri[c].v[0];
-    case PD_T_AREA: return pd->area[c].v[0];
-    case PD_T_BEND: return pd->bend[c].v[0];
-    case PD_T_RECT: return pd->rect[c].v[0];
-    case PD_T_PARA: return pd->para[c].v[0];
-    default: return pd->plane_v[pd->plane[c].first];
+    case PD_T_CLOSE: return &pd->close[c].v;
+    case PD_T_EDGE: return pd->edge.v + 2 * c;
+    case PD_T_TRI: return pd->tri[c].v;
+    case PD_T_AREA: return pd->area[c].v;
+    case PD_T_BEND: return pd->bend[c].v;
+    case PD_T_RECT: return pd->rect[c].v;
+    case PD_T_PARA: return pd->para[c].v;
+    default: return pd->plane_v + pd->plane[c].first;
     }
 }
+
+static int first_point(const pd_solver *pd, int t, size_t c) { return points_of(pd, t, c)[0]; }
 
 /* Move element ord[p] of arr (cnt of elem bytes) to p, through tmp (as
  * large): independent loads, where following the permutation's cycles in
@@ -652,31 +655,13 @@ int pd_hot_order(pd_solver *pd, kiri_error *err)
     size_t o = 0;
     for (int t = 0; t < PD_T_COUNT; t++) {
         pd->hoff[t] = o;
-        for (size_t c = 0; c < pd->cnt[t]; c++) {
-            switch (t) {
-            case PD_T_CLOSE: h[o++] = TO(pd->close[c].v); break;
-            case PD_T_EDGE:
-                for (int k = 0; k < 2; k++)
-                    h[o++] = TO(pd->edge.v[2 * c + k]);
-                break;
-            case PD_T_TRI:
-            case PD_T_AREA:
-                for (int k = 0; k < 3; k++)
-                    h[o++] = TO((t == PD_T_TRI ? pd->tri : pd->area)[c].v[k]);
-                break;
-            case PD_T_BEND:
-                for (int k = 0; k < 4; k++)
-                    h[o++] = TO(pd->bend[c].v[k]);
-                break;
-            case PD_T_RECT:
-            case PD_T_PARA:
-                for (int k = 0; k < 4; k++)
-                    h[o++] = TO((t == PD_T_RECT ? pd->rect : pd->para)[c].v[k]);
-                break;
-            default: break; /* planes: their points follow */
-            }
+        for (size_t c = 0; t != PD_T_PLANE && c < pd->cnt[t]; c++) {
+            const int32_t *v = points_of(pd, t, c);
+            for (int k = 0; k < pd_hot_per[t]; k++)
+                h[o++] = TO(v[k]);
         }
     }
+    /* planes: their points, in plane_v's order */
     for (size_t q = 0; q < pd->plane_v_cnt; q++)
         h[o++] = TO(pd->plane_v[q]);
 #undef TO
