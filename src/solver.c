@@ -297,6 +297,18 @@ static void iter_shape(const pd_solver *pd, const pd_settings *s, int *T, int *a
     *m = s->accel_window < 1 ? 1 : s->accel_window > PD_ACCEL_MAX ? PD_ACCEL_MAX : s->accel_window;
 }
 
+/* Everything an iteration under (T, accel, m) reads besides the factor:
+ * its scratch, the constraints in the factor's order, the threads' split. */
+static int iteration_ready(pd_solver *pd, int T, int accel, int m, kiri_error *err)
+{
+    int rc = ensure_scratch(pd, T, accel, m, err);
+    if (!rc)
+        rc = pd_hot_order(pd, err);
+    if (!rc)
+        rc = pd_local_split(pd, T, err);
+    return rc;
+}
+
 /* The residual r = K (x_next - x) of one plain step, and E(x), with the
  * inertia (dynamic: towards s) or the forces (static). x, r and s are in
  * the iteration's order: position k is point sperm[k]. */
@@ -500,8 +512,7 @@ int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_erro
     int T, accel, m;
     iter_shape(pd, &s, &T, &accel, &m);
     double t0 = pd_now();
-    if (!(rc = ensure_scratch(pd, T, accel, m, err)) && !(rc = pd_hot_order(pd, err)))
-        rc = pd_local_split(pd, T, err);
+    rc = iteration_ready(pd, T, accel, m, err);
     if (rep)
         rep->t_scratch = pd_now() - t0;
     return rc;
@@ -588,8 +599,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
      * and front buffers, freed when it ends) */
     if ((rc = pd_factor_prepare(pd, &s, &rep, err)))
         goto fail;
-    if ((rc = ensure_scratch(pd, T, accel, m, err)) || (rc = pd_hot_order(pd, err)) ||
-        (rc = pd_local_split(pd, T, err)))
+    if ((rc = iteration_ready(pd, T, accel, m, err)))
         goto fail;
     /* the iterate lives in the iteration's order (xs) until the end */
     double *x = pd->xs, *r = pd->r, *xp = pd->xprev;
