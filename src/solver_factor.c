@@ -468,14 +468,8 @@ static void ksolve(pd_solver *pd, double *r, int threads, double *x, double *dma
     pd_factor *f = pd->f;
     int T = pd_threads(threads);
     double mx = pd_ksolve_run(f, r, T, x);
-    if (dmax && !x) {
-        for (int k = 0; k < pd->n; k++) {
-            const double *z = r + 3 * (size_t)k;
-            double d2 = z[0] * z[0] + z[1] * z[1] + z[2] * z[2];
-            if (d2 > mx)
-                mx = d2;
-        }
-    }
+    if (dmax && !x)
+        mx = pd_take_step(r, NULL, 0, pd->n);
     if (dmax)
         *dmax = sqrt(mx);
 }
@@ -486,13 +480,12 @@ int pd_factor_step(pd_solver *pd, double *r, double *x, int threads, double *dma
         ksolve(pd, r, threads, x, dmax);
         return KIRI_OK;
     }
-    int rc = pd_factor_solve(pd, r, threads, dmax, err);
+    int rc = pd_factor_solve(pd, r, threads, NULL, err);
     if (rc)
         return rc;
-    for (size_t i = 0; i < 3 * (size_t)pd->n; i++) {
-        x[i] += r[i];
-        r[i] = 0;
-    }
+    double mx = pd_take_step(r, x, 0, pd->n);
+    if (dmax)
+        *dmax = sqrt(mx);
     return KIRI_OK;
 }
 

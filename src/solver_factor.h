@@ -125,8 +125,12 @@ int pd_ksolve_partition(pd_factor *f, int threads, kiri_error *err);
  * threads; out is empty (n = 0) when serial is best. */
 int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *out, kiri_error *err);
 void pd_split_free(pd_split *sp);
-/* With x (3n, the same order), also take the plain step: x += y, y = 0;
- * returns the step's largest |y_i|^2 (0 without x). */
+/* Rows lo..hi of the plain step: x += y, y's rows zeroed (the next residual
+ * is summed into them); returns their largest |y_i|^2. With x NULL, only
+ * that. */
+double pd_take_step(double *y, double *x, int lo, int hi);
+/* With x (3n, the same order), also take the plain step (pd_take_step) on
+ * the rows each thread solved; returns its largest |y_i|^2 (0 without x). */
 double pd_ksolve_run(pd_factor *f, double *y, int threads, double *x);
 /* own[k] (n) = the thread whose subtrees hold column k (the top's: 0) in
  * the solve's partition for T threads; 0 when it has none. */

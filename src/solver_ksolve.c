@@ -354,17 +354,17 @@ int pd_ksolve_owner(const pd_factor *f, int T, unsigned char *own)
     return 1;
 }
 
-/* Rows lo..hi of the plain step taken: x += d, d's rows zeroed (the next
- * residual is summed into them); returns their largest |d|^2. */
-static double take_step(double *y, double *x, int lo, int hi)
+double pd_take_step(double *y, double *x, int lo, int hi)
 {
     double mx = 0;
     for (size_t k = 3 * (size_t)lo; k < 3 * (size_t)hi; k += 3) {
         double d2 = y[k] * y[k] + y[k + 1] * y[k + 1] + y[k + 2] * y[k + 2];
         if (d2 > mx)
             mx = d2;
-        x[k] += y[k], x[k + 1] += y[k + 1], x[k + 2] += y[k + 2];
-        y[k] = y[k + 1] = y[k + 2] = 0;
+        if (x) {
+            x[k] += y[k], x[k + 1] += y[k + 1], x[k + 2] += y[k + 2];
+            y[k] = y[k + 1] = y[k + 2] = 0;
+        }
     }
     return mx;
 }
@@ -385,7 +385,7 @@ double pd_ksolve_run(pd_factor *f, double *y, int T, double *x)
             FWD(s, n, NULL, f->ws);
         for (int s = ns - 1; s >= 0; s--)
             BWD(s, f->ws);
-        return x ? take_step(y, x, 0, n) : 0;
+        return x ? pd_take_step(y, x, 0, n) : 0;
     }
     memset(f->acc, 0, (size_t)T * 3 * (size_t)nacc * sizeof(double));
 #pragma omp parallel num_threads(T)
@@ -429,14 +429,14 @@ double pd_ksolve_run(pd_factor *f, double *y, int T, double *x)
             for (int s = f->tasks[q].root; s >= f->tasks[q].first; s--)
                 BWD(s, ws);
             if (x) {
-                double m = take_step(y, x, super[f->tasks[q].first], super[f->tasks[q].root + 1]);
+                double m = pd_take_step(y, x, super[f->tasks[q].first], super[f->tasks[q].root + 1]);
                 mx = m > mx ? m : mx;
             }
         }
     }
     /* the top's rows last: every subtree's backward solve reads them */
     for (int q = 0; x && q < f->ntop; q++) {
-        double m = take_step(y, x, super[f->top[q]], super[f->top[q] + 1]);
+        double m = pd_take_step(y, x, super[f->top[q]], super[f->top[q] + 1]);
         mx = m > mx ? m : mx;
     }
 #undef FWD
