@@ -128,8 +128,8 @@ struct pd_solver {
     size_t hidx_n, hoff[PD_T_COUNT];
     long hot_analyse; /* n_analyse when built */
     int hot_valid;
+    long hot_builds;  /* how many times built: what a split was made for */
 
-    long hot_builds;
     /* The constraints are stored in that order too, each type sorted by its
      * first point (pd_hot_order): cpos[type][i] is the position of the one
      * with id index i, cid[type][p] the id index at position p; indices from

@@ -685,8 +685,8 @@ static void local_range(const pd_solver *pd, const double *x, double *r, int t, 
     *out = la;
 }
 
-/* A constraint's first point in the iteration's order. */
-static int first_point(const pd_solver *pd, int type, size_t c)
+/* A constraint's first point's position in the iteration's order. */
+static int first_position(const pd_solver *pd, int type, size_t c)
 {
     const int32_t *hv = pd->hidx + pd->hoff[type];
     return type == PD_T_PLANE ? hv[pd->plane[c].first] : hv[(size_t)pd_hot_per[type] * c];
@@ -711,12 +711,12 @@ static size_t split_runs(const pd_solver *pd, const unsigned char *own, int T, s
             if (off)
                 off[(size_t)t * PD_T_COUNT + ty] = nr;
             for (size_t c = 0; c < pd->cnt[ty];) {
-                if (own[first_point(pd, ty, c)] != t) {
+                if (own[first_position(pd, ty, c)] != t) {
                     c++;
                     continue;
                 }
                 size_t lo = c;
-                while (c < pd->cnt[ty] && own[first_point(pd, ty, c)] == t)
+                while (c < pd->cnt[ty] && own[first_position(pd, ty, c)] == t)
                     c++;
                 if (run)
                     run[2 * nr] = lo, run[2 * nr + 1] = c;
@@ -773,6 +773,18 @@ done:
     return rc;
 }
 
+/* r[lo..hi) += the other threads' buffers there, which are zeroed. */
+static void sum_rows(pd_solver *pd, double *r, size_t lo, size_t hi, int nthr)
+{
+    for (int q = 1; q < nthr; q++) {
+        double *b = pd->tbuf + (size_t)(q - 1) * 3 * (size_t)pd->n;
+        for (size_t i = lo; i < hi; i++) {
+            r[i] += b[i];
+            b[i] = 0;
+        }
+    }
+}
+
 void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out)
 {
     size_t n3 = 3 * (size_t)pd->n;
@@ -803,20 +815,13 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
 #pragma omp barrier
         /* the sums: with the solve's split, of the rows this thread then
          * solves; else of an even share */
-        for (size_t v = 0; nthr > 1 && v < (split ? pd->vrun_n : 1); v++) {
+        if (nthr > 1 && split) {
+            for (size_t v = 0; v < pd->vrun_n; v++)
+                if (pd->vrun[3 * v + 2] == (size_t)t)
+                    sum_rows(pd, r, 3 * pd->vrun[3 * v], 3 * pd->vrun[3 * v + 1], nthr);
+        } else if (nthr > 1) {
             chunk c = part(n3, t, nthr);
-            if (split) {
-                if (pd->vrun[3 * v + 2] != (size_t)t)
-                    continue;
-                c.lo = 3 * pd->vrun[3 * v], c.hi = 3 * pd->vrun[3 * v + 1];
-            }
-            for (int q = 1; q < nthr; q++) {
-                double *b = pd->tbuf + (size_t)(q - 1) * n3;
-                for (size_t i = c.lo; i < c.hi; i++) {
-                    r[i] += b[i];
-                    b[i] = 0;
-                }
-            }
+            sum_rows(pd, r, c.lo, c.hi, nthr);
         }
     }
     nt = used;
