@@ -34,16 +34,18 @@ endif
 # -std=c11 turns contraction off, so no FMA was ever emitted: on again.
 FPFLAGS := -fno-math-errno -fno-trapping-math -ffp-contract=fast
 
-CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
+CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc -I. $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
 CFLAGS   += -std=c11 $(WARN) $(OPT) $(FPFLAGS) $(SANFLAGS) -pthread -fopenmp -MMD -MP
 LDFLAGS  += $(SANFLAGS) -pthread -fopenmp
 LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -llapack -lblas -lm
 
-# The library is every src/*.c but the command-line front end (main.c, cli_*.c).
-CLI_SRC  := src/main.c $(wildcard src/cli_*.c)
-LIB_SRC  := $(filter-out $(CLI_SRC),$(wildcard src/*.c))
-LIB_OBJ  := $(LIB_SRC:src/%.c=$(BUILD)/src/%.o)
-CLI_OBJ  := $(CLI_SRC:src/%.c=$(BUILD)/src/%.o)
+# The library is every .c under src/ but the command-line front end
+# (src/cli/); the benchmark (bench/) links into the binary only.
+CLI_SRC  := $(wildcard src/cli/*.c)
+BENCH_SRC := bench/bench.c
+LIB_SRC  := $(filter-out $(CLI_SRC),$(shell find src -name '*.c' | LC_ALL=C sort))
+LIB_OBJ  := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
+CLI_OBJ  := $(CLI_SRC:%.c=$(BUILD)/obj/%.o) $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)
 LIB      := $(BUILD)/libkiri.a
 BIN      := $(BUILD)/kiri
 
@@ -64,7 +66,7 @@ $(LIB): $(LIB_OBJ)
 $(BIN): $(CLI_OBJ) $(LIB)
 	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(LIB) $(LDLIBS)
 
-$(BUILD)/src/%.o: src/%.c
+$(BUILD)/obj/%.o: %.c
 	@mkdir -p $(@D)
 	$(CC) $(CPPFLAGS) $(CFLAGS) -c -o $@ $<
 
@@ -90,12 +92,12 @@ check:
 CXX        ?= c++
 EIGEN_CFLAGS := $(shell $(PKG_CONFIG) --cflags-only-I eigen3 2>/dev/null | sed 's/-I/-isystem /g')
 EIGEN_REF  := $(BUILD)/bench/eigen_ref
-$(EIGEN_REF): tests/bench_eigen_ref.cpp
+$(EIGEN_REF): bench/eigen_ref.cpp
 	@mkdir -p $(@D)
 	$(CXX) -std=c++14 -O3 -march=native -fopenmp $(EIGEN_CFLAGS) -Wall -Wextra -Werror -o $@ $<
 
 bench: $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
-	sh tests/bench.sh $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
+	sh bench/bench.sh $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
 
 FUZZ_SECONDS ?= 60
 FUZZ_SRC := $(wildcard tests/fuzz_*.c)
@@ -122,9 +124,9 @@ install: $(BIN)
 	install -m 755 $(BIN) $(DESTDIR)$(PREFIX)/bin/kiri
 
 format:
-	clang-format -i src/*.c src/*.h tests/*.c $(wildcard tests/*.h tui/*.c tui/*.h)
+	clang-format -i $$(find src bench -name "*.[ch]") tests/*.c $(wildcard tests/*.h tui/*.c tui/*.h)
 
 clean:
 	rm -rf build
 
--include $(wildcard $(BUILD)/src/*.d $(BUILD)/tests/*.d)
+-include $(shell find $(BUILD)/obj -name "*.d" 2>/dev/null) $(wildcard $(BUILD)/tests/*.d)

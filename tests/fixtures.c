@@ -2,7 +2,7 @@
  * Built through mesh_build, so they exercise the same path as real input. */
 #include "fixtures.h"
 
-#include "alloc.h"
+#include "base/alloc.h"
 
 int fixture_quad_grid(mesh *m, int nx, int ny)
 {

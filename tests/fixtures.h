@@ -4,7 +4,7 @@
 #ifndef KIRI_TEST_FIXTURES_H
 #define KIRI_TEST_FIXTURES_H
 
-#include "mesh.h"
+#include "mesh/mesh.h"
 
 #include <stdint.h>
 

@@ -1,7 +1,7 @@
 /* fuzz_obj.c - libFuzzer target for the OBJ reader: any bytes must give a valid
  * mesh or an error with a message, never a memory error or a leak. */
-#include "mesh.h"
-#include "mesh_obj.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_obj.h"
 
 #include <stdint.h>
 #include <stdlib.h>

@@ -1,6 +1,6 @@
 /* fuzz_svg.c - libFuzzer target for the SVG reader and the path data parser:
  * any bytes give a document whose points are finite, or an error, never a crash. */
-#include "svg.h"
+#include "svg/svg.h"
 
 #include <math.h>
 #include <stdint.h>

@@ -8,7 +8,7 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "alloc.h"
+#include "base/alloc.h"
 
 #include <string.h>
 

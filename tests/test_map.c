@@ -6,12 +6,12 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "alloc.h"
-#include "map.h"
-#include "mesh.h"
-#include "mesh_edit.h"
-#include "mesh_gen.h"
-#include "svg.h"
+#include "base/alloc.h"
+#include "map/map.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_edit.h"
+#include "mesh/mesh_gen.h"
+#include "svg/svg.h"
 #include "fixtures.h"
 
 #include <math.h>

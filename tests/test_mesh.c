@@ -6,8 +6,8 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "alloc.h"
-#include "mesh.h"
+#include "base/alloc.h"
+#include "mesh/mesh.h"
 
 #include <math.h>
 #include <string.h>

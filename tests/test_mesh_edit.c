@@ -6,11 +6,11 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "alloc.h"
+#include "base/alloc.h"
 #include "fixtures.h"
-#include "mesh.h"
-#include "mesh_edit.h"
-#include "mesh_gen.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_edit.h"
+#include "mesh/mesh_gen.h"
 
 #include <math.h>
 

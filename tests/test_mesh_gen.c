@@ -7,9 +7,9 @@
 
 #include <cmocka.h>
 
-#include "alloc.h"
-#include "mesh.h"
-#include "mesh_gen.h"
+#include "base/alloc.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_gen.h"
 
 #include <limits.h>
 #include <math.h>

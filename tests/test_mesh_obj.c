@@ -7,10 +7,10 @@
 
 #include <cmocka.h>
 
-#include "alloc.h"
-#include "mesh.h"
-#include "mesh_gen.h"
-#include "mesh_obj.h"
+#include "base/alloc.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_gen.h"
+#include "mesh/mesh_obj.h"
 
 #include <dirent.h>
 #include <math.h>

@@ -6,10 +6,10 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "map.h"
-#include "mesh.h"
-#include "mesh_gen.h"
-#include "svg.h"
+#include "map/map.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_gen.h"
+#include "svg/svg.h"
 
 #include <dirent.h>
 #include <math.h>

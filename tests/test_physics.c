@@ -7,12 +7,12 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "alloc.h"
-#include "mesh.h"
-#include "mesh_edit.h"
-#include "mesh_gen.h"
-#include "physics.h"
-#include "solver.h"
+#include "base/alloc.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_edit.h"
+#include "mesh/mesh_gen.h"
+#include "physics/physics.h"
+#include "solver/solver.h"
 
 #include <math.h>
 

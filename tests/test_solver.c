@@ -7,11 +7,11 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "alloc.h"
-#include "solver.h"
+#include "base/alloc.h"
+#include "solver/solver.h"
 
 #include <SuiteSparse_config.h>
-#include "solver_internal.h"
+#include "solver/solver_internal.h"
 #include "fixtures.h"
 
 #include <math.h>

@@ -8,12 +8,12 @@
 #include <stdint.h>
 #include <cmocka.h>
 
-#include "alloc.h"
-#include "solver.h"
-#include "solver_factor.h"
-#include "solver_internal.h"
-#include "solver_order.h"
-#include "solver_symbolic.h"
+#include "base/alloc.h"
+#include "solver/solver.h"
+#include "solver/linsolve/solver_factor.h"
+#include "solver/solver_internal.h"
+#include "solver/linsolve/solver_order.h"
+#include "solver/linsolve/solver_symbolic.h"
 #include "fixtures.h"
 
 #include <cholmod.h>

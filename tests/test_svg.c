@@ -12,8 +12,8 @@
 #include <stdlib.h>
 #include <string.h>
 
-#include "alloc.h"
-#include "svg.h"
+#include "base/alloc.h"
+#include "svg/svg.h"
 
 #define PI 3.14159265358979323846
 #define HEAD "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 100 100\">"

@@ -1,0 +1,289 @@
+/* cli_bench.c - `kiri bench`: run one case of the solver benchmark and print
+ * its figures (optionally as CSV), or the speed-versus-accuracy table. */
+#include "bench/bench.h"
+#include "cli/cli.h"
+
+#include <errno.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+static void bench_usage(FILE *f)
+{
+    fprintf(f,
+            "usage: kiri bench --n N [--bending] [--accel on|off] [--threads T] [--iters K] [--csv FILE]\n"
+            "                  [--ordering auto|amd|metis|nesdis|geometric] [--backend kiri|cholmod-super|cholmod-simplicial]\n"
+            "                  [--precision auto|double|float] [--no-header]\n"
+            "       kiri bench --n N [--bending] --accuracy [--seconds S] [--threads T]\n"
+            "       kiri bench --n N [--bending] --budgets S1,S2,... [--threads T]\n\n"
+            "Runs issue 4's comparison sheet: N x N points, edge strain on every edge, row j = N-1\n"
+            "fixed, corner (N-1, 0) pulled by (0.3N, -0.1N, 0.2N); --bending adds bending on every\n"
+            "interior edge. Prints counts, analyse/factorize times, ms per iteration (local, global),\n"
+            "energies after 1/10/100/1000 iterations, factor size, the bandwidth bound and peak memory.\n"
+            "--accuracy prints energy gap to a converged reference against time for the draft, normal\n"
+            "and exact presets, plain and accelerated; --budgets the energies reached within each\n"
+            "wall-clock budget, plain and accelerated.\n");
+}
+
+static int parse_int(const char *s, int lo, int hi, int *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (errno || *end || end == s || v < lo || v > hi)
+        return -1;
+    *out = (int)v;
+    return 0;
+}
+
+static const char *preset_name(pd_preset p)
+{
+    return p == PD_PRESET_DRAFT ? "draft" : p == PD_PRESET_NORMAL ? "normal" : "exact";
+}
+
+static int run_accuracy(int N, int bending, int threads, double seconds)
+{
+    bench_acc_row rows[BENCH_ACC_ROWS];
+    double ref;
+    int ref_iters;
+    kiri_error err = {0};
+    if (bench_accuracy(N, bending, threads, seconds, rows, &ref, &ref_iters, &err)) {
+        cli_print_error(&err);
+        return CLI_BAD_INPUT;
+    }
+    printf("speed vs accuracy: N=%d %s, reference energy %.12g (accelerated, %d iterations)\n", N,
+           bending ? "edges + bending" : "edges", ref, ref_iters);
+    printf("| preset | accel | iterations | time (s) | energy | gap to reference | stop |\n");
+    printf("|---|---|---|---|---|---|---|\n");
+    for (int k = 0; k < BENCH_ACC_ROWS; k++)
+        printf("| %s | %s | %d | %.3f | %.10g | %.2e | %s |\n", preset_name(rows[k].preset),
+               rows[k].accel ? "on" : "off", rows[k].iterations, rows[k].seconds, rows[k].energy,
+               rows[k].gap, pd_stop_name(rows[k].stop));
+    return CLI_OK;
+}
+
+static int run_budgets(int N, int bending, int threads, const char *list)
+{
+    double b[32];
+    int nb = 0;
+    const char *p = list;
+    while (*p && nb < 32) {
+        char *end;
+        double v = strtod(p, &end);
+        if (end == p || !(v > 0)) {
+            fprintf(stderr, "kiri: bad budget list '%s'\n", list);
+            return CLI_USAGE;
+        }
+        b[nb++] = v;
+        p = *end == ',' ? end + 1 : end;
+        if (*end && *end != ',') {
+            fprintf(stderr, "kiri: bad budget list '%s'\n", list);
+            return CLI_USAGE;
+        }
+    }
+    double plain[32], accel[32];
+    kiri_error err = {0};
+    if (bench_budgets(N, bending, threads, b, nb, plain, accel, &err)) {
+        cli_print_error(&err);
+        return CLI_BAD_INPUT;
+    }
+    printf("energy within a wall-clock budget: N=%d %s\n", N, bending ? "edges + bending" : "edges");
+    printf("| budget (s) | plain | accelerated | accelerated lower |\n|---|---|---|---|\n");
+    for (int k = 0; k < nb; k++)
+    {
+        char pa[32], ac[32];
+        snprintf(pa, sizeof pa, isnan(plain[k]) ? "-" : "%.10g", plain[k]);
+        snprintf(ac, sizeof ac, isnan(accel[k]) ? "-" : "%.10g", accel[k]);
+        printf("| %g | %s | %s | %s |\n", b[k], pa, ac,
+               isnan(plain[k]) || isnan(accel[k]) ? "-" : accel[k] < plain[k] ? "yes" : "no");
+    }
+    return CLI_OK;
+}
+
+static void print_case(const bench_result *r)
+{
+    printf("case N=%d %s, accel %s: %d vertices, %d constraints, %d threads (local step %d, global %d)\n",
+           r->n, r->bending ? "edges + bending" : "edges", r->accel ? "on" : "off", r->vertices, r->constraints,
+           r->threads, r->threads_local, r->threads_global);
+    printf("  init: analyse %.3f s + factorize %.3f s  (ordering %s, backend %s, %s factor)\n", r->analyse_s,
+           r->factorize_s, r->ordering, r->backend, r->precision);
+    printf("  analyse: pattern %.4f s, ordering %.4f s, symbolic %.4f s, plan %.4f s, scratch %.4f s\n",
+           r->pattern_s, r->ordering_s, r->symbolic_s, r->plan_s, r->scratch_s);
+    if (!isnan(r->init_again_s))
+        printf("  init again, same process: %.3f s  (an identical sheet analysed and factorized afterwards)\n",
+               r->init_again_s);
+    printf("  factor: %.0f entries, %.1f MB per solve pass; %d parallel subtrees (%.0f%% of the factor)\n",
+           r->nnz_factor, r->factor_mb, r->parallel_tasks, 100 * r->parallel_share);
+    printf("  per iteration: %.2f ms (local %.2f, global %.2f, accel %.2f); bound %.2f ms "
+           "(2 x factor / %.1f GB/s)\n",
+           r->ms_per_iter, r->local_ms, r->global_ms, r->accel_ms, r->bound_ms, r->bandwidth_gbs);
+    printf("  iterations:");
+    for (int k = 0; k < BENCH_MARKS; k++)
+        printf(" %8d", bench_marks[k]);
+    printf("\n  energy:    ");
+    for (int k = 0; k < BENCH_MARKS; k++)
+        isnan(r->energy[k]) ? printf(" %8s", "-") : printf(" %8.5g", r->energy[k]);
+    printf("\n  edge error:");
+    for (int k = 0; k < BENCH_MARKS; k++)
+        isnan(r->edge_err[k]) ? printf(" %8s", "-") : printf(" %8.3g", r->edge_err[k]);
+    printf("\n  after %d iterations: energy %.10g, max relative edge error %.4g%s\n", r->iters, r->final_energy,
+           r->max_rel_edge_err, r->accel_rejected ? "" : "");
+    if (r->accel)
+        printf("  accelerated steps refused by the energy safeguard: %d\n", r->accel_rejected);
+    printf("  peak memory: %.1f MB\n", r->peak_rss_mb);
+}
+
+int cli_bench(int argc, char **argv)
+{
+    bench_case c;
+    bench_case_default(&c);
+    const char *csv = NULL, *budgets = NULL;
+    int have_n = 0, accuracy = 0, header = 1;
+    double seconds = 60;
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
+#define NEED_VALUE                                                                                 \
+    do {                                                                                           \
+        if (!v) {                                                                                  \
+            fprintf(stderr, "kiri: %s needs a value\n", a);                                       \
+            return CLI_USAGE;                                                                      \
+        }                                                                                          \
+        i++;                                                                                       \
+    } while (0)
+        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+            bench_usage(stdout);
+            return CLI_OK;
+        } else if (!strcmp(a, "--n")) {
+            NEED_VALUE;
+            if (parse_int(v, 2, 20000, &c.n)) {
+                fprintf(stderr, "kiri: --n must be an integer in 2..20000, got '%s'\n", v);
+                return CLI_USAGE;
+            }
+            have_n = 1;
+        } else if (!strcmp(a, "--bending")) {
+            c.bending = 1;
+        } else if (!strcmp(a, "--accel")) {
+            NEED_VALUE;
+            if (!strcmp(v, "on"))
+                c.accel = 1;
+            else if (!strcmp(v, "off"))
+                c.accel = 0;
+            else {
+                fprintf(stderr, "kiri: --accel takes on or off, got '%s'\n", v);
+                return CLI_USAGE;
+            }
+        } else if (!strcmp(a, "--threads")) {
+            NEED_VALUE;
+            if (parse_int(v, 0, 64, &c.threads)) {
+                fprintf(stderr, "kiri: --threads must be in 0..64, got '%s'\n", v);
+                return CLI_USAGE;
+            }
+        } else if (!strcmp(a, "--iters")) {
+            NEED_VALUE;
+            if (parse_int(v, 1, 100000000, &c.iters)) {
+                fprintf(stderr, "kiri: --iters must be a positive integer, got '%s'\n", v);
+                return CLI_USAGE;
+            }
+        } else if (!strcmp(a, "--csv")) {
+            NEED_VALUE;
+            csv = v;
+        } else if (!strcmp(a, "--no-header")) {
+            header = 0;
+        } else if (!strcmp(a, "--ordering")) {
+            NEED_VALUE;
+            if (!strcmp(v, "auto"))
+                c.ordering = PD_ORDER_AUTO;
+            else if (!strcmp(v, "amd"))
+                c.ordering = PD_ORDER_AMD;
+            else if (!strcmp(v, "metis"))
+                c.ordering = PD_ORDER_METIS;
+            else if (!strcmp(v, "nesdis"))
+                c.ordering = PD_ORDER_NESDIS;
+            else if (!strcmp(v, "geometric"))
+                c.ordering = PD_ORDER_GEOMETRIC;
+            else {
+                fprintf(stderr, "kiri: unknown ordering '%s' (auto, amd, metis, nesdis, geometric)\n", v);
+                return CLI_USAGE;
+            }
+        } else if (!strcmp(a, "--backend")) {
+            NEED_VALUE;
+            if (!strcmp(v, "kiri") || !strcmp(v, "auto"))
+                c.backend = PD_SOLVE_KIRI;
+            else if (!strcmp(v, "cholmod-super"))
+                c.backend = PD_SOLVE_CHOLMOD_SUPER;
+            else if (!strcmp(v, "cholmod-simplicial"))
+                c.backend = PD_SOLVE_CHOLMOD_SIMPLICIAL;
+            else {
+                fprintf(stderr, "kiri: unknown backend '%s' (kiri, cholmod-super, cholmod-simplicial)\n", v);
+                return CLI_USAGE;
+            }
+        } else if (!strcmp(a, "--precision")) {
+            NEED_VALUE;
+            if (!strcmp(v, "auto"))
+                c.precision = PD_PREC_AUTO;
+            else if (!strcmp(v, "double"))
+                c.precision = PD_PREC_DOUBLE;
+            else if (!strcmp(v, "float"))
+                c.precision = PD_PREC_FLOAT;
+            else {
+                fprintf(stderr, "kiri: --precision takes auto, double or float, got '%s'\n", v);
+                return CLI_USAGE;
+            }
+        } else if (!strcmp(a, "--accuracy")) {
+            accuracy = 1;
+        } else if (!strcmp(a, "--seconds")) {
+            NEED_VALUE;
+            char *end;
+            seconds = strtod(v, &end);
+            if (*end || !(seconds > 0)) {
+                fprintf(stderr, "kiri: --seconds must be > 0, got '%s'\n", v);
+                return CLI_USAGE;
+            }
+        } else if (!strcmp(a, "--budgets")) {
+            NEED_VALUE;
+            budgets = v;
+        } else {
+            fprintf(stderr, "kiri: unknown bench option '%s'\n", a);
+            bench_usage(stderr);
+            return CLI_USAGE;
+        }
+#undef NEED_VALUE
+    }
+    if (!have_n) {
+        fprintf(stderr, "kiri: bench needs --n N\n");
+        bench_usage(stderr);
+        return CLI_USAGE;
+    }
+    if (accuracy)
+        return run_accuracy(c.n, c.bending, c.threads, seconds);
+    if (budgets)
+        return run_budgets(c.n, c.bending, c.threads, budgets);
+    bench_result r;
+    kiri_error err = {0};
+    if (bench_run(&c, &r, &err)) {
+        cli_print_error(&err);
+        return CLI_BAD_INPUT;
+    }
+    print_case(&r);
+    if (csv) {
+        char line[2048];
+        FILE *f = fopen(csv, "w");
+        if (!f) {
+            fprintf(stderr, "kiri: cannot write %s: %s\n", csv, strerror(errno));
+            return CLI_BAD_INPUT;
+        }
+        if (header) {
+            bench_csv_header(line, sizeof line);
+            fputs(line, f);
+        }
+        bench_csv_row(&r, line, sizeof line);
+        fputs(line, f);
+        if (fclose(f)) {
+            fprintf(stderr, "kiri: cannot write %s: %s\n", csv, strerror(errno));
+            return CLI_BAD_INPUT;
+        }
+    }
+    return CLI_OK;
+}

@@ -1,0 +1,171 @@
+/* cli_gen.c - `kiri gen KIND PARAMS... -o OUT.obj`: run a generator, write OBJ.
+ * The generator list and parameter names come from the mesh_gen table. */
+#include "cli/cli.h"
+#include "mesh/mesh.h"
+#include "mesh/mesh_gen.h"
+#include "mesh/mesh_obj.h"
+
+#include <errno.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#define GEN_MAX_ARGS 8
+
+static void gen_usage_line(FILE *f)
+{
+    fprintf(f, "usage: kiri gen KIND PARAMS... -o OUT.obj [-v]   (kiri gen --help lists KINDs)\n");
+}
+
+static void gen_help(FILE *f)
+{
+    size_t n;
+    const mesh_gen_info *t = mesh_gen_table(&n);
+    fprintf(f, "usage: kiri gen KIND PARAMS... -o OUT.obj [-v]\n\n"
+               "Generate a sheet with its rest (pattern-plane) coordinates and write it as\n"
+               "OBJ: v lines (3D), vt lines (rest plane), f v/vt lines, an o line per\n"
+               "connected component. Lengths are in edge units; flat sheets lie in z = 0.\n\n"
+               "kinds:\n");
+    for (size_t i = 0; i < n; i++) {
+        char head[40];
+        snprintf(head, sizeof head, "%s %s", t[i].name, t[i].params);
+        fprintf(f, "  %-16s %s\n", head, t[i].summary);
+    }
+    fprintf(f, "\n"
+               "  trisquare: the diagonal of cell (i,j) runs from (i,j) to (i+1,j+1) when\n"
+               "    i+j is even, else from (i+1,j) to (i,j+1): symmetric about both\n"
+               "    diagonals, and about both axes when N is even.\n"
+               "  trirect: rows of triangles of base 1 and height 1, alternate rows shifted\n"
+               "    by 1/2, a right half-triangle at each row end; exactly [0,W] x [0,H].\n"
+               "  tube: radius 1/(2 sin(pi/N)) so each triangle is congruent to its rest\n"
+               "    triangle; the rest plane is the unrolled strip [0,N] x [0,M], so the\n"
+               "    tube is slit along its seam: (N+1)(M+1) vertices, columns 0 and N\n"
+               "    coincide in 3D but are not joined (a disk, one boundary loop).\n"
+               "  hinged-*: neighbouring faces share exactly one corner (rotating squares\n"
+               "    or triangles); every edge is a boundary edge; one component.\n"
+               "  At most %ld faces.\n\n"
+               "options:\n"
+               "  -o, --output FILE   where to write; required; - for standard output.\n"
+               "                      A file is replaced atomically (temporary + rename).\n"
+               "  -v, --verbose       print vertices/edges/faces/... as key: value lines\n"
+               "                      (on stdout, or stderr when the OBJ goes to stdout)\n"
+               "  -h, --help          this text\n\n"
+               "example: kiri gen quad 10 10 -o grid.obj\n\n"
+               "exit codes: 0 written; 1 a parameter out of range or the file could not be\n"
+               "written (the old file is left intact); 2 usage error.\n",
+            (long)MESH_GEN_MAX_FACES);
+}
+
+static int gen_usage_error(const char *fmt, const char *arg)
+{
+    fprintf(stderr, "kiri gen: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, "\n");
+    gen_usage_line(stderr);
+    return CLI_USAGE;
+}
+
+/* A whole argument as a decimal integer; out-of-range values saturate so
+ * the generator reports them as too large or too small. */
+static int gen_parse_long(const char *s, long *out)
+{
+    char *end;
+    errno = 0;
+    long v = strtol(s, &end, 10);
+    if (end == s || *end)
+        return -1;
+    *out = v;
+    return 0;
+}
+
+static int gen_looks_numeric(const char *s)
+{
+    if (*s == '-' || *s == '+')
+        s++;
+    return *s >= '0' && *s <= '9';
+}
+
+int cli_gen(int argc, char **argv)
+{
+    const char *pos[GEN_MAX_ARGS + 1], *outpath = NULL;
+    size_t npos = 0;
+    int verbose = 0, only_pos = 0;
+
+    for (int i = 0; i < argc; i++) {
+        const char *a = argv[i];
+        if (!only_pos && a[0] == '-' && a[1] && !gen_looks_numeric(a)) {
+            if (!strcmp(a, "--")) {
+                only_pos = 1;
+            } else if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+                gen_help(stdout);
+                return CLI_OK;
+            } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
+                verbose = 1;
+            } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
+                if (i + 1 >= argc)
+                    return gen_usage_error("%s needs a file name", a);
+                outpath = argv[++i];
+            } else if (!strncmp(a, "--output=", 9)) {
+                outpath = a + 9;
+            } else {
+                return gen_usage_error("unknown option '%s'", a);
+            }
+            continue;
+        }
+        if (npos > GEN_MAX_ARGS)
+            return gen_usage_error("too many arguments (at '%s')", a);
+        pos[npos++] = a;
+    }
+    if (npos == 0)
+        return gen_usage_error("%s", "which kind of mesh? (kiri gen --help lists them)");
+    const mesh_gen_info *g = mesh_gen_find(pos[0]);
+    if (!g)
+        return gen_usage_error("unknown kind '%s' (kiri gen --help lists them)", pos[0]);
+    if (npos - 1 != g->nparams) {
+        fprintf(stderr, "kiri gen: %s takes %zu parameter%s (%s), got %zu\n", g->name, g->nparams,
+                g->nparams == 1 ? "" : "s", g->params, npos - 1);
+        fprintf(stderr, "usage: kiri gen %s %s -o OUT.obj\n", g->name, g->params);
+        return CLI_USAGE;
+    }
+    long params[GEN_MAX_ARGS];
+    for (size_t i = 1; i < npos; i++)
+        if (gen_parse_long(pos[i], &params[i - 1])) {
+            fprintf(stderr, "kiri gen: %s: parameter %zu (%s) must be an integer, got '%s'\n",
+                    g->name, i, g->params, pos[i]);
+            fprintf(stderr, "usage: kiri gen %s %s -o OUT.obj\n", g->name, g->params);
+            return CLI_USAGE;
+        }
+    if (!outpath || !outpath[0])
+        return gen_usage_error("%s", "-o OUT.obj is required (-o - writes to standard output)");
+
+    int code = CLI_OK;
+    mesh m;
+    kiri_error err;
+    mesh_init(&m);
+    kiri_error_clear(&err);
+    if (mesh_gen_by_name(g->name, params, g->nparams, &m, &err)) {
+        cli_print_error(&err);
+        code = CLI_BAD_INPUT;
+        goto out;
+    }
+    int to_stdout = !strcmp(outpath, "-");
+    int rc = to_stdout ? mesh_obj_write_stream(&m, stdout, "<stdout>", &err)
+                       : mesh_obj_write(&m, outpath, &err);
+    if (rc) {
+        cli_print_error(&err);
+        code = CLI_BAD_INPUT;
+        goto out;
+    }
+    if (verbose) {
+        FILE *f = to_stdout ? stderr : stdout;
+        fprintf(f, "kind: %s\n", g->name);
+        fprintf(f, "vertices: %zu\nedges: %zu\nfaces: %zu\n", mesh_n_vertices(&m),
+                mesh_n_edges(&m), mesh_n_faces(&m));
+        fprintf(f, "boundary_loops: %zu\ncomponents: %zu\neuler: %ld\n",
+                mesh_count_boundary_loops(&m), mesh_count_components(&m), mesh_euler(&m));
+        fprintf(f, "output: %s\n", to_stdout ? "-" : outpath);
+    }
+out:
+    mesh_free(&m);
+    return code;
+}

@@ -1,0 +1,126 @@
+/* map.h - placing SVG patterns on a mesh's rest plane: fit, walk (insert the
+ * curve's edges), clamp (follow existing edges), fold creases, fix/handle sets. */
+#ifndef KIRI_MAP_H
+#define KIRI_MAP_H
+
+#include "base/error.h"
+#include "mesh/mesh.h"
+#include "svg/svg.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* How patterns are placed. Lengths given as fractions are fractions of the
+ * mesh's mean edge rest length L (mesh_mean_edge_rest_length).
+ *
+ * Fit: with has_transform 0, each document's viewBox is fitted to the mesh's
+ * rest-plane bounding box, aspect kept, centred, SVG's y axis (down) flipped
+ * to the rest plane's (up). With has_transform 1, `transform` maps user units
+ * to the rest plane for every document (SVG matrix order a b c d e f:
+ * x' = a x + c y + e, y' = b x + d y + f; no automatic flip). */
+typedef struct map_options {
+    double snap;         /* walk: a crossing within snap * L of a vertex uses the vertex */
+    double clamp_weight; /* clamp: cost of an edge = length + weight * distance from the curve */
+    double tolerance;    /* curve flattening tolerance (map_read_svg), fraction of L */
+    int has_transform;
+    double transform[6];
+} map_options;
+
+/* snap 0.05, clamp_weight 1, tolerance 0.05, no transform (fit). */
+map_options map_options_default(void);
+
+/* What map_apply did. Vertex lists are ascending indices into the cut mesh,
+ * owned by the result: free with map_result_free. */
+typedef struct map_result {
+    size_t crossings;   /* vertices inserted where a walk curve crosses an edge */
+    size_t snapped;     /* times a walk curve went through an existing vertex
+                           (exactly, or within the snap distance) */
+    size_t face_splits; /* edges inserted across faces between two crossings */
+    size_t gaps;        /* diagnostic: consecutive crossings that could not be joined
+                           though the curve between them runs inside a face, more
+                           than the snap distance from its outline (should be 0) */
+    size_t edges_cut;   /* interior edges cut (each became two boundary edges) */
+    double cut_length;  /* their total rest-plane length */
+    size_t creases;     /* edges marked MESH_EF_CREASE by fold shapes */
+    size_t missed;      /* shapes that touched nothing (off the sheet, inside one face) */
+    size_t components;  /* of the mesh after cutting */
+    uint32_t *fixed;    /* vertices selected by fix shapes (all copies of split ones) */
+    size_t n_fixed;
+    uint32_t *handles;  /* vertices selected by handle shapes */
+    size_t n_handles;
+} map_result;
+
+void map_result_init(map_result *r);
+/* Free the lists and zero the record. Accepts NULL. */
+void map_result_free(map_result *r);
+
+/* The user-unit -> rest-plane affine map for doc on m (as map_options says).
+ * KIRI_ERR_INVALID for an empty mesh, a doc with an empty viewBox (both sides
+ * 0) when fitting, or a singular explicit transform. */
+int map_fit(const mesh *m, const svg_doc *doc, const map_options *opt, double t[6],
+            kiri_error *err);
+
+/* Parse an SVG file for placing on m: the flattening tolerance in user units
+ * is opt->tolerance * L divided by the fit's scale (the file is read once to
+ * learn its viewBox, then flattened at that tolerance). base (NULL: the
+ * defaults) gives the colour table and the other svg_options. */
+int map_read_svg(const mesh *m, const char *path, const svg_options *base,
+                 const map_options *opt, svg_doc **out, kiri_error *err);
+
+/* Apply the shapes of ndocs documents to m, in this order:
+ *  1. walk every cut and fold shape, document by document, shape by shape,
+ *     segment by segment: a vertex is inserted where the segment crosses an
+ *     edge (mesh_split_edge) unless the crossing lies within the snap
+ *     distance of a vertex, which is then used; a segment along an edge uses
+ *     the edge; faces are split between consecutive crossings
+ *     (mesh_split_face). Later curves see the vertices and edges of earlier
+ *     ones, so curves crossing each other (or themselves) meet at a shared
+ *     vertex. A curve that starts or ends inside a face begins or ends at its
+ *     first or last crossing or vertex: the piece inside that face is
+ *     dropped; an open end within the snap distance of an edge is moved
+ *     onto it (so a cut drawn to the border reaches it). Every other
+ *     inserted vertex lies on the curve. A polyline corner inside a face is
+ *     replaced by the straight chord between the face's entry and exit (or
+ *     by the face's side when both lie on one straight side). A closed
+ *     curve is walked from a point where it meets the mesh round to it
+ *     again. Curves may leave the sheet and come back; nothing is inserted
+ *     outside it. Coincident edges (hinged sheets, earlier cuts) are
+ *     crossed together. Faces are assumed convex in the rest plane. Where
+ *     snapping makes several hits within the snap distance of each other,
+ *     the walk reorders or skips hits to keep the chain joined; a join that
+ *     still fails inside a face is counted in res->gaps (measured: none in
+ *     144,000 random cases of 1-3 crossing curves on six kinds of sheet,
+ *     none on patterns/).
+ *  2. clamp every clamp shape on the walked mesh: for each leg (consecutive
+ *     polyline points, the closing leg too for a closed shape), the cheapest
+ *     path along existing edges from the vertex nearest its start to the
+ *     vertex nearest its end, cost = length + clamp_weight * the edge's mean
+ *     distance from the leg (A*, Dijkstra with the straight-line distance as
+ *     potential). A leg with no path is an error naming the shape and leg.
+ *  3. mark the fold edges that are not also cut edges MESH_EF_CREASE
+ *     (boundary edges are never marked).
+ *  4. select the vertices inside fix and handle shapes: the shapes of one
+ *     SVG element together, even-odd rule (a path's inner subpath makes a
+ *     hole), a vertex within the snap distance of an outline counts as
+ *     inside. An open fix or handle shape is an error.
+ *  5. cut once along every cut and clamp edge (mesh_cut_along) and carry the
+ *     selections through its vertex map (all copies of a split vertex);
+ *     set MESH_VF_FIXED / MESH_VF_HANDLE on them.
+ * A document with shapes none of which touches the sheet is an error (the
+ * fit or transform is almost surely wrong); a single shape that misses is
+ * only counted (res->missed). names (may be NULL, or entries NULL) label the
+ * documents in errors: err's file is the document name and line the shape's
+ * line. On any error m is unchanged (the work is done on a copy).
+ * res (may be NULL) must be initialised; its old lists are freed. */
+int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, size_t ndocs,
+              const map_options *opt, map_result *res, kiri_error *err);
+
+/* Clamp one polyline (rest-plane points, 2 * n values) to m's edges without
+ * changing m: *edges (a new array, free with kiri_free) receives the edges
+ * of the path leg by leg, in order (an edge may repeat), *nedges their count.
+ * weight as clamp_weight. A leg with no path: KIRI_ERR_TOPOLOGY, message
+ * "leg K: ..." (K 1-based). */
+int map_clamp_polyline(const mesh *m, const double *pts, size_t n, int closed, double weight,
+                       uint32_t **edges, size_t *nedges, kiri_error *err);
+
+#endif

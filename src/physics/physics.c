@@ -1,0 +1,218 @@
+/* physics.c - materials and the mesh-to-constraints bridge: the one file that
+ * knows both the halfedge mesh and the solver's plain-array interface. */
+#include "physics/physics.h"
+
+#include "base/alloc.h"
+
+#include <math.h>
+#include <string.h>
+
+/* Weights are relative: each constraint's rows are already scaled by the
+ * square root of its rest measure (ShapeOp's formulation), so a material is a
+ * balance between stretch, shear and bending. Paper barely stretches and
+ * bends easily; cloth stretches a little and has almost no bending
+ * stiffness; rubber stretches a lot but keeps its area; a shrinking sheet
+ * wants 70% of its rest size (heat-shrink film, a drying pastry). */
+static const physics_material materials[] = {
+    {"paper", "inextensible, bends easily, faces stay rigid", 10, 1, 1, 10, 1, 1, 0, 1, 1,
+     0.05, 1, 1, 0.0, 0},
+    {"cloth", "stretches up to 5%, no shear limit, floppy", 0, 1, 1, 1, 0.95, 1.05, 0, 1, 1,
+     0.001, 1, 1, 0.0, 0},
+    {"rubber", "stretches 0.5x to 2x, keeps its area, resists bending", 0, 1, 1, 1, 0.5, 2.0, 1,
+     0.9, 1.1, 0.05, 1, 1, 0.0, 0},
+    {"shrink", "wants 70% of its rest size in every direction", 0, 1, 1, 1, 0.7, 0.7, 0, 1, 1,
+     0.01, 1, 1, 0.0, 0},
+};
+
+const physics_material *physics_materials(size_t *count)
+{
+    *count = sizeof materials / sizeof materials[0];
+    return materials;
+}
+
+const physics_material *physics_material_find(const char *name)
+{
+    for (size_t i = 0; i < sizeof materials / sizeof materials[0]; i++)
+        if (!strcmp(materials[i].name, name))
+            return &materials[i];
+    return NULL;
+}
+
+/* Add one constraint; negative ids are errors. */
+#define ADD(call, counter)                                                                         \
+    do {                                                                                           \
+        pd_id id_ = (call);                                                                        \
+        if (id_ < 0)                                                                               \
+            goto fail;                                                                             \
+        counter++;                                                                                 \
+    } while (0)
+
+pd_solver *physics_build(const mesh *m, const physics_material *mat, const physics_anchor *anchor,
+                         const uint32_t *fixed, size_t n_fixed, const uint32_t *handles,
+                         size_t n_handles, const double pull[3], pd_id *handle_ids,
+                         physics_counts *counts, kiri_error *err)
+{
+    physics_counts c;
+    memset(&c, 0, sizeof c);
+    pd_solver *pd = NULL;
+    double *rest = NULL;
+    physics_anchor an = {1e3, 1e2};
+    if (anchor)
+        an = *anchor;
+    if (!mesh_is_compact(m)) {
+        kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
+                       "physics needs a compact mesh (call mesh_compact first)");
+        return NULL;
+    }
+    if (m->nv == 0 || m->nv > (size_t)INT32_MAX) {
+        kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "physics needs 1 to %d vertices, got %zu",
+                       INT32_MAX, m->nv);
+        return NULL;
+    }
+    rest = kiri_malloc(3 * m->nv * sizeof *rest);
+    if (!rest) {
+        kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory building constraints");
+        return NULL;
+    }
+    for (size_t v = 0; v < m->nv; v++) {
+        rest[3 * v] = m->rest[2 * v];
+        rest[3 * v + 1] = m->rest[2 * v + 1];
+        rest[3 * v + 2] = 0;
+    }
+    pd = pd_new((int)m->nv, rest, err);
+    kiri_free(rest);
+    if (!pd)
+        return NULL;
+    if (pd_set_positions(pd, m->x, err))
+        goto fail;
+
+    for (uint32_t e = 0; e < m->nh / 2; e++) {
+        int i = (int)m->he_to[2 * e + 1], j = (int)m->he_to[2 * e];
+        if (mat->edge_w > 0)
+            ADD(pd_add_edge_strain(pd, i, j, mat->edge_w, mat->edge_min, mat->edge_max, err), c.edges);
+        /* Bending across an interior edge between two faces. For polygons the
+         * opposite corners are those next to the edge, as ShapeOp takes them
+         * for triangles. */
+        uint32_t h = 2 * e, o = h ^ 1u;
+        int crease = (m->eflags[e] & MESH_EF_CREASE) != 0;
+        double bw = crease ? mat->crease_w : mat->bend_w;
+        if (bw > 0 && m->he_face[h] != MESH_NONE && m->he_face[o] != MESH_NONE) {
+            int k = (int)m->he_to[m->he_next[h]], l = (int)m->he_to[m->he_next[o]];
+            if (k != l) {
+                ADD(pd_add_bending(pd, i, j, k, l, bw, mat->bend_min, mat->bend_max, err), c.bends);
+                if (crease)
+                    c.creases++;
+            }
+        }
+    }
+    for (uint32_t f = 0; f < m->nf; f++) {
+        int corner[64];
+        size_t deg = 0;
+        MESH_FOR_FACE_HE(m, f, h)
+        {
+            if (deg < 64)
+                corner[deg] = (int)m->he_to[m->he_prev[h]];
+            deg++;
+        }
+        /* Degenerate rest triangles are the solver's to disable (relative to
+         * the sheet's size); only faces too large to fan here are skipped. */
+        if (deg > 64) {
+            c.skipped++;
+            continue;
+        }
+        /* Fan triangles from the first corner. */
+        for (size_t t = 1; t + 1 < deg; t++) {
+            int a = corner[0], b = corner[t], d = corner[t + 1];
+            if (mat->tri_w > 0)
+                ADD(pd_add_triangle_strain(pd, a, b, d, mat->tri_w, mat->tri_min, mat->tri_max, err),
+                    c.triangles);
+            if (mat->area_w > 0)
+                ADD(pd_add_area(pd, a, b, d, mat->area_w, mat->area_min, mat->area_max, err), c.areas);
+        }
+        if (deg == 4 && mat->rect_w > 0)
+            ADD(pd_add_rectangle(pd, corner, mat->rect_w, err), c.rects);
+    }
+    for (size_t k = 0; k < n_fixed; k++) {
+        uint32_t v = fixed[k];
+        if (v >= m->nv) {
+            kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "fixed vertex %u out of range", v);
+            goto fail;
+        }
+        ADD(pd_add_closeness(pd, (int)v, an.fix_w, &m->x[3 * (size_t)v], err), c.fixed);
+    }
+    for (size_t k = 0; k < n_handles; k++) {
+        uint32_t v = handles[k];
+        if (v >= m->nv) {
+            kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "handle vertex %u out of range", v);
+            goto fail;
+        }
+        double t[3];
+        for (int a = 0; a < 3; a++)
+            t[a] = m->x[3 * (size_t)v + a] + (pull ? pull[a] : 0);
+        pd_id id = pd_add_closeness(pd, (int)v, an.handle_w, t, err);
+        if (id < 0)
+            goto fail;
+        if (handle_ids)
+            handle_ids[k] = id;
+        c.handles++;
+    }
+    if (counts)
+        *counts = c;
+    return pd;
+fail:
+    pd_free(&pd);
+    return NULL;
+}
+
+int physics_select_side(const mesh *m, const char *side, double tol, uint32_t **out, size_t *n,
+                        kiri_error *err)
+{
+    int axis, take_max;
+    *out = NULL;
+    *n = 0;
+    if (!strcmp(side, "left"))
+        axis = 0, take_max = 0;
+    else if (!strcmp(side, "right"))
+        axis = 0, take_max = 1;
+    else if (!strcmp(side, "bottom"))
+        axis = 1, take_max = 0;
+    else if (!strcmp(side, "top"))
+        axis = 1, take_max = 1;
+    else
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
+                              "unknown side '%s' (left, right, bottom or top)", side);
+    double lo[2], hi[2];
+    mesh_rest_bbox(m, lo, hi);
+    double edge = take_max ? hi[axis] : lo[axis];
+    uint32_t *sel = kiri_malloc((m->nv ? m->nv : 1) * sizeof *sel);
+    if (!sel)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory selecting a side");
+    size_t k = 0;
+    for (uint32_t v = 0; v < m->nv; v++)
+        if (!mesh_vertex_deleted(m, v) && fabs(m->rest[2 * (size_t)v + axis] - edge) <= tol)
+            sel[k++] = v;
+    *out = sel;
+    *n = k;
+    return KIRI_OK;
+}
+
+int physics_select_disc(const mesh *m, double u, double v, double r, uint32_t **out, size_t *n,
+                        kiri_error *err)
+{
+    *out = NULL;
+    *n = 0;
+    if (!(r >= 0) || !isfinite(u) || !isfinite(v) || !isfinite(r))
+        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
+                              "a disc needs a finite centre and radius >= 0");
+    uint32_t *sel = kiri_malloc((m->nv ? m->nv : 1) * sizeof *sel);
+    if (!sel)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory selecting a disc");
+    size_t k = 0;
+    for (uint32_t w = 0; w < m->nv; w++)
+        if (!mesh_vertex_deleted(m, w) &&
+            hypot(m->rest[2 * (size_t)w] - u, m->rest[2 * (size_t)w + 1] - v) <= r)
+            sel[k++] = w;
+    *out = sel;
+    *n = k;
+    return KIRI_OK;
+}

@@ -1,0 +1,446 @@
+/* solver_ksolve.c - kiri's triangular solves on a supernodal factor: the
+ * elimination tree of supernodes split into subtrees for the threads (the top
+ * separators serially), kernels for double or float values, 3 right-hand
+ * sides interleaved. Reads the factor in CHOLMOD's layout. */
+#include "solver/linsolve/solver_factor.h"
+
+#include "base/alloc.h"
+
+#include <string.h>
+
+void pd_float_drop(pd_factor *f)
+{
+    if (f->xf_own)
+        kiri_free(f->xf);
+    f->xf = NULL; /* else it lived in L->x */
+    f->xf_own = 0;
+}
+
+/* The partition of the solve for a thread count (pd_ksolve_partition). */
+static void partition_free(pd_factor *f)
+{
+    kiri_free(f->tasks), f->tasks = NULL;
+    kiri_free(f->top), f->top = NULL;
+    kiri_free(f->topcols), f->topcols = NULL;
+    kiri_free(f->acc), f->acc = NULL;
+    kiri_free(f->ws), f->ws = NULL;
+    f->ws_threads = 0;
+    f->ntasks = f->ntop = f->ntopcols = 0;
+    f->share = 0;
+    f->part_threads = 0;
+}
+
+void pd_ksolve_free(pd_factor *f)
+{
+    pd_float_drop(f);
+    kiri_free(f->dinv), f->dinv = NULL;
+    kiri_free(f->sparent), f->sparent = NULL;
+    kiri_free(f->sfirst), f->sfirst = NULL;
+    kiri_free(f->sweight), f->sweight = NULL;
+    kiri_free(f->topmap), f->topmap = NULL;
+    partition_free(f);
+}
+
+/* ------------------------------------------------------------------------ */
+/* kiri's supernodal solve: the elimination tree of supernodes, split into
+ * subtrees for the threads (the top separators are solved serially). */
+
+int pd_ksolve_tree(pd_factor *f, kiri_error *err)
+{
+    cholmod_factor *L = f->L;
+    int ns = (int)L->nsuper, n = (int)L->n;
+    const int *super = L->super, *pi = L->pi, *Ls = L->s;
+    pd_ksolve_free(f);
+    int *smap = kiri_malloc((size_t)n * sizeof(int));
+    int *cnt = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
+    f->sparent = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
+    f->sfirst = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(int));
+    f->sweight = kiri_malloc((size_t)(ns ? ns : 1) * sizeof(double));
+    f->dinv = kiri_malloc((size_t)n * sizeof(double));
+    f->topmap = kiri_malloc((size_t)n * sizeof(int));
+    if (!smap || !cnt || !f->sparent || !f->sfirst || !f->sweight || !f->dinv || !f->topmap) {
+        kiri_free(smap);
+        kiri_free(cnt);
+        pd_ksolve_free(f);
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (supernodal tree)");
+    }
+    for (int s = 0; s < ns; s++)
+        for (int j = super[s]; j < super[s + 1]; j++)
+            smap[j] = s;
+    for (int s = 0; s < ns; s++) {
+        int nc = super[s + 1] - super[s], nr = pi[s + 1] - pi[s];
+        f->sparent[s] = nr > nc ? smap[Ls[pi[s] + nc]] : -1;
+        f->sfirst[s] = s;
+        f->sweight[s] = (double)nr * nc - 0.5 * (double)nc * (nc - 1);
+        cnt[s] = 1;
+    }
+    f->postordered = 1;
+    for (int s = 0; s < ns; s++) {
+        int p = f->sparent[s];
+        if (p >= 0) {
+            if (p <= s)
+                f->postordered = 0;
+            else {
+                if (f->sfirst[s] < f->sfirst[p])
+                    f->sfirst[p] = f->sfirst[s];
+                cnt[p] += cnt[s];
+            }
+        }
+    }
+    for (int s = 0; s < ns && f->postordered; s++)
+        if (s - f->sfirst[s] + 1 != cnt[s])
+            f->postordered = 0;
+    kiri_free(smap);
+    kiri_free(cnt);
+    return KIRI_OK;
+}
+
+typedef struct cand {
+    int s;
+    double w;
+} cand;
+
+static int cand_cmp(const void *a, const void *b)
+{
+    double x = ((const cand *)a)->w, y = ((const cand *)b)->w;
+    return x < y ? 1 : x > y ? -1 : 0;
+}
+
+/* Choose subtrees for T threads: split the heaviest subtree at its root
+ * until the estimated time (serial top part + the most loaded thread) stops
+ * improving; keep the best split seen. The tree must be postordered. */
+int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *out, kiri_error *err)
+{
+    memset(out, 0, sizeof *out);
+    if (T <= 1 || ns < 2)
+        return KIRI_OK;
+    double *sub = kiri_malloc((size_t)ns * sizeof(double));
+    int *head = kiri_malloc((size_t)ns * sizeof(int)), *next = kiri_malloc((size_t)ns * sizeof(int));
+    cand *fr = kiri_malloc((size_t)ns * sizeof(cand));
+    cand *best_fr = kiri_malloc((size_t)ns * sizeof(cand));
+    int *split = kiri_malloc(256 * sizeof(int)); /* the nodes split, in turn */
+    out->istop = kiri_calloc((size_t)ns, 1);
+    int rc = KIRI_OK;
+    if (!sub || !head || !next || !fr || !best_fr || !split || !out->istop) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (tree partition)");
+        goto done;
+    }
+    double total = 0;
+    for (int s = 0; s < ns; s++)
+        head[s] = -1, sub[s] = w[s], total += w[s];
+    for (int s = 0; s < ns; s++) {
+        int p = sparent[s];
+        if (p >= 0) {
+            sub[p] += sub[s];
+            next[s] = head[p];
+            head[p] = s;
+        }
+    }
+    int nf = 0;
+    for (int s = 0; s < ns; s++)
+        if (sparent[s] < 0)
+            fr[nf++] = (cand){s, sub[s]};
+    double topw = 0, best = total;
+    int best_nf = 0, best_split = 0;
+    qsort(fr, (size_t)nf, sizeof *fr, cand_cmp);
+    for (int it = 0; it < 256 && nf > 0; it++) {
+        /* no split from here on can do better: the cost is at least the
+         * top's weight plus the rest shared evenly, and the top only grows */
+        if (topw + (total - topw) / T >= best * 0.999)
+            break;
+        /* nor this one, with its heaviest subtree on one thread */
+        int hopeless = topw + fr[0].w >= best * 0.999;
+        /* fr is sorted heaviest first: LPT onto the bins */
+        double bins[PD_MAX_THREADS] = {0};
+        for (int q = 0; q < nf && !hopeless; q++) {
+            int b = 0;
+            for (int t = 1; t < T; t++)
+                if (bins[t] < bins[b])
+                    b = t;
+            bins[b] += fr[q].w;
+        }
+        double mx = 0;
+        for (int t = 0; t < T; t++)
+            if (bins[t] > mx)
+                mx = bins[t];
+        double cost = topw + mx;
+        if (!hopeless && cost < best * 0.999) {
+            best = cost;
+            best_nf = nf;
+            best_split = it; /* the first it splits are above */
+            memcpy(best_fr, fr, (size_t)nf * sizeof *fr);
+        }
+        /* split the heaviest: its children go in at their places */
+        int s = fr[0].s;
+        if (head[s] < 0)
+            break;
+        memmove(fr, fr + 1, (size_t)(--nf) * sizeof *fr);
+        split[it] = s;
+        topw += w[s];
+        for (int c = head[s]; c >= 0; c = next[c]) {
+            int at = nf++;
+            while (at > 0 && fr[at - 1].w < sub[c]) {
+                fr[at] = fr[at - 1];
+                at--;
+            }
+            fr[at] = (cand){c, sub[c]};
+        }
+    }
+    if (best_nf == 0)
+        goto done; /* serial is best */
+    for (int q = 0; q < best_split; q++)
+        out->istop[split[q]] = 1;
+    out->root = kiri_malloc((size_t)best_nf * sizeof(int));
+    out->thread = kiri_malloc((size_t)best_nf * sizeof(int));
+    if (!out->root || !out->thread) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (tree partition)");
+        goto done;
+    }
+    /* assign (LPT again, same result as measured) */
+    double bins[PD_MAX_THREADS] = {0}, par = 0;
+    for (int q = 0; q < best_nf; q++) {
+        int b = 0;
+        for (int t = 1; t < T; t++)
+            if (bins[t] < bins[b])
+                b = t;
+        bins[b] += best_fr[q].w;
+        par += best_fr[q].w;
+        out->root[q] = best_fr[q].s;
+        out->thread[q] = b;
+    }
+    out->n = best_nf;
+    out->share = total > 0 ? par / total : 0;
+done:
+    kiri_free(sub);
+    kiri_free(head);
+    kiri_free(next);
+    kiri_free(fr);
+    kiri_free(best_fr);
+    kiri_free(split);
+    if (rc || out->n == 0)
+        pd_split_free(out);
+    return rc;
+}
+
+void pd_split_free(pd_split *sp)
+{
+    kiri_free(sp->istop);
+    kiri_free(sp->root);
+    kiri_free(sp->thread);
+    memset(sp, 0, sizeof *sp);
+}
+
+/* One thread's solve workspace, for a supernode of m + nc rows: three
+ * coordinates of the m rows below its diagonal, the backward products (3 nc)
+ * and the diagonal block's rows as vectors of four (4 nc). */
+static size_t ws_size(const cholmod_factor *L)
+{
+    const int *pi = L->pi;
+    int mx = 1;
+    for (size_t s = 0; s < L->nsuper; s++)
+        if (pi[s + 1] - pi[s] > mx)
+            mx = pi[s + 1] - pi[s];
+    return 7 * (size_t)mx;
+}
+
+/* The solve's partition: subtrees weighted by their factor entries. */
+int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
+{
+    cholmod_factor *L = f->L;
+    int ns = (int)L->nsuper, n = (int)L->n;
+    const int *super = L->super;
+    partition_free(f);
+    f->part_threads = T;
+    size_t wsz = ws_size(L);
+    f->ws_size = wsz;
+    f->ws = kiri_malloc((size_t)T * wsz * sizeof(double));
+    f->ws_threads = T;
+    if (!f->ws)
+        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve workspace)");
+    if (T <= 1 || !f->postordered || ns < 2)
+        return KIRI_OK;
+    pd_split sp;
+    int rc = pd_tree_split(ns, f->sparent, f->sweight, T, &sp, err);
+    if (rc || sp.n == 0)
+        return rc;
+    int ntop = 0;
+    for (int s = 0; s < ns; s++)
+        ntop += sp.istop[s];
+    f->tasks = kiri_malloc((size_t)sp.n * sizeof(pd_task));
+    f->top = kiri_malloc((size_t)(ntop ? ntop : 1) * sizeof(int));
+    if (!f->tasks || !f->top) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        goto done;
+    }
+    for (int q = 0; q < sp.n; q++) {
+        int s = sp.root[q];
+        f->tasks[q] = (pd_task){f->sfirst[s], s, super[s + 1] - 1, sp.thread[q]};
+    }
+    f->ntasks = sp.n;
+    f->share = sp.share;
+    int ncols = 0;
+    for (int s = 0; s < ns; s++)
+        if (sp.istop[s]) {
+            f->top[f->ntop++] = s;
+            ncols += super[s + 1] - super[s];
+        }
+    f->topcols = kiri_malloc((size_t)(ncols ? ncols : 1) * sizeof(int));
+    f->acc = kiri_malloc((size_t)T * 3 * (size_t)(ncols ? ncols : 1) * sizeof(double));
+    if (!f->topcols || !f->acc) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        goto done;
+    }
+    for (int j = 0; j < n; j++)
+        f->topmap[j] = -1;
+    for (int q = 0; q < f->ntop; q++) {
+        int s = f->top[q];
+        for (int j = super[s]; j < super[s + 1]; j++) {
+            f->topmap[j] = f->ntopcols;
+            f->topcols[f->ntopcols++] = j;
+        }
+    }
+done:
+    pd_split_free(&sp);
+    if (rc) {
+        kiri_free(f->tasks), f->tasks = NULL;
+        f->ntasks = 0;
+        f->ntop = 0;
+    }
+    return rc;
+}
+
+/* The kernels, for double and float factor values. y holds the three
+ * permuted right-hand sides interleaved (x y z of a row in one cache line);
+ * dinv the inverse diagonal of L; rows above lim go to the accumulators
+ * (interleaved too).
+ *
+ * Most of the factor sits in supernodes of 9-16 columns over some 30 rows
+ * (N=100 sheet), where a loop per column spends more on its own overhead and
+ * on re-reading its update vector than on the factor. So the rectangular
+ * part of a supernode is one register-blocked product: forward, each block
+ * of 8 rows keeps its three sums in registers over all columns (one load of
+ * L per three FMAs); backward, each pair of columns keeps its six sums over
+ * all rows (vectors: v4d, solver_internal.h). */
+
+#define KT double
+#define KNAME(x) x##_d
+#define KLOAD4 load4_d
+#define KINV 0
+#include "solver/linsolve/solver_kernel.h"
+#undef KT
+#undef KNAME
+#undef KLOAD4
+#undef KINV
+#define KT float
+#define KNAME(x) x##_f
+#define KLOAD4 load4_f
+#define KINV 1
+#include "solver/linsolve/solver_kernel.h"
+#undef KT
+#undef KNAME
+#undef KLOAD4
+#undef KINV
+
+int pd_ksolve_owner(const pd_factor *f, int T, unsigned char *own)
+{
+    const cholmod_factor *L = f->L;
+    if (f->ntasks == 0 || T <= 1 || T != f->part_threads)
+        return 0;
+    memset(own, 0, L->n); /* the top's columns: thread 0, which solves them */
+    const int *super = L->super;
+    for (int q = 0; q < f->ntasks; q++)
+        memset(own + super[f->tasks[q].first], f->tasks[q].thread % T,
+               (size_t)(super[f->tasks[q].root + 1] - super[f->tasks[q].first]));
+    return 1;
+}
+
+double pd_take_step(double *y, double *x, int lo, int hi)
+{
+    double mx = 0;
+    for (size_t k = 3 * (size_t)lo; k < 3 * (size_t)hi; k += 3) {
+        double d2 = y[k] * y[k] + y[k + 1] * y[k + 1] + y[k + 2] * y[k + 2];
+        if (d2 > mx)
+            mx = d2;
+        if (x) {
+            x[k] += y[k], x[k + 1] += y[k + 1], x[k + 2] += y[k + 2];
+            y[k] = y[k + 1] = y[k + 2] = 0;
+        }
+    }
+    return mx;
+}
+
+double pd_ksolve_run(pd_factor *f, double *y, int T, double *x)
+{
+    const cholmod_factor *L = f->L;
+    int n = (int)L->n, ns = (int)L->nsuper;
+    const double *Lxd = L->x, *dinv = f->dinv;
+    const float *Lxf = f->xf;
+    size_t wsz = f->ws_size;
+    int nacc = f->ntopcols;
+#define FWD(s, lim, acc, ws)                                                                       \
+    (Lxf ? fwd_f(L, Lxf, dinv, s, y, lim, f->topmap, acc, ws) : fwd_d(L, Lxd, dinv, s, y, lim, f->topmap, acc, ws))
+#define BWD(s, ws) (Lxf ? bwd_f(L, Lxf, dinv, s, y, ws) : bwd_d(L, Lxd, dinv, s, y, ws))
+    if (f->ntasks == 0 || T <= 1 || T != f->part_threads || L->xsize < PD_PAR_MIN_FACTOR) {
+        for (int s = 0; s < ns; s++)
+            FWD(s, n, NULL, f->ws);
+        for (int s = ns - 1; s >= 0; s--)
+            BWD(s, f->ws);
+        return x ? pd_take_step(y, x, 0, n) : 0;
+    }
+    memset(f->acc, 0, (size_t)T * 3 * (size_t)nacc * sizeof(double));
+#pragma omp parallel num_threads(T)
+    {
+        /* the team may be smaller than asked (nested, dynamic): tasks go round it */
+        int t, nthr;
+        pd_team(&t, &nthr);
+        double *ws = f->ws + (size_t)t * wsz, *acc = f->acc + (size_t)t * 3 * (size_t)nacc;
+        for (int q = 0; q < f->ntasks; q++) {
+            if (f->tasks[q].thread % nthr != t)
+                continue;
+            for (int s = f->tasks[q].first; s <= f->tasks[q].root; s++)
+                FWD(s, f->tasks[q].lim, acc, ws);
+        }
+    }
+    for (int q = 0; q < nacc; q++) {
+        double *yj = y + 3 * (size_t)f->topcols[q];
+        for (int t = 0; t < T; t++) {
+            const double *acc = f->acc + (size_t)t * 3 * (size_t)nacc + 3 * (size_t)q;
+            yj[0] -= acc[0], yj[1] -= acc[1], yj[2] -= acc[2];
+        }
+    }
+    for (int q = 0; q < f->ntop; q++)
+        FWD(f->top[q], n, NULL, f->ws);
+    for (int q = f->ntop - 1; q >= 0; q--)
+        BWD(f->top[q], f->ws);
+    /* with x, each thread takes the step on the rows it has just solved, so
+     * they stay in its cache for the local step, which gives every thread
+     * the constraints on its own rows (pd_local_split); a subtree's rows are
+     * read by no other subtree */
+    double mx = 0;
+    const int *super = L->super;
+#pragma omp parallel num_threads(T) reduction(max : mx)
+    {
+        int t, nthr;
+        pd_team(&t, &nthr);
+        double *ws = f->ws + (size_t)t * wsz;
+        for (int q = 0; q < f->ntasks; q++) {
+            if (f->tasks[q].thread % nthr != t)
+                continue;
+            for (int s = f->tasks[q].root; s >= f->tasks[q].first; s--)
+                BWD(s, ws);
+            if (x) {
+                double m = pd_take_step(y, x, super[f->tasks[q].first], super[f->tasks[q].root + 1]);
+                mx = m > mx ? m : mx;
+            }
+        }
+    }
+    /* the top's rows last: every subtree's backward solve reads them */
+    for (int q = 0; x && q < f->ntop; q++) {
+        double m = pd_take_step(y, x, super[f->top[q]], super[f->top[q] + 1]);
+        mx = m > mx ? m : mx;
+    }
+#undef FWD
+#undef BWD
+    return mx;
+}
+

@@ -1,0 +1,380 @@
+/* solver_matrix.c - the global matrix K = sum A_i^T A_i: its pattern from the
+ * constraints' vertex sets, its values (+ masses / h^2, + the weak closeness
+ * that regularises a component nothing anchors), and the components. */
+#include "solver/linsolve/solver_factor.h"
+
+#include "base/alloc.h"
+
+#include <limits.h>
+#include <math.h>
+#include <stdint.h>
+#include <string.h>
+
+/* ------------------------------------------------------------------------ */
+/* The constraints' vertex sets, for the pattern and the values. */
+
+/* Calls fn(ctx, v, k, coef) for each active constraint with its k vertices
+ * and the k x k block it adds to K (row-major). */
+typedef void (*block_fn)(void *ctx, const int32_t *v, int k, const double *blk);
+
+static void tri_block(const pd_tri *t, double *blk)
+{
+    /* rows c = 0, 1: coefficients x0: -(R0c + R1c), x1: R0c, x2: R1c, times s */
+    double s2 = t->sw * t->sw * t->sa * t->sa;
+    double co[2][3];
+    for (int c = 0; c < 2; c++) {
+        double r0 = t->r[2 * c], r1 = t->r[2 * c + 1];
+        co[c][0] = -(r0 + r1), co[c][1] = r0, co[c][2] = r1;
+    }
+    for (int a = 0; a < 3; a++)
+        for (int b = 0; b < 3; b++)
+            blk[3 * a + b] = s2 * (co[0][a] * co[0][b] + co[1][a] * co[1][b]);
+}
+
+/* Which constraints add to K: the values and the pattern's walk both ask
+ * these, so that the pattern always holds every block's entries. */
+static int edge_active(const pd_edges *e, size_t c) { return e->rest[c] > 0; }
+static int tri_active(const pd_tri *t) { return t->sa > 0; }
+static int bend_active(const pd_bend *b) { return b->sc > 0; }
+
+/* The block of every constraint of three points and more (closeness and
+ * edges, most of K on a sheet, pd_matrix_values adds directly). */
+static void for_each_block(const pd_solver *pd, block_fn fn, void *ctx, double *scratch)
+{
+    double blk[16];
+    for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
+        const pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
+        for (size_t c = 0; c < pd->cnt[ty]; c++) {
+            if (!tri_active(&arr[c]))
+                continue;
+            tri_block(&arr[c], blk);
+            fn(ctx, arr[c].v, 3, blk);
+        }
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_BEND]; c++) {
+        const pd_bend *b = &pd->bend[c];
+        if (!bend_active(b))
+            continue;
+        double s2 = b->sw * b->sw * b->sc * b->sc;
+        for (int a = 0; a < 4; a++)
+            for (int q = 0; q < 4; q++)
+                blk[4 * a + q] = s2 * b->cw[a] * b->cw[q];
+        fn(ctx, b->v, 4, blk);
+    }
+    for (int ty = PD_T_RECT; ty <= PD_T_PARA; ty++) {
+        const pd_quad *arr = ty == PD_T_RECT ? pd->rect : pd->para;
+        for (size_t c = 0; c < pd->cnt[ty]; c++) {
+            double w = arr[c].sw * arr[c].sw;
+            for (int a = 0; a < 4; a++)
+                for (int q = 0; q < 4; q++)
+                    blk[4 * a + q] = w * ((a == q ? 1.0 : 0.0) - 0.25);
+            fn(ctx, arr[c].v, 4, blk);
+        }
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_PLANE]; c++) {
+        const pd_plane *pl = &pd->plane[c];
+        int k = pl->count;
+        double w = pl->sw * pl->sw;
+        for (int a = 0; a < k; a++)
+            for (int q = 0; q < k; q++)
+                scratch[(size_t)k * a + q] = w * ((a == q ? 1.0 : 0.0) - 1.0 / k);
+        fn(ctx, pd->plane_v + pl->first, k, scratch);
+    }
+}
+
+/* Pattern: the pairs counted per column, then written, in one scratch block,
+ * sorted and compacted in place, copied into A; the components from A. */
+
+/* One vertex pair of a constraint, i != j, as entry (min, max) of the strict
+ * upper part: with rows NULL counted in col[max + 1], otherwise written at
+ * rows[col[max]++]. */
+static inline void pattern_pair(int i, int j, int *col, int *rows)
+{
+    if (i == j)
+        return;
+    if (i > j) {
+        int t = i;
+        i = j;
+        j = t;
+    }
+    if (rows)
+        rows[col[j]++] = i;
+    else
+        col[j + 1]++;
+}
+
+static inline void pattern_set(const int32_t *v, int k, int *col, int *rows)
+{
+    for (int a = 0; a < k; a++)
+        for (int b = a + 1; b < k; b++)
+            pattern_pair(v[a], v[b], col, rows);
+}
+
+/* The vertex pairs of the constraints that add to K (closeness has none),
+ * without their blocks and without a call per constraint. */
+static void pattern_pass(const pd_solver *pd, int *col, int *rows)
+{
+    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++)
+        if (edge_active(&pd->edge, c))
+            pattern_pair(pd->edge.v[2 * c], pd->edge.v[2 * c + 1], col, rows);
+    for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
+        const pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
+        for (size_t c = 0; c < pd->cnt[ty]; c++)
+            if (tri_active(&arr[c]))
+                pattern_set(arr[c].v, 3, col, rows);
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_BEND]; c++)
+        if (bend_active(&pd->bend[c]))
+            pattern_set(pd->bend[c].v, 4, col, rows);
+    for (int ty = PD_T_RECT; ty <= PD_T_PARA; ty++) {
+        const pd_quad *arr = ty == PD_T_RECT ? pd->rect : pd->para;
+        for (size_t c = 0; c < pd->cnt[ty]; c++)
+            pattern_set(arr[c].v, 4, col, rows);
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_PLANE]; c++)
+        pattern_set(pd->plane_v + pd->plane[c].first, pd->plane[c].count, col, rows);
+}
+
+/* At most how many pairs pattern_pass yields (every constraint counted as
+ * active), or SIZE_MAX from INT_MAX on. */
+static size_t pattern_bound(const pd_solver *pd)
+{
+    size_t b = pd->cnt[PD_T_EDGE];
+    size_t ntri = pd->cnt[PD_T_TRI] + pd->cnt[PD_T_AREA];
+    size_t nquad = pd->cnt[PD_T_BEND] + pd->cnt[PD_T_RECT] + pd->cnt[PD_T_PARA];
+    if (ntri > (size_t)INT_MAX || nquad > (size_t)INT_MAX)
+        return SIZE_MAX;
+    b += 3 * ntri + 6 * nquad;
+    for (size_t c = 0; c < pd->cnt[PD_T_PLANE] && b <= (size_t)INT_MAX; c++) {
+        size_t k = (size_t)pd->plane[c].count;
+        b += k > 1 ? k * (k - 1) / 2 : 0;
+    }
+    return b > (size_t)INT_MAX ? SIZE_MAX : b;
+}
+
+static int uf_find(int *uf, int a)
+{
+    while (uf[a] != a) {
+        uf[a] = uf[uf[a]];
+        a = uf[a];
+    }
+    return a;
+}
+
+static void isort(int *a, int n)
+{
+    for (int i = 1; i < n; i++) {
+        int x = a[i], j = i - 1;
+        while (j >= 0 && a[j] > x) {
+            a[j + 1] = a[j];
+            j--;
+        }
+        a[j + 1] = x;
+    }
+}
+
+/* The components of the pattern's graph into comp: union-find on the
+ * columns, a root always the smallest point of its set (a column's own point
+ * is still alone when its column comes: it appears only in later columns),
+ * so parent <= child and one ascending pass numbers the components by their
+ * smallest point in place. Returns their count. */
+static int pattern_components(int n, const int *Ap, const int *Ai, int *comp)
+{
+    for (int j = 0; j < n; j++) {
+        int r = j;
+        comp[j] = j;
+        for (int p = Ap[j]; p < Ap[j + 1] - 1; p++) { /* the diagonal last */
+            int ri = uf_find(comp, Ai[p]);
+            if (ri < r)
+                comp[r] = ri, r = ri;
+            else if (ri > r)
+                comp[ri] = r;
+        }
+    }
+    int nc = 0;
+    for (int i = 0; i < n; i++)
+        comp[i] = comp[i] == i ? nc++ : comp[comp[i]];
+    return nc;
+}
+
+int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
+{
+    pd_factor *f = pd->f;
+    int n = pd->n;
+    int rc = KIRI_OK;
+    int *col = NULL;
+    kiri_free(f->comp);
+    f->comp = kiri_malloc((size_t)n * sizeof(int));
+    kiri_free(f->reg);
+    f->reg = kiri_calloc((size_t)n, sizeof(double));
+    if (!f->comp || !f->reg) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix pattern)");
+        goto out;
+    }
+    /* one block: column starts (n + 1), then the rows with room for the
+     * diagonal of each column */
+    size_t bound = pattern_bound(pd);
+    if (bound == SIZE_MAX || bound + (size_t)n > (size_t)INT_MAX) {
+        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "matrix too large for 32-bit indices");
+        goto out;
+    }
+    size_t ints = (size_t)n + 1 + bound + (size_t)n;
+    col = kiri_malloc(ints * sizeof(int));
+    if (!col) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix pattern)");
+        goto out;
+    }
+    int *rows = col + n + 1;
+    memset(col, 0, ((size_t)n + 1) * sizeof(int));
+    pattern_pass(pd, col, NULL);
+    /* col[j] = where column j starts, each with one more for its diagonal */
+    for (int j = 0; j < n; j++)
+        col[j + 1] += col[j] + 1;
+    pattern_pass(pd, col, rows);
+    /* now col[j] is the end of column j's rows, the diagonal's place: sort,
+     * drop duplicates and close with the diagonal, compacting in place (a
+     * column never grows), col[j] becoming the compacted start */
+    int q = 0, a = 0;
+    for (int j = 0; j < n; j++) {
+        int b = col[j];
+        isort(rows + a, b - a);
+        col[j] = q;
+        for (int p = a; p < b; p++)
+            if (q == col[j] || rows[q - 1] != rows[p])
+                rows[q++] = rows[p];
+        rows[q++] = j;
+        a = b + 1;
+    }
+    col[n] = q;
+    size_t nnz = (size_t)q;
+    pd_cholmod_errors_to(err);
+    cholmod_free_sparse(&f->A, &f->c);
+    f->A = cholmod_allocate_sparse((size_t)n, (size_t)n, nnz, 1, 1, 1, CHOLMOD_REAL, &f->c);
+    if (!f->A) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (CHOLMOD matrix)");
+        goto out;
+    }
+    memcpy(f->A->p, col, ((size_t)n + 1) * sizeof(int));
+    memcpy(f->A->i, rows, nnz * sizeof(int));
+    f->ncomp = pattern_components(n, col, rows, f->comp);
+out:
+    kiri_free(col);
+    return rc;
+}
+
+/* Values: scatter each block into the sorted columns. */
+static int find_row(const int *Ai, int a, int b, int row)
+{
+    while (a < b) {
+        int m = (a + b) / 2;
+        if (Ai[m] < row)
+            a = m + 1;
+        else
+            b = m;
+    }
+    return a;
+}
+
+static void values_fn(void *vctx, const int32_t *v, int k, const double *blk)
+{
+    cholmod_sparse *A = vctx;
+    const int *Ap = A->p, *Ai = A->i;
+    double *Ax = A->x;
+    for (int a = 0; a < k; a++)
+        for (int b = 0; b < k; b++) {
+            int i = v[a], j = v[b];
+            if (i > j)
+                continue;
+            int p = i == j ? Ap[j + 1] - 1 : find_row(Ai, Ap[j], Ap[j + 1], i);
+            Ax[p] += blk[k * a + b];
+        }
+}
+
+int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
+{
+    pd_factor *f = pd->f;
+    int n = pd->n;
+    cholmod_sparse *A = f->A;
+    double *Ax = A->x;
+    const int *Ap = A->p;
+    memset(Ax, 0, (size_t)Ap[n] * sizeof(double));
+    double *scratch = kiri_malloc((size_t)pd->kmax * (size_t)pd->kmax * sizeof(double));
+    double *csum = kiri_calloc(2 * (size_t)f->ncomp + 1, sizeof(double));
+    int *csize = kiri_calloc((size_t)f->ncomp + 1, sizeof(int));
+    int rc = KIRI_OK;
+    if (!scratch || !csum || !csize) {
+        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix values)");
+        goto out;
+    }
+    /* closeness and edges without a call each; the other types' blocks after */
+    const int *Ai = A->i;
+    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++) {
+        int i = pd->close[c].v;
+        Ax[Ap[i + 1] - 1] += pd->close[c].sw * pd->close[c].sw;
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++) {
+        const pd_edges *e = &pd->edge;
+        if (!edge_active(e, c))
+            continue;
+        double w = e->sw[c] * e->sw[c] / e->rest[c];
+        int i = e->v[2 * c], j = e->v[2 * c + 1];
+        if (i > j)
+            i = e->v[2 * c + 1], j = e->v[2 * c];
+        Ax[Ap[i + 1] - 1] += w; /* (its points are distinct: check_vertices) */
+        Ax[Ap[j + 1] - 1] += w;
+        Ax[find_row(Ai, Ap[j], Ap[j + 1] - 1, i)] -= w;
+    }
+    for_each_block(pd, values_fn, A, scratch);
+    /* anchoring: closeness weight against the component's total stiffness */
+    double *anchor = csum, *dsum = csum + f->ncomp;
+    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++)
+        anchor[f->comp[pd->close[c].v]] += pd->close[c].sw * pd->close[c].sw;
+    for (int i = 0; i < n; i++) {
+        dsum[f->comp[i]] += Ax[Ap[i + 1] - 1];
+        csize[f->comp[i]]++;
+    }
+    if (pd->mode == PD_DYNAMIC) {
+        double ih2 = 1 / (pd->h * pd->h);
+        for (int i = 0; i < n; i++)
+            Ax[Ap[i + 1] - 1] += (pd->mass ? pd->mass[i] : 1.0) * ih2;
+    }
+    f->reg_components = f->reg_vertices = 0;
+    f->reg_all = reg_all;
+    double dtot = 0;
+    for (int c = 0; c < f->ncomp; c++)
+        dtot += dsum[c];
+    for (int i = 0; i < n; i++)
+        f->reg[i] = 0;
+    if (pd->mode == PD_STATIC || reg_all) {
+        for (int c = 0; c < f->ncomp; c++) {
+            int weak = anchor[c] <= 1e-9 * dsum[c];
+            if (pd->mode == PD_DYNAMIC)
+                weak = 0;
+            if (!weak && !reg_all)
+                continue;
+            /* weak closeness to the current positions: 1e-6 of the mean diagonal */
+            double eps = dsum[c] > 0 ? 1e-6 * dsum[c] / csize[c] : (dtot > 0 ? 1e-6 * dtot / n : 1);
+            anchor[c] = -eps; /* mark */
+            f->reg_components++;
+        }
+        for (int i = 0; i < n; i++) {
+            double e = anchor[f->comp[i]];
+            if (e < 0) {
+                f->reg[i] = -e;
+                Ax[Ap[i + 1] - 1] += -e;
+                f->reg_vertices++;
+            }
+        }
+    }
+out:
+    kiri_free(scratch);
+    kiri_free(csum);
+    kiri_free(csize);
+    return rc;
+}
+
+double pd_factor_reg(const pd_solver *pd, int i)
+{
+    return pd->f && pd->f->reg ? pd->f->reg[i] : 0;
+}
+

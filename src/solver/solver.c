@@ -1,0 +1,769 @@
+/* solver.c - the solver's life and its iteration: settings and presets, the
+ * points, the local-global loop with Anderson acceleration, the stopping
+ * rules, automatic threads and the solve report. */
+#include "solver/solver_internal.h"
+
+#include "base/alloc.h"
+
+#include <math.h>
+#include <stdlib.h>
+#include <string.h>
+
+static int finite3(const double *v) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
+
+void pd_settings_default(pd_settings *s)
+{
+    memset(s, 0, sizeof *s);
+    s->max_iters = 1000;
+    s->tol_x = 1e-6;
+    s->tol_e = 1e-9;
+    s->accel = -1;
+    s->accel_window = 5;
+    s->threads = 0;
+    s->ordering = PD_ORDER_AUTO;
+    s->backend = PD_SOLVE_AUTO;
+    s->precision = PD_PREC_AUTO;
+}
+
+void pd_settings_preset(pd_settings *s, pd_preset preset)
+{
+    switch (preset) {
+    case PD_PRESET_DRAFT:
+        s->max_iters = 100;
+        s->tol_x = 1e-3;
+        s->tol_e = 1e-4;
+        s->precision = PD_PREC_AUTO;
+        break;
+    case PD_PRESET_NORMAL:
+        s->max_iters = 1000;
+        s->tol_x = 1e-5;
+        s->tol_e = 1e-7;
+        s->precision = PD_PREC_AUTO;
+        break;
+    case PD_PRESET_EXACT:
+    default:
+        s->max_iters = 100000;
+        s->tol_x = 1e-10;
+        s->tol_e = 1e-13;
+        s->precision = PD_PREC_DOUBLE;
+        break;
+    }
+}
+
+const char *pd_stop_name(pd_stop stop)
+{
+    switch (stop) {
+    case PD_STOP_NONE: return "none";
+    case PD_STOP_CONVERGED: return "converged";
+    case PD_STOP_MAX_ITERS: return "iteration limit";
+    case PD_STOP_TIME: return "time limit";
+    case PD_STOP_CANCELLED: return "cancelled";
+    case PD_STOP_ERROR: return "error";
+    }
+    return "?";
+}
+
+const char *pd_ordering_name(pd_ordering o)
+{
+    switch (o) {
+    case PD_ORDER_AUTO: return "auto";
+    case PD_ORDER_AMD: return "amd";
+    case PD_ORDER_METIS: return "metis";
+    case PD_ORDER_NESDIS: return "nesdis";
+    case PD_ORDER_GEOMETRIC: return "geometric";
+    }
+    return "?";
+}
+
+const char *pd_backend_name(pd_backend b)
+{
+    switch (b) {
+    case PD_SOLVE_AUTO: return "auto";
+    case PD_SOLVE_KIRI: return "kiri";
+    case PD_SOLVE_CHOLMOD_SUPER: return "cholmod-supernodal";
+    case PD_SOLVE_CHOLMOD_SIMPLICIAL: return "cholmod-simplicial";
+    }
+    return "?";
+}
+
+
+/* ------------------------------------------------------------------------ */
+
+pd_solver *pd_new(int n, const double *rest, kiri_error *err)
+{
+    if (n < 1 || n > PD_ID_MASK || !rest) {
+        kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "solver needs 1 to %d points, got %d", PD_ID_MASK, n);
+        return NULL;
+    }
+    for (int i = 0; i < n; i++)
+        if (!finite3(rest + 3 * (size_t)i)) {
+            kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "point %d has a non-finite coordinate", i);
+            return NULL;
+        }
+    pd_solver *pd = kiri_calloc(1, sizeof *pd);
+    if (!pd)
+        goto nomem;
+    pd->n = n;
+    pd->kmax = 4;
+    size_t n3 = 3 * (size_t)n;
+    pd->x = kiri_malloc(n3 * sizeof(double));
+    pd->rest = kiri_malloc(n3 * sizeof(double));
+    if (!pd->x || !pd->rest)
+        goto nomem;
+    memcpy(pd->x, rest, n3 * sizeof(double));
+    memcpy(pd->rest, rest, n3 * sizeof(double));
+    double lo[3] = {INFINITY, INFINITY, INFINITY}, hi[3] = {-INFINITY, -INFINITY, -INFINITY};
+    for (int i = 0; i < n; i++)
+        for (int c = 0; c < 3; c++) {
+            double v = rest[3 * (size_t)i + c];
+            if (v < lo[c])
+                lo[c] = v;
+            if (v > hi[c])
+                hi[c] = v;
+        }
+    double d2 = 0, big = 0;
+    for (int c = 0; c < 3; c++) {
+        d2 += (hi[c] - lo[c]) * (hi[c] - lo[c]);
+        if (fabs(hi[c]) > big)
+            big = fabs(hi[c]);
+        if (fabs(lo[c]) > big)
+            big = fabs(lo[c]);
+    }
+    pd->scale = sqrt(d2);
+    if (!(pd->scale > 0))
+        pd->scale = big > 0 ? big : 1;
+    pd->mode = PD_STATIC;
+    pd->h = 1.0 / 60;
+    pd->structure_dirty = 1;
+    return pd;
+nomem:
+    pd_free(&pd);
+    kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver with %d points)", n);
+    return NULL;
+}
+
+void pd_free(pd_solver **pdp)
+{
+    if (!pdp || !*pdp)
+        return;
+    pd_solver *pd = *pdp;
+    pd_factor_free(&pd->f);
+    kiri_free(pd->x);
+    kiri_free(pd->rest);
+    kiri_free(pd->v);
+    kiri_free(pd->close);
+    kiri_free(pd->edge.v); /* (the block of every edge field) */
+    kiri_free(pd->tri);
+    kiri_free(pd->area);
+    kiri_free(pd->bend);
+    kiri_free(pd->rect);
+    kiri_free(pd->para);
+    kiri_free(pd->plane);
+    kiri_free(pd->plane_v);
+    kiri_free(pd->mass);
+    kiri_free(pd->force);
+    kiri_free(pd->r);
+    kiri_free(pd->s);
+    kiri_free(pd->xprev);
+    kiri_free(pd->xs);
+    kiri_free(pd->sperm);
+    kiri_free(pd->hidx);
+    pd_local_split_free(pd);
+    for (int t = 0; t < PD_T_COUNT; t++)
+        kiri_free(pd->cpos[t]), kiri_free(pd->cid[t]);
+    kiri_free(pd->tbuf);
+    kiri_free(pd->lscratch);
+    kiri_free(pd->aa_df);
+    kiri_free(pd->aa_dg);
+    for (int k = 0; k < 2; k++) {
+        kiri_free(pd->aa_f[k]);
+        kiri_free(pd->aa_g[k]);
+    }
+    kiri_free(pd);
+    *pdp = NULL;
+}
+
+int pd_count(const pd_solver *pd) { return pd->n; }
+
+int pd_constraint_count(const pd_solver *pd)
+{
+    size_t t = 0;
+    for (int k = 0; k < PD_T_COUNT; k++)
+        t += pd->cnt[k];
+    return (int)t;
+}
+
+/* During a solve (a progress callback) x lags the iterate, which is kept in
+ * the iteration's order: asking for it brings it up to date. The solver is
+ * not const then, only the caller's view of it. */
+const double *pd_positions(const pd_solver *pd)
+{
+    if (pd->x_stale) {
+        pd_solver *m = (pd_solver *)pd;
+        pd_from_order(m, m->xs, m->x);
+        m->x_stale = 0;
+    }
+    return pd->x;
+}
+const double *pd_velocities(const pd_solver *pd) { return pd->v; }
+
+int pd_set_positions(pd_solver *pd, const double *x, kiri_error *err)
+{
+    for (int i = 0; i < pd->n; i++)
+        if (!finite3(x + 3 * (size_t)i))
+            return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "point %d has a non-finite coordinate", i);
+    memcpy(pd->x, x, 3 * (size_t)pd->n * sizeof(double));
+    return KIRI_OK;
+}
+
+/* ------------------------------------------------------------------------ */
+/* The iteration. */
+
+/* A block of scratch, written once through: on this VM a page's first touch
+ * costs about 11 us, and pd_prepare allocates the iteration's scratch so
+ * that pd_solve's clock (and a wall-clock budget) starts with none of that
+ * left (N=316, accelerated: 22 MB, 12-54 ms in the first iterations). */
+static void *scratch_block(size_t bytes)
+{
+    void *p = kiri_malloc(bytes);
+    if (p)
+        memset(p, 0, bytes);
+    return p;
+}
+
+static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_error *err)
+{
+    size_t n3 = 3 * (size_t)pd->n;
+    if (!pd->r)
+        pd->r = scratch_block(n3 * sizeof(double));
+    if (!pd->xprev)
+        pd->xprev = scratch_block(n3 * sizeof(double));
+    if (!pd->xs)
+        pd->xs = scratch_block(n3 * sizeof(double));
+    if (!pd->r || !pd->xprev || !pd->xs)
+        goto nomem;
+    /* the prediction and the velocities only exist in dynamic mode */
+    if (pd->mode == PD_DYNAMIC && !pd->s)
+        pd->s = scratch_block(n3 * sizeof(double));
+    if (pd->mode == PD_DYNAMIC && !pd->v)
+        pd->v = scratch_block(n3 * sizeof(double)); /* zeros: at rest */
+    if (pd->mode == PD_DYNAMIC && (!pd->s || !pd->v))
+        goto nomem;
+    if (pd->tbuf_threads < threads - 1) {
+        kiri_free(pd->tbuf);
+        pd->tbuf_threads = 0;
+        pd->tbuf = scratch_block((size_t)(threads - 1) * n3 * sizeof(double)); /* zeros: read as such */
+        if (!pd->tbuf)
+            goto nomem;
+        pd->tbuf_threads = threads - 1;
+    }
+    size_t ls = (size_t)threads * 6 * (size_t)pd->kmax; /* kmax: the constraints' largest */
+    if (pd->lscratch_n < ls || !pd->lscratch) {
+        kiri_free(pd->lscratch);
+        pd->lscratch_n = 0;
+        pd->lscratch = kiri_malloc((ls ? ls : 1) * sizeof(double));
+        if (!pd->lscratch)
+            goto nomem;
+        pd->lscratch_n = ls;
+    }
+    if (accel && pd->aa_m < m) {
+        kiri_free(pd->aa_df), kiri_free(pd->aa_dg);
+        pd->aa_df = scratch_block((size_t)m * n3 * sizeof(float));
+        pd->aa_dg = scratch_block((size_t)m * n3 * sizeof(float));
+        pd->aa_m = 0;
+        if (!pd->aa_df || !pd->aa_dg)
+            goto nomem;
+        pd->aa_m = m;
+    }
+    for (int k = 0; accel && k < 2; k++) {
+        if (!pd->aa_f[k])
+            pd->aa_f[k] = scratch_block(n3 * sizeof(double));
+        if (!pd->aa_g[k])
+            pd->aa_g[k] = scratch_block(n3 * sizeof(double));
+        if (!pd->aa_f[k] || !pd->aa_g[k])
+            goto nomem;
+    }
+    return KIRI_OK;
+nomem:
+    return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver workspace)");
+}
+
+/* What an iteration under s needs: threads, acceleration and its window. */
+static void iter_shape(const pd_solver *pd, const pd_settings *s, int *T, int *accel, int *m)
+{
+    *T = pd_threads(s->threads);
+    /* (on by default in static mode: it measures faster to the same answer, see README) */
+    *accel = s->accel < 0 ? pd->mode == PD_STATIC : s->accel != 0;
+    *m = s->accel_window < 1 ? 1 : s->accel_window > PD_ACCEL_MAX ? PD_ACCEL_MAX : s->accel_window;
+}
+
+/* Everything an iteration under (T, accel, m) reads besides the factor:
+ * its scratch, the constraints in the factor's order, the threads' split. */
+static int iteration_ready(pd_solver *pd, int T, int accel, int m, kiri_error *err)
+{
+    int rc = ensure_scratch(pd, T, accel, m, err);
+    if (!rc)
+        rc = pd_hot_order(pd, err);
+    if (!rc)
+        rc = pd_local_split(pd, T, err);
+    return rc;
+}
+
+/* The residual r = K (x_next - x) of one plain step, and E(x), with the
+ * inertia (dynamic: towards s) or the forces (static). x, r and s are in
+ * the iteration's order: position k is point sperm[k]. */
+static double evaluate(pd_solver *pd, const double *x, double *r, int zeroed, int threads, pd_local_out *lo)
+{
+    int n = pd->n;
+    const int *sp = pd->sperm;
+    double extra = 0;
+    if (pd->mode == PD_DYNAMIC) {
+        double ih2 = 1 / (pd->h * pd->h);
+        for (int k = 0; k < n; k++) {
+            int i = sp ? sp[k] : k;
+            double m = (pd->mass ? pd->mass[i] : 1.0) * ih2;
+            for (int c = 0; c < 3; c++) {
+                size_t q = 3 * (size_t)k + c;
+                double d = pd->s[q] - x[q];
+                r[q] = m * d;
+                extra += m * d * d;
+            }
+        }
+    } else if (pd->has_gravity || pd->force) {
+        for (int k = 0; k < n; k++) {
+            int i = sp ? sp[k] : k;
+            double m = pd->mass ? pd->mass[i] : 1.0;
+            for (int c = 0; c < 3; c++) {
+                size_t q = 3 * (size_t)k + c;
+                double f = m * pd->gravity[c] + (pd->force ? pd->force[3 * (size_t)i + c] : 0);
+                r[q] = f;
+                extra -= 2 * f * x[q];
+            }
+        }
+    } else if (!zeroed) { /* (a plain step leaves r zero) */
+        memset(r, 0, 3 * (size_t)n * sizeof(double));
+    }
+    pd_local_step(pd, x, r, threads, lo);
+    return lo->energy + extra;
+}
+
+/* Solve the small symmetric system (G + lambda I) g = b by Cholesky. */
+static int small_spd_solve(const double *G, const double *b, int m, double *gam)
+{
+    double a[PD_ACCEL_MAX * PD_ACCEL_MAX], y[PD_ACCEL_MAX];
+    double tr = 0;
+    for (int i = 0; i < m; i++)
+        tr += G[i * m + i];
+    if (!(tr > 0))
+        return -1;
+    double lam = 1e-10 * tr / m;
+    for (int i = 0; i < m; i++)
+        for (int j = 0; j < m; j++)
+            a[i * m + j] = G[i * m + j] + (i == j ? lam : 0);
+    for (int j = 0; j < m; j++) {
+        double d = a[j * m + j];
+        for (int k = 0; k < j; k++)
+            d -= a[j * m + k] * a[j * m + k];
+        if (!(d > 0))
+            return -1;
+        d = sqrt(d);
+        a[j * m + j] = d;
+        for (int i = j + 1; i < m; i++) {
+            double s = a[i * m + j];
+            for (int k = 0; k < j; k++)
+                s -= a[i * m + k] * a[j * m + k];
+            a[i * m + j] = s / d;
+        }
+    }
+    for (int i = 0; i < m; i++) {
+        double s = b[i];
+        for (int k = 0; k < i; k++)
+            s -= a[i * m + k] * y[k];
+        y[i] = s / a[i * m + i];
+    }
+    for (int i = m - 1; i >= 0; i--) {
+        double s = y[i];
+        for (int k = i + 1; k < m; k++)
+            s -= a[k * m + i] * gam[k];
+        gam[i] = s / a[i * m + i];
+    }
+    for (int i = 0; i < m; i++)
+        if (!isfinite(gam[i]))
+            return -1;
+    return 0;
+}
+
+typedef struct aa_state {
+    int m;     /* window */
+    int count; /* columns held */
+    int head;  /* next slot */
+    int have_prev;
+    int prev;  /* which of the two f / g buffers holds the previous pair */
+    double G[PD_ACCEL_MAX * PD_ACCEL_MAX]; /* dF_i . dF_j by slot */
+} aa_state;
+
+/* One Anderson step on the fixed-point map G(x) = x + f, f = the plain step
+ * (in r). It keeps the differences dF, dG of the last m pairs (in float: the
+ * least-squares weights need no more, and half the bytes is most of the
+ * step's cost) and the previous f and g. Writes g = x + f to a buffer and
+ * returns it; when it has history, overwrites x with the accelerated point
+ * g - dG gamma and sets *acc. One pass builds the new differences and every
+ * inner product, a second the new point. */
+static double *aa_step(pd_solver *pd, aa_state *st, double *x, const double *f, int threads, int *acc)
+{
+    size_t n3 = 3 * (size_t)pd->n;
+    int m = st->m;
+    int cur = 1 - st->prev;
+    double *fn = pd->aa_f[cur], *gn = pd->aa_g[cur];
+    *acc = 0;
+    if (!st->have_prev) {
+        for (size_t i = 0; i < n3; i++) {
+            fn[i] = f[i];
+            gn[i] = x[i] + f[i];
+        }
+        st->have_prev = 1;
+        st->prev = cur;
+        return gn;
+    }
+    const double *fp = pd->aa_f[st->prev], *gp = pd->aa_g[st->prev];
+    int slot = st->head;
+    float *df = pd->aa_df + (size_t)slot * n3, *dg = pd->aa_dg + (size_t)slot * n3;
+    int cnt = st->count < m ? st->count + 1 : m;
+    /* slots in use after the push: the cnt most recent, this one first */
+    int used[PD_ACCEL_MAX];
+    const float *cols[PD_ACCEL_MAX];
+    for (int q = 0; q < cnt; q++) {
+        used[q] = ((slot - q) % m + m) % m;
+        cols[q] = pd->aa_df + (size_t)used[q] * n3;
+    }
+    double dots[2 * PD_ACCEL_MAX] = {0}; /* new . dF_q, then dF_q . f */
+#pragma omp parallel for num_threads(threads) reduction(+ : dots[:2 * PD_ACCEL_MAX]) if (n3 > 30000)
+    for (size_t i = 0; i < n3; i++) {
+        double fi = f[i], gi = x[i] + fi;
+        float a = (float)(fi - fp[i]);
+        df[i] = a;
+        dg[i] = (float)(gi - gp[i]);
+        fn[i] = fi;
+        gn[i] = gi;
+        double ad = a;
+        dots[0] += ad * ad;
+        dots[PD_ACCEL_MAX] += ad * fi;
+        for (int q = 1; q < cnt; q++) {
+            double dj = cols[q][i];
+            dots[q] += ad * dj;
+            dots[PD_ACCEL_MAX + q] += dj * fi;
+        }
+    }
+    st->prev = cur;
+    for (int q = 0; q < cnt; q++) {
+        st->G[slot * m + used[q]] = dots[q];
+        st->G[used[q] * m + slot] = dots[q];
+    }
+    st->count = cnt;
+    st->head = (slot + 1) % m;
+    double Gs[PD_ACCEL_MAX * PD_ACCEL_MAX], b[PD_ACCEL_MAX], gam[PD_ACCEL_MAX];
+    for (int p = 0; p < cnt; p++) {
+        b[p] = dots[PD_ACCEL_MAX + p];
+        for (int q = 0; q < cnt; q++)
+            Gs[p * cnt + q] = st->G[used[p] * m + used[q]];
+    }
+    if (small_spd_solve(Gs, b, cnt, gam))
+        return gn;
+    const float *gcols[PD_ACCEL_MAX];
+    for (int q = 0; q < cnt; q++)
+        gcols[q] = pd->aa_dg + (size_t)used[q] * n3;
+#pragma omp parallel for num_threads(threads) if (n3 > 30000)
+    for (size_t i = 0; i < n3; i++) {
+        double v = gn[i];
+        for (int q = 0; q < cnt; q++)
+            v -= gam[q] * gcols[q][i];
+        x[i] = v;
+    }
+    *acc = 1;
+    return gn;
+}
+
+static void fill_report_common(pd_solver *pd, pd_report *rep, const pd_local_out *lo)
+{
+    rep->max_violation = lo->max_violation;
+    rep->max_violation_id = lo->max_violation_id;
+    rep->max_edge_error = lo->max_edge_error;
+    rep->max_closeness_dist = lo->max_close_dist;
+    rep->constraint_energy = lo->energy;
+    rep->degenerate = pd->degenerate;
+    rep->n_analyse = pd->n_analyse;
+    rep->n_factorize = pd->n_factorize;
+    rep->n_iterations = pd->n_iterations;
+    pd_factor_fill_report(pd, rep);
+}
+
+int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_error *err)
+{
+    pd_settings s;
+    if (s_in)
+        s = *s_in;
+    else
+        pd_settings_default(&s);
+    int rc = pd_factor_prepare(pd, &s, rep, err);
+    if (rc)
+        return rc;
+    /* and the iteration's scratch, so that pd_solve starts with nothing to
+     * allocate or first touch */
+    int T, accel, m;
+    iter_shape(pd, &s, &T, &accel, &m);
+    double t0 = pd_now();
+    rc = iteration_ready(pd, T, accel, m, err);
+    if (rep)
+        rep->t_scratch = pd_now() - t0;
+    return rc;
+}
+
+double pd_energy(pd_solver *pd)
+{
+    if (pd->x_stale || ensure_scratch(pd, 1, 0, 0, NULL) || pd_hot_order(pd, NULL))
+        return NAN; /* (inside a solve its scratch is the iterate) */
+    pd_mode m = pd->mode;
+    pd->mode = PD_STATIC; /* no inertia outside a step */
+    pd_local_out lo;
+    pd_to_order(pd, pd->x, pd->xs);
+    double e = evaluate(pd, pd->xs, pd->r, 0, 1, &lo);
+    pd->mode = m;
+    return e;
+}
+
+/* Automatic threads: a stage (local step, global solve) times itself with
+ * one thread and with all, keeps the faster, and tries the other for
+ * ADAPT_TRIAL calls in every 64, since small systems and a machine busy
+ * with other work make threads cost more than they save (one parallel
+ * region can wait a scheduler quantum when a core is taken). A trial's
+ * first call pays for the switch (threads asleep, rows in the other core's
+ * cache): with trials of one call, N=100 settled on one thread in 3 of 8
+ * runs, at 0.43-0.49 ms an iteration against 0.35-0.38 on two. */
+#define ADAPT_TRIAL 4
+static int adapt_pick(pd_adapt *a, int T, int on)
+{
+    if (!on || T <= 1) {
+        a->last = -1;
+        return T;
+    }
+    int idx = a->best;
+    if (a->seen[1 - idx] < ADAPT_TRIAL ? a->calls >= 1 : a->calls % 64 >= 64 - ADAPT_TRIAL)
+        idx = 1 - idx;
+    a->calls++;
+    a->last = idx;
+    return idx ? T : 1;
+}
+
+static void adapt_note(pd_adapt *a, double t)
+{
+    int idx = a->last;
+    if (idx < 0)
+        return;
+    /* On a shared machine noise only ever adds time: a new low is believed
+     * at once, a rise only slowly, so one disturbed step does not send a
+     * stage to the slower choice (N=100, 2 cores: 0.72-0.78 ms an iteration
+     * with a plain average, 0.62 with both cores fixed). */
+    a->t[idx] = !a->seen[idx] || t < a->t[idx] ? t : 0.95 * a->t[idx] + 0.05 * t;
+    if (a->seen[idx] < ADAPT_TRIAL)
+        a->seen[idx]++;
+    if (a->seen[0] && a->seen[1])
+        a->best = a->t[1] < a->t[0];
+}
+
+int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_error *err)
+{
+    pd_settings s;
+    if (s_in)
+        s = *s_in;
+    else
+        pd_settings_default(&s);
+    pd_report rep;
+    memset(&rep, 0, sizeof rep);
+    rep.max_violation_id = -1;
+    double t_start = pd_now();
+    int T, accel, m;
+    iter_shape(pd, &s, &T, &accel, &m);
+    int adapt = s.threads == 0; /* automatic: measured per stage */
+    rep.threads = T;
+    rep.accel = accel;
+    size_t n3 = 3 * (size_t)pd->n;
+    int rc;
+    if (s.max_iters < 0 || !(s.tol_x >= 0) || !(s.tol_e >= 0) || !(s.max_seconds >= 0)) {
+        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
+                            "solver settings out of range (max_iters %d, tol_x %g, tol_e %g)", s.max_iters,
+                            s.tol_x, s.tol_e);
+        goto fail;
+    }
+    /* factor first: the iteration's scratch (and Anderson's history) then
+     * never coexists with the factorization's own peak (its update stacks
+     * and front buffers, freed when it ends) */
+    if ((rc = pd_factor_prepare(pd, &s, &rep, err)))
+        goto fail;
+    if ((rc = iteration_ready(pd, T, accel, m, err)))
+        goto fail;
+    /* the iterate lives in the iteration's order (xs) until the end */
+    double *x = pd->xs, *r = pd->r, *xp = pd->xprev;
+    memcpy(xp, pd->x, n3 * sizeof(double)); /* to restore on error, and for velocities */
+    pd_to_order(pd, pd->x, x);
+    pd->x_stale = 1;
+    if (pd->mode == PD_DYNAMIC) {
+        double h = pd->h;
+        const int *sp = pd->sperm;
+        for (int k = 0; k < pd->n; k++) {
+            int i = sp ? sp[k] : k;
+            double im = 1 / (pd->mass ? pd->mass[i] : 1.0);
+            for (int c = 0; c < 3; c++) {
+                size_t q = 3 * (size_t)k + c, qi = 3 * (size_t)i + c;
+                double acc = pd->gravity[c] + (pd->force ? pd->force[qi] * im : 0);
+                pd->s[q] = x[q] + h * pd->v[qi] + h * h * acc;
+                x[q] = pd->s[q];
+            }
+        }
+    }
+    pd_local_out lo;
+    double t0 = pd_now();
+    int Tl = adapt_pick(&pd->adapt_local, T, adapt);
+    double E = evaluate(pd, x, r, 0, Tl, &lo);
+    adapt_note(&pd->adapt_local, pd_now() - t0);
+    rep.t_local += pd_now() - t0;
+    rep.energy_start = E;
+    aa_state st = {0};
+    st.m = m;
+    rep.stop = PD_STOP_MAX_ITERS;
+    for (int it = 0;; it++) {
+        if (it >= s.max_iters) {
+            rep.stop = PD_STOP_MAX_ITERS;
+            break;
+        }
+        if (s.cancel && atomic_load(s.cancel)) {
+            rep.stop = PD_STOP_CANCELLED;
+            break;
+        }
+        if (s.max_seconds > 0 && pd_now() - t_start >= s.max_seconds) {
+            rep.stop = PD_STOP_TIME;
+            break;
+        }
+        /* global step: r becomes the plain step d = K^-1 r, g = x + d */
+        t0 = pd_now();
+        int Tg = adapt_pick(&pd->adapt_global, T, adapt);
+        double dmax = 0; /* the plain step's largest move */
+        /* without acceleration the solve takes the step itself: x += d, r = 0 */
+        if ((rc = accel ? pd_factor_solve(pd, r, Tg, &dmax, err) : pd_factor_step(pd, r, x, Tg, &dmax, err)))
+            goto fail_restore;
+        adapt_note(&pd->adapt_global, pd_now() - t0);
+        rep.t_global += pd_now() - t0;
+        /* the plain step's largest move measures convergence (an accelerated
+         * step can be short without the iterate being a fixed point) */
+        double *g = NULL;
+        int used_acc = 0;
+        if (accel) {
+            t0 = pd_now();
+            /* g = x + d kept aside; x becomes the accelerated point when there is one */
+            g = aa_step(pd, &st, x, r, pd->adapt_local.best || !adapt ? T : 1, &used_acc);
+            rep.t_accel += pd_now() - t0;
+        }
+        /* the new point: the accelerated candidate, or x + d */
+        double Enew = 0;
+        pd_local_out lon;
+        if (used_acc) {
+            t0 = pd_now();
+            Tl = adapt_pick(&pd->adapt_local, T, adapt);
+            Enew = evaluate(pd, x, r, 0, Tl, &lon);
+            adapt_note(&pd->adapt_local, pd_now() - t0);
+            rep.t_local += pd_now() - t0;
+            /* the safeguard (Peng et al.): keep it only if the energy did not
+             * rise, else take the plain step, which never raises it, and
+             * restart the history (measured: half the refusals, no worse
+             * energies than keeping it) */
+            if (!(Enew <= E) || !isfinite(Enew)) {
+                rep.accel_rejected++;
+                used_acc = 0;
+                st.count = 0;
+                st.have_prev = 0;
+            }
+        }
+        if (!used_acc) {
+            if (accel)
+                memcpy(x, g, n3 * sizeof(double)); /* (plain: the solve took the step) */
+            t0 = pd_now();
+            Tl = adapt_pick(&pd->adapt_local, T, adapt);
+            Enew = evaluate(pd, x, r, !accel, Tl, &lon);
+            adapt_note(&pd->adapt_local, pd_now() - t0);
+            rep.t_local += pd_now() - t0;
+            /* a plain step never raises the energy but by rounding; when a
+             * float factor's step does, go back to double (numeric refactor) */
+            if (Enew > E + 1e-9 * fabs(E) && pd_factor_is_float(pd)) {
+                pd_factor_float_failed(pd);
+                rep.precision_fallback = 1;
+                pd_report rp;
+                if ((rc = pd_factor_prepare(pd, &s, &rp, err)))
+                    goto fail_restore;
+                rep.t_factorize += rp.t_factorize;
+                rep.factorized = 1;
+            }
+        }
+        double mv = dmax;
+        if (!isfinite(Enew)) {
+            rc = kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0,
+                                "the solve diverged (non-finite energy at iteration %d)", it + 1);
+            goto fail_restore;
+        }
+        rep.iterations++;
+        pd->n_iterations++;
+        rep.rel_dx = mv / pd->scale;
+        double den = fabs(E) > 1e-300 ? fabs(E) : 1e-300;
+        rep.rel_de = fabs(E - Enew) / den;
+        if (Enew == 0 && E == 0)
+            rep.rel_de = 0;
+        E = Enew;
+        lo = lon;
+        if (s.progress && s.progress(s.progress_data, rep.iterations, E, pd_now() - t_start)) {
+            rep.stop = PD_STOP_CANCELLED;
+            break;
+        }
+        /* The energy test is relative; at an energy that is rounding noise
+         * (a sheet already at rest) its relative change is noise too, so a
+         * step that moves nothing measurable (a thousandth of tol_x) passes. */
+        if (rep.rel_dx <= s.tol_x && (rep.rel_de <= s.tol_e || rep.rel_dx <= 1e-3 * s.tol_x)) {
+            /* x_k was a fixed point to tolerance; an accelerated x_k+1 must
+             * also lie that close to it (x_k = g - f of the pair just kept) */
+            double away = 0;
+            if (used_acc) {
+                const double *gk = pd->aa_g[st.prev], *fk = pd->aa_f[st.prev];
+                for (size_t i = 0; i < n3; i++) {
+                    double d = fabs(x[i] - (gk[i] - fk[i]));
+                    if (d > away)
+                        away = d;
+                }
+            }
+            if (away <= s.tol_x * pd->scale) {
+                rep.stop = PD_STOP_CONVERGED;
+                break;
+            }
+        }
+    }
+    pd_from_order(pd, x, pd->x);
+    pd->x_stale = 0;
+    if (pd->mode == PD_DYNAMIC) {
+        double k = (1 - pd->damping) / pd->h;
+        for (size_t i = 0; i < n3; i++)
+            pd->v[i] = k * (pd->x[i] - xp[i]);
+    }
+    rep.energy = E;
+    rep.threads_local = adapt && T > 1 ? (pd->adapt_local.best ? T : 1) : T;
+    rep.threads_global = adapt && T > 1 ? (pd->adapt_global.best ? T : 1) : T;
+    fill_report_common(pd, &rep, &lo);
+    rep.t_total = pd_now() - t_start;
+    if (rep_out)
+        *rep_out = rep;
+    return KIRI_OK;
+fail_restore:
+    memcpy(pd->x, pd->xprev, n3 * sizeof(double));
+    pd->x_stale = 0;
+fail:
+    rep.stop = PD_STOP_ERROR;
+    rep.t_total = pd_now() - t_start;
+    if (rep_out)
+        *rep_out = rep;
+    return rc;
+}

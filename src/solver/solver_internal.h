@@ -1,0 +1,271 @@
+/* solver_internal.h - what the solver's files share: the solver record, the
+ * constraint storage, the projections (exposed for their unit tests). */
+#ifndef KIRI_SOLVER_INTERNAL_H
+#define KIRI_SOLVER_INTERNAL_H
+
+#include "solver/solver.h"
+
+#include <stddef.h>
+#include <stdint.h>
+
+/* Constraint types, stored in the top bits of a pd_id. */
+enum {
+    PD_T_CLOSE = 0,
+    PD_T_EDGE = 1,
+    PD_T_TRI = 2,
+    PD_T_AREA = 3,
+    PD_T_BEND = 4,
+    PD_T_RECT = 5,
+    PD_T_PARA = 6,
+    PD_T_PLANE = 7,
+    PD_T_COUNT = 8
+};
+#define PD_MAX_THREADS 64
+#define PD_ID_SHIFT 28
+#define PD_ID_MASK ((1 << PD_ID_SHIFT) - 1)
+#define PD_ID(type, index) ((pd_id)(((type) << PD_ID_SHIFT) | (index)))
+
+typedef struct pd_close {
+    int32_t v;
+    double sw;   /* sqrt(weight) */
+    double t[3]; /* target */
+} pd_close;
+
+/* Edge strain, field by field: the local step reads each field as vectors
+ * (N=100, one thread: 4.8 ns an edge against 5.4 from records, and records
+ * read beside the points' order, hidx, spilled to 7.2). */
+typedef struct pd_edges {
+    int32_t *v;   /* 2 per edge; the start of the one block of all fields */
+    double *sw;   /* sqrt(weight) */
+    double *rest; /* rest length; 0 marks a degenerate (disabled) edge */
+    double *min, *max;
+} pd_edges;
+
+/* Triangle strain and area: the 2D deformation gradient F = E R of the
+ * triangle's edge vectors E = [x1 - x0, x2 - x0] in its rest plane. */
+typedef struct pd_tri {
+    int32_t v[3];
+    double sw;   /* sqrt(weight) */
+    double sa;   /* sqrt(rest area); 0 marks a degenerate triangle */
+    double r[4]; /* R, the inverse of the rest edges in the rest frame, column-major */
+    double min, max;
+} pd_tri;
+
+typedef struct pd_bend {
+    int32_t v[4];
+    double sw;    /* sqrt(weight) */
+    double sc;    /* sqrt(3 / (A0 + A1)); 0 marks a degenerate hinge */
+    double cw[4]; /* cotangent weights: H = sum cw[k] x_k */
+    double h0;    /* |H| at rest */
+    double min, max;
+} pd_bend;
+
+typedef struct pd_quad {
+    int32_t v[4];
+    double sw;
+} pd_quad;
+
+typedef struct pd_plane {
+    int32_t first, count; /* into plane_v */
+    double sw;
+} pd_plane;
+
+/* The CHOLMOD side, opaque outside solver_factor.c. */
+typedef struct pd_factor pd_factor;
+
+/* A stage's choice between one thread (0) and all (1), from timings. */
+typedef struct pd_adapt {
+    double t[2];
+    int seen[2]; /* calls timed, up to a trial's */
+    int best; /* starts at 0: serial until parallel proves faster */
+    int last;
+    long calls;
+} pd_adapt;
+
+struct pd_solver {
+    int n;
+    double *x;       /* 3n current positions */
+    double *rest;    /* 3n rest positions */
+    double *v;       /* 3n velocities (dynamic) */
+    double scale;    /* rest bounding-box diagonal (> 0) */
+
+    pd_close *close;
+    pd_edges edge;
+    pd_tri *tri;  /* strain */
+    pd_tri *area;
+    pd_bend *bend;
+    pd_quad *rect;
+    pd_quad *para;
+    pd_plane *plane;
+    int32_t *plane_v;
+    size_t cnt[PD_T_COUNT], cap[PD_T_COUNT];
+    size_t plane_v_cnt, plane_v_cap;
+    int degenerate;
+
+    /* dynamics and forces */
+    pd_mode mode;
+    double h, damping;
+    double *mass;    /* n, NULL: 1 each */
+    double *force;   /* 3n, NULL: none */
+    double gravity[3];
+    int has_gravity;
+
+    /* what a change invalidated */
+    int structure_dirty; /* constraints added: new pattern, re-analyse */
+    int values_dirty;    /* weights, masses or time step changed: refactor */
+
+    pd_factor *f;
+
+    /* The iteration's order of the points: the factor's, so that the solve
+     * works in place on r with no permutation on the way in or out (N=100:
+     * the two passes were an eighth of an iteration). Position k holds point
+     * sperm[k] (NULL: the points' own order). hidx holds every constraint's
+     * points in that order, type by type from hoff[type], as the records'
+     * v fields (the planes' as plane_v). Built by pd_hot_order for the
+     * structure and the analysis it was current for. */
+    int *sperm;
+    int32_t *hidx;
+    size_t hidx_n, hoff[PD_T_COUNT];
+    long hot_analyse; /* n_analyse when built */
+    int hot_valid;
+    long hot_builds;  /* how many times built: what a split was made for */
+
+    /* The constraints are stored in that order too, each type sorted by its
+     * first point (pd_hot_order): cpos[type][i] is the position of the one
+     * with id index i, cid[type][p] the id index at position p; indices from
+     * cmap_n[type] on (added since) are their own positions. */
+    int32_t *cpos[PD_T_COUNT], *cid[PD_T_COUNT];
+    size_t cmap_n[PD_T_COUNT];
+
+    /* The local step's split between lsplit_threads threads (0: an even
+     * share of each type), the solve's: a thread takes the constraints whose
+     * first point is in rows it solves, and sums those rows, so they stay in
+     * its core's cache. Its runs of type ty are [lrun[2q], lrun[2q + 1]) for
+     * q from lrun_off[t * PD_T_COUNT + ty] to the next offset; vrun holds
+     * runs of points (from, to, thread). Made for lsplit_asked threads and
+     * the hidx of build lsplit_hot. */
+    int lsplit_threads, lsplit_asked;
+    long lsplit_hot;
+    size_t *lrun, *lrun_off, *vrun, vrun_n;
+
+    /* iteration scratch (3n each, allocated on first solve) */
+    double *r, *s, *xprev;
+    double *xs;  /* the iterate in the iteration's order during a solve */
+    int x_stale; /* x lags xs: pd_positions brings it up to date */
+    double *tbuf; /* residual buffers of threads 1.., (threads - 1) * 3n, kept zero */
+    int tbuf_threads;   /* how many of them */
+    double *lscratch;   /* per-thread projection scratch, threads * 6 * kmax */
+    size_t lscratch_n;  /* its size in doubles */
+    int kmax;           /* largest centred constraint (4, or the largest plane) */
+    /* Anderson history */
+    float *aa_df, *aa_dg;       /* m * 3n each: the last m differences */
+    double *aa_f[2], *aa_g[2];  /* 3n each: the previous and the new f and g */
+    int aa_m;
+
+    long n_analyse, n_factorize, n_iterations;
+    pd_adapt adapt_local, adapt_global;
+};
+
+/* ---- projections (solver_proj.c), each the closest point of its feasible
+ * set to the input; pure functions. ---- */
+
+/* A vector d onto the lengths [lo, hi]. */
+void pd_proj_length(const double d[3], double lo, double hi, double out[3]);
+/* A 3x2 matrix (column-major) onto singular values in [lo, hi]. */
+void pd_proj_strain(const double g[6], double lo, double hi, double out[6]);
+/* A 3x2 matrix onto products of singular values (area ratios) in [lo, hi]. */
+void pd_proj_area(const double g[6], double lo, double hi, double out[6]);
+/* k centred points (3k, sum zero) onto a plane through the origin. */
+void pd_proj_plane(const double *y, int k, double *out);
+/* 4 centred points onto the nearest rectangle / parallelogram (same order). */
+void pd_proj_rectangle(const double y[12], double out[12]);
+void pd_proj_parallelogram(const double y[12], double out[12]);
+/* Symmetric 3x3 eigen-decomposition (Jacobi): values ascending, vectors as columns. */
+void pd_eig3(const double a[9], double val[3], double vec[9]);
+
+/* ---- the local step (solver_proj.c) ---- */
+typedef struct pd_local_out {
+    double energy;        /* sum of squared distances to the projections */
+    double max_violation;
+    pd_id max_violation_id;
+    double max_edge_error;
+    double max_close_dist;
+} pd_local_out;
+
+/* Project every constraint at x; add sum A_i^T (P_i - A_i x) into r (3n,
+ * which the caller zeroed). Both are in the iteration's order (hidx).
+ * Threads share the work, each with its own residual buffer (tbuf). */
+void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out);
+
+/* Make the local step's split for T threads (solver_proj.c), after
+ * pd_hot_order; and free it. */
+int pd_local_split(pd_solver *pd, int T, kiri_error *err);
+void pd_local_split_free(pd_solver *pd);
+/* Points per constraint of each type in hidx (planes: their plane_v). */
+extern const int pd_hot_per[PD_T_COUNT];
+/* Bring sperm and hidx up to date, the constraints' storage sorted to the
+ * order (solver_constraint.c). */
+int pd_hot_order(pd_solver *pd, kiri_error *err);
+/* The id of the constraint stored at position id pos (type and position). */
+pd_id pd_public_id(const pd_solver *pd, pd_id pos);
+/* x (3n, the points' order) into the iteration's order, and back. */
+void pd_to_order(const pd_solver *pd, const double *x, double *xo);
+void pd_from_order(const pd_solver *pd, const double *xo, double *x);
+
+/* ---- the factor (solver_factor.c) ---- */
+int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
+/* Solve K d = r in place (r is 3n interleaved, in the iteration's order);
+ * *dmax = the largest |d_i| when non-NULL. */
+int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_error *err);
+/* The plain step: x += K^-1 r, r = 0 (ready for the next residual), *dmax
+ * as pd_factor_solve's. kiri's solve takes it row by row on the threads
+ * that solved the rows. */
+int pd_factor_step(pd_solver *pd, double *r, double *x, int threads, double *dmax, kiri_error *err);
+/* The order the current factor solves in (its fill-reducing permutation)
+ * when its solve takes r in that order, else NULL. */
+const int *pd_factor_perm(const pd_solver *pd);
+/* own[k] (n) = the thread that solves position k of the iteration's order
+ * in the current factor's parallel solve for T threads; returns 0 (own
+ * untouched) when that solve is not split. */
+int pd_factor_owner(const pd_solver *pd, int T, unsigned char *own);
+/* The diagonal regularisation weight of point i in the current factor (0 if none). */
+double pd_factor_reg(const pd_solver *pd, int i);
+void pd_factor_free(pd_factor **f);
+/* A float step raised the energy: use double from the next prepare on. */
+void pd_factor_float_failed(pd_solver *pd);
+int pd_factor_is_float(const pd_solver *pd);
+/* CHOLMOD objects still allocated when the last solver called cholmod_finish (0). */
+long pd_cholmod_leaked(void);
+void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
+/* Hot kernels in three builds, picked at load time: AVX-512 (the local
+ * step measured 17% faster than with AVX2), AVX2 and FMA (the solves 15-20%
+ * faster than the baseline), and the baseline. */
+#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
+#define PD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#else
+#define PD_CLONES
+#endif
+
+/* Four doubles as one vector (GCC's vector extensions): AVX registers in
+ * the x86-64-v4 and v3 clones, SSE pairs in the baseline one. Loads and
+ * stores are macros: a function taking or returning a vector would change
+ * the ABI between the clones. */
+typedef double v4d __attribute__((vector_size(32)));
+typedef double v4du __attribute__((vector_size(32), aligned(8), may_alias));
+#define load4_d(p) (*(const v4du *)(p))
+/* four floats as doubles: spelt element by element, GCC 12 makes it the one
+ * vcvtps2pd from memory; __builtin_convertvector of a float vector became a
+ * load, a shuffle, two half conversions and an insert */
+#define load4_f(p) ((v4d){(p)[0], (p)[1], (p)[2], (p)[3]})
+#define store4(p, v) (*(v4du *)(p) = (v))
+#define hsum4(v) (((v)[0] + (v)[1]) + ((v)[2] + (v)[3]))
+
+int pd_threads(int requested);
+/* This thread's number in the current parallel team and the team's size
+ * (0 and 1 outside one, or without OpenMP): the team may be smaller than
+ * asked, so work is split by what it is. */
+void pd_team(int *t, int *nthr);
+
+double pd_now(void);
+
+#endif

@@ -1,0 +1,1119 @@
+/* svg.c - the SVG pattern reader: libxml2 tree walk, inherited style and mode,
+ * shape elements to polylines through the flattening builder (svg_path.c). */
+#include "svg/svg.h"
+
+#include <errno.h>
+#include <limits.h>
+#include <math.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+
+#include <libxml/parser.h>
+#include <libxml/parserInternals.h>
+#include <libxml/tree.h>
+
+#include "base/alloc.h"
+#include "svg/svg_css.h"
+#include "svg/svg_path.h"
+
+#define SVG_NS "http://www.w3.org/2000/svg"
+#define XLINK_NS "http://www.w3.org/1999/xlink"
+/* <use> may nest this deep; no document draws more elements than this. */
+#define SVG_MAX_USE_DEPTH 16
+#define SVG_MAX_VISITS 250000
+#define SVG_PI 3.14159265358979323846
+#define PX_PER_MM (96.0 / 25.4)
+
+/* ---- modes and options ----------------------------------------------- */
+
+static const char *const mode_names[] = {"cut", "clamp", "fold", "fix", "handle"};
+
+const char *svg_mode_name(svg_mode mode)
+{
+    if (mode == SVG_MODE_SKIP)
+        return "ignore";
+    if (mode >= SVG_MODE_CUT && mode <= SVG_MODE_HANDLE)
+        return mode_names[mode];
+    return "?";
+}
+
+int svg_mode_from_name(const char *s, svg_mode *mode)
+{
+    if (!s)
+        return -1;
+    for (int k = 0; k <= SVG_MODE_HANDLE; k++)
+        if (!strcmp(s, mode_names[k])) {
+            *mode = (svg_mode)k;
+            return 0;
+        }
+    if (!strcmp(s, "ignore")) {
+        *mode = SVG_MODE_SKIP;
+        return 0;
+    }
+    return -1;
+}
+
+int svg_options_set_color(svg_options *opt, uint32_t rgb, svg_mode mode)
+{
+    rgb &= 0xffffff;
+    for (size_t i = 0; i < opt->ncolors; i++)
+        if (opt->colors[i].rgb == rgb) {
+            opt->colors[i].mode = mode;
+            return 0;
+        }
+    if (opt->ncolors >= SVG_MAX_COLOR_RULES)
+        return -1;
+    opt->colors[opt->ncolors].rgb = rgb;
+    opt->colors[opt->ncolors].mode = mode;
+    opt->ncolors++;
+    return 0;
+}
+
+svg_options svg_options_default(void)
+{
+    svg_options o;
+    memset(&o, 0, sizeof o);
+    o.tolerance = 0.1;
+    o.color_distance = 64.0;
+    o.unmatched_mode = SVG_MODE_CUT;
+    o.max_points = (size_t)1 << 22;
+    svg_options_set_color(&o, 0xff0000, SVG_MODE_CUT);
+    svg_options_set_color(&o, 0x000000, SVG_MODE_CUT);
+    svg_options_set_color(&o, 0x0000ff, SVG_MODE_FOLD);
+    svg_options_set_color(&o, 0x00ff00, SVG_MODE_FIX);
+    svg_options_set_color(&o, 0x008000, SVG_MODE_FIX);
+    svg_options_set_color(&o, 0xff00ff, SVG_MODE_HANDLE);
+    return o;
+}
+
+static svg_mode color_mode(const svg_options *opt, uint32_t rgb)
+{
+    double best = INFINITY;
+    svg_mode mode = opt->unmatched_mode;
+    for (size_t i = 0; i < opt->ncolors && i < SVG_MAX_COLOR_RULES; i++) {
+        uint32_t c = opt->colors[i].rgb;
+        double dr = (double)((c >> 16) & 255) - (double)((rgb >> 16) & 255);
+        double dg = (double)((c >> 8) & 255) - (double)((rgb >> 8) & 255);
+        double db = (double)(c & 255) - (double)(rgb & 255);
+        double d = sqrt(dr * dr + dg * dg + db * db);
+        if (d < best && (d == 0.0 || d <= opt->color_distance)) {
+            best = d;
+            mode = opt->colors[i].mode;
+        }
+    }
+    return mode;
+}
+
+/* ---- documents -------------------------------------------------------- */
+
+void svg_doc_free(svg_doc **doc)
+{
+    if (!doc || !*doc)
+        return;
+    svg_doc *d = *doc;
+    for (size_t i = 0; i < d->nshapes; i++) {
+        kiri_free(d->shapes[i].pts);
+        kiri_free(d->shapes[i].id);
+    }
+    kiri_free(d->shapes);
+    kiri_free(d);
+    *doc = NULL;
+}
+
+typedef struct paint {
+    svg_paint_kind kind;
+    uint32_t rgb;
+} paint;
+
+/* What an element inherits from its ancestors. */
+typedef struct inh {
+    double m[6];
+    paint stroke, fill;
+    int has_mode;
+    svg_mode mode;
+} inh;
+
+typedef struct svg_id {
+    char *id; /* from libxml2: xmlFree */
+    xmlNode *node;
+    size_t order;
+} svg_id;
+
+typedef struct ctx {
+    const char *name;
+    const svg_options *opt;
+    kiri_error *err;
+    svgb b;
+    svg_shape *shapes;
+    size_t nshapes, cap;
+    size_t nelem;
+    double ref_w, ref_h; /* what percentages of lengths refer to */
+    xmlParserCtxtPtr pc;
+    svgc_sheet css; /* class rules of every <style> element */
+    svg_id *ids;    /* every element id, sorted */
+    size_t nids, capids;
+    int use_depth;
+    long visits;
+} ctx;
+
+static char *dup_str(const char *s)
+{
+    size_t n = strlen(s) + 1;
+    char *d = kiri_malloc(n);
+    if (d)
+        memcpy(d, s, n);
+    return d;
+}
+
+static char *get_attr(xmlNode *n, const char *name)
+{
+    return (char *)xmlGetNoNsProp(n, (const xmlChar *)name);
+}
+
+/* The line where element n starts: the parser ran with record_info, which
+ * keeps each element's first line (libxml2's own node line is the line where
+ * the start tag ends, far off for a path whose attributes span lines). */
+static long node_line(const ctx *c, xmlNode *n)
+{
+    const xmlParserNodeInfo *info = c->pc ? xmlParserFindNodeInfo(c->pc, n) : NULL;
+    if (info && info->begin_line > 0)
+        return (long)info->begin_line;
+    return xmlGetLineNo(n);
+}
+
+/* Append the builder's finished polylines as shapes of element n. */
+static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode)
+{
+    int st = KIRI_OK;
+    size_t np = 0, i = 0;
+    svgb_poly *polys = svgb_take(&c->b, &np);
+    char *id = NULL;
+    if (np == 0 || mode == SVG_MODE_SKIP)
+        goto out;
+    id = get_attr(n, "id");
+    if (kiri_grow((void **)&c->shapes, &c->cap, c->nshapes + np, sizeof *c->shapes)) {
+        st = KIRI_ERR_NOMEM;
+        goto out;
+    }
+    for (; i < np; i++) {
+        svg_shape *s = &c->shapes[c->nshapes];
+        memset(s, 0, sizeof *s);
+        if (id && !(s->id = dup_str(id))) {
+            st = KIRI_ERR_NOMEM;
+            goto out;
+        }
+        s->mode = mode;
+        s->closed = polys[i].closed;
+        s->line = node_line(c, n);
+        s->tag = tag;
+        s->elem = c->nelem;
+        s->npts = polys[i].n;
+        s->pts = polys[i].pts;
+        polys[i].pts = NULL;
+        c->nshapes++;
+    }
+    c->nelem++;
+out:
+    if (st)
+        kiri_error_set(c->err, st, c->name, node_line(c, n), 0, "out of memory");
+    for (size_t k = 0; k < np; k++)
+        kiri_free(polys[k].pts);
+    kiri_free(polys);
+    if (id)
+        xmlFree(id);
+    return st;
+}
+
+/* ---- style ------------------------------------------------------------ */
+
+/* The value of a presentation property, CSS's way: the style attribute
+ * beats <style> sheet class rules, which beat the presentation attribute. */
+static int prop_get(const ctx *c, xmlNode *n, const char *style, const char *cls, const char *prop,
+                    char *buf, size_t size)
+{
+    if (style && svgc_decl_get(style, prop, buf, size))
+        return 1;
+    if (cls && svgc_lookup(&c->css, cls, prop, buf, size))
+        return 1;
+    char *a = get_attr(n, prop);
+    if (!a)
+        return 0;
+    snprintf(buf, size, "%s", a);
+    xmlFree(a);
+    return 1;
+}
+
+static void paint_set(paint *p, const char *v)
+{
+    size_t i = 0;
+    while (v[i] == ' ' || v[i] == '\t')
+        i++;
+    if (!strcmp(v + i, "inherit"))
+        return;
+    p->kind = svg_parse_color(v, &p->rgb);
+}
+
+static int is_space(char ch) { return ch == ' ' || ch == '\t' || ch == '\n' || ch == '\r' || ch == '\f'; }
+
+/* The first class token naming a mode ("cut" or "kiri-cut", ...). */
+static int class_mode(const char *cls, svg_mode *mode)
+{
+    const char *p = cls;
+    while (*p) {
+        while (is_space(*p))
+            p++;
+        const char *q = p;
+        while (*q && !is_space(*q))
+            q++;
+        char tok[32];
+        size_t len = (size_t)(q - p);
+        if (len > 0 && len < sizeof tok) {
+            memcpy(tok, p, len);
+            tok[len] = '\0';
+            const char *t = strncmp(tok, "kiri-", 5) ? tok : tok + 5;
+            if (!svg_mode_from_name(t, mode))
+                return 1;
+        }
+        p = q;
+    }
+    return 0;
+}
+
+/* Fold element n's attributes into its inherited state. *hidden = 1 when it
+ * has display:none. */
+static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
+{
+    int st = KIRI_OK;
+    char *style = get_attr(n, "style"), *cls = get_attr(n, "class"), *tr = NULL, *dk = NULL;
+    char buf[160];
+    *hidden = 0;
+    if (prop_get(c, n, style, cls, "display", buf, sizeof buf) && !strcmp(buf, "none")) {
+        *hidden = 1;
+        goto out;
+    }
+    if (prop_get(c, n, style, cls, "stroke", buf, sizeof buf))
+        paint_set(&me->stroke, buf);
+    if (prop_get(c, n, style, cls, "fill", buf, sizeof buf))
+        paint_set(&me->fill, buf);
+    if ((tr = get_attr(n, "transform"))) {
+        double m[6];
+        size_t off = 0;
+        char msg[200];
+        st = svgp_parse_transform(tr, m, &off, msg, sizeof msg);
+        if (st) {
+            kiri_error_set(c->err, st, c->name, node_line(c, n), (long)off + 1,
+                           "bad transform at offset %zu: %s", off, msg);
+            goto out;
+        }
+        svgp_mat_mul(me->m, me->m, m);
+    }
+    if ((dk = get_attr(n, "data-kiri"))) {
+        char v[32];
+        size_t i = 0, len;
+        while (is_space(dk[i]))
+            i++;
+        len = strlen(dk + i);
+        while (len > 0 && is_space(dk[i + len - 1]))
+            len--;
+        int known = 0;
+        if (len < sizeof v) {
+            memcpy(v, dk + i, len);
+            v[len] = '\0';
+            known = !svg_mode_from_name(v, &me->mode);
+        }
+        if (!known) {
+            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
+                                "unknown data-kiri value '%.40s' (expected cut, clamp, fold, fix, "
+                                "handle or ignore)",
+                                dk);
+            goto out;
+        }
+        me->has_mode = 1;
+    } else if (cls && class_mode(cls, &me->mode)) {
+        me->has_mode = 1;
+    }
+out:
+    if (style)
+        xmlFree(style);
+    if (tr)
+        xmlFree(tr);
+    if (dk)
+        xmlFree(dk);
+    if (cls)
+        xmlFree(cls);
+    return st;
+}
+
+static svg_mode shape_mode(const ctx *c, const inh *me)
+{
+    if (me->has_mode)
+        return me->mode;
+    if (me->stroke.kind == SVG_PAINT_COLOR)
+        return color_mode(c->opt, me->stroke.rgb);
+    if (me->stroke.kind == SVG_PAINT_NONE && me->fill.kind == SVG_PAINT_COLOR)
+        return color_mode(c->opt, me->fill.rgb);
+    return c->opt->unmatched_mode;
+}
+
+/* ---- lengths ---------------------------------------------------------- */
+
+typedef enum len_kind { LEN_ABS, LEN_PERCENT, LEN_BAD } len_kind;
+
+/* A length with optional unit: user units (px) in *v, or a percentage. */
+static len_kind parse_length(const char *s, double *v)
+{
+    static const struct {
+        const char *unit;
+        double px;
+    } units[] = {{"px", 1.0},  {"mm", PX_PER_MM},          {"cm", 10.0 * PX_PER_MM},
+                 {"in", 96.0}, {"pt", 96.0 / 72.0},        {"pc", 16.0},
+                 {"Q", PX_PER_MM / 4.0}};
+    size_t i = 0;
+    double x;
+    svgp_skip_wsp(s, &i);
+    if (svgp_number(s, &i, &x) != 1)
+        return LEN_BAD;
+    len_kind kind = LEN_ABS;
+    if (s[i] == '%') {
+        kind = LEN_PERCENT;
+        i++;
+    } else {
+        for (size_t k = 0; k < sizeof units / sizeof units[0]; k++) {
+            size_t ul = strlen(units[k].unit);
+            if (!strncmp(s + i, units[k].unit, ul)) {
+                x *= units[k].px;
+                i += ul;
+                break;
+            }
+        }
+    }
+    svgp_skip_wsp(s, &i);
+    if (s[i] || !isfinite(x))
+        return LEN_BAD;
+    *v = x;
+    return kind;
+}
+
+/* Read a length attribute of a shape; missing gives def. ref is what 100%
+ * means. */
+static int attr_length(ctx *c, xmlNode *n, const char *name, double ref, double def, double *out)
+{
+    int st = KIRI_OK;
+    char *a = get_attr(n, name);
+    *out = def;
+    if (!a)
+        goto out;
+    size_t i = 0;
+    svgp_skip_wsp(a, &i);
+    if (!strncmp(a + i, "auto", 4)) { /* SVG 2 rx/ry: as if missing */
+        i += 4;
+        svgp_skip_wsp(a, &i);
+        if (!a[i])
+            goto out;
+    }
+    double v;
+    len_kind k = parse_length(a, &v);
+    if (k == LEN_BAD) {
+        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
+                            "bad length in %s=\"%.40s\"", name, a);
+        goto out;
+    }
+    *out = k == LEN_PERCENT ? v * ref / 100.0 : v;
+out:
+    if (a)
+        xmlFree(a);
+    return st;
+}
+
+/* ---- shape elements --------------------------------------------------- */
+
+static int builder_error(ctx *c, xmlNode *n, int st)
+{
+    if (st == KIRI_ERR_RANGE)
+        return kiri_error_set(c->err, st, c->name, node_line(c, n), 0,
+                              "more than %zu points: the flattening tolerance is too fine",
+                              c->b.max_points);
+    if (st == KIRI_ERR_NUMERIC)
+        return kiri_error_set(c->err, st, c->name, node_line(c, n), 0,
+                              "coordinate out of range after transform");
+    return kiri_error_set(c->err, st, c->name, node_line(c, n), 0, "out of memory");
+}
+
+static int do_path(ctx *c, xmlNode *n)
+{
+    int st = KIRI_OK;
+    char *d = get_attr(n, "d");
+    if (!d)
+        goto out;
+    size_t off = 0;
+    char msg[200];
+    st = svgp_parse_d(&c->b, d, &off, msg, sizeof msg);
+    if (st == KIRI_ERR_PARSE || st == KIRI_ERR_NUMERIC || st == KIRI_ERR_RANGE)
+        kiri_error_set(c->err, st, c->name, node_line(c, n), (long)off + 1,
+                       "bad path data at offset %zu in d: %s", off, msg);
+    else if (st)
+        builder_error(c, n, st);
+out:
+    if (d)
+        xmlFree(d);
+    return st;
+}
+
+static int do_points(ctx *c, xmlNode *n, int closed)
+{
+    int st = KIRI_OK;
+    char *a = get_attr(n, "points");
+    if (!a)
+        goto out;
+    size_t i = 0, count = 0;
+    double v[2];
+    svgp_skip_wsp(a, &i);
+    while (a[i]) {
+        size_t at = i;
+        int r = svgp_number(a, &i, &v[count & 1]);
+        if (r != 1) {
+            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), (long)at + 1,
+                                "bad points at offset %zu: %s", at,
+                                r < 0 ? "number out of range" : "expected a number");
+            goto out;
+        }
+        svgp_skip_comma_wsp(a, &i);
+        count++;
+        if ((count & 1) == 0) {
+            st = count == 2 ? svgb_move(&c->b, v[0], v[1]) : svgb_line(&c->b, v[0], v[1]);
+            if (st) {
+                builder_error(c, n, st);
+                goto out;
+            }
+        }
+    }
+    if (count & 1) {
+        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
+                            "odd number of coordinates (%zu) in points", count);
+        goto out;
+    }
+    st = closed ? svgb_close(&c->b) : svgb_end(&c->b);
+    if (st)
+        builder_error(c, n, st);
+out:
+    if (a)
+        xmlFree(a);
+    return st;
+}
+
+static int do_rect(ctx *c, xmlNode *n)
+{
+    double x, y, w, h, rx, ry;
+    int st;
+    if ((st = attr_length(c, n, "x", c->ref_w, 0, &x)) || (st = attr_length(c, n, "y", c->ref_h, 0, &y)) ||
+        (st = attr_length(c, n, "width", c->ref_w, 0, &w)) ||
+        (st = attr_length(c, n, "height", c->ref_h, 0, &h)) ||
+        (st = attr_length(c, n, "rx", c->ref_w, -1, &rx)) ||
+        (st = attr_length(c, n, "ry", c->ref_h, -1, &ry)))
+        return st;
+    if (!(w > 0) || !(h > 0))
+        return KIRI_OK; /* rendering disabled */
+    /* SVG 2 "auto": a missing (or negative) radius takes the other one */
+    if (rx < 0)
+        rx = ry;
+    if (ry < 0)
+        ry = rx;
+    if (rx < 0)
+        rx = ry = 0;
+    rx = fmin(rx, w / 2);
+    ry = fmin(ry, h / 2);
+    svgb *b = &c->b;
+    if (rx == 0 || ry == 0) {
+        if ((st = svgb_move(b, x, y)) || (st = svgb_line(b, x + w, y)) ||
+            (st = svgb_line(b, x + w, y + h)) || (st = svgb_line(b, x, y + h)) ||
+            (st = svgb_close(b)))
+            return builder_error(c, n, st);
+        return KIRI_OK;
+    }
+    /* clockwise on screen (y down), from the top edge */
+    if ((st = svgb_move(b, x + rx, y)) || (st = svgb_line(b, x + w - rx, y)) ||
+        (st = svgb_ellipse_arc(b, x + w - rx, y + ry, rx, ry, -SVG_PI / 2, SVG_PI / 2)) ||
+        (st = svgb_line(b, x + w, y + h - ry)) ||
+        (st = svgb_ellipse_arc(b, x + w - rx, y + h - ry, rx, ry, 0, SVG_PI / 2)) ||
+        (st = svgb_line(b, x + rx, y + h)) ||
+        (st = svgb_ellipse_arc(b, x + rx, y + h - ry, rx, ry, SVG_PI / 2, SVG_PI / 2)) ||
+        (st = svgb_line(b, x, y + ry)) ||
+        (st = svgb_ellipse_arc(b, x + rx, y + ry, rx, ry, SVG_PI, SVG_PI / 2)) ||
+        (st = svgb_close(b)))
+        return builder_error(c, n, st);
+    return KIRI_OK;
+}
+
+static int do_ellipse(ctx *c, xmlNode *n, int circle)
+{
+    double cx, cy, rx, ry;
+    int st;
+    double diag = sqrt(0.5 * (c->ref_w * c->ref_w + c->ref_h * c->ref_h));
+    if ((st = attr_length(c, n, "cx", c->ref_w, 0, &cx)) ||
+        (st = attr_length(c, n, "cy", c->ref_h, 0, &cy)))
+        return st;
+    if (circle) {
+        if ((st = attr_length(c, n, "r", diag, 0, &rx)))
+            return st;
+        ry = rx;
+    } else {
+        if ((st = attr_length(c, n, "rx", c->ref_w, -1, &rx)) ||
+            (st = attr_length(c, n, "ry", c->ref_h, -1, &ry)))
+            return st;
+        if (rx < 0)
+            rx = ry;
+        if (ry < 0)
+            ry = rx;
+    }
+    if (!(rx > 0) || !(ry > 0))
+        return KIRI_OK;
+    svgb *b = &c->b;
+    if ((st = svgb_move(b, cx + rx, cy)) || (st = svgb_ellipse_arc(b, cx, cy, rx, ry, 0, 2 * SVG_PI)) ||
+        (st = svgb_close(b)))
+        return builder_error(c, n, st);
+    return KIRI_OK;
+}
+
+static int do_line(ctx *c, xmlNode *n)
+{
+    double x1, y1, x2, y2;
+    int st;
+    if ((st = attr_length(c, n, "x1", c->ref_w, 0, &x1)) ||
+        (st = attr_length(c, n, "y1", c->ref_h, 0, &y1)) ||
+        (st = attr_length(c, n, "x2", c->ref_w, 0, &x2)) ||
+        (st = attr_length(c, n, "y2", c->ref_h, 0, &y2)))
+        return st;
+    if ((st = svgb_move(&c->b, x1, y1)) || (st = svgb_line(&c->b, x2, y2)) || (st = svgb_end(&c->b)))
+        return builder_error(c, n, st);
+    return KIRI_OK;
+}
+
+static const char *const shape_tags[] = {"path", "rect", "circle", "ellipse", "line", "polyline",
+                                         "polygon"};
+
+static int do_shape(ctx *c, xmlNode *n, int kind, const inh *me)
+{
+    int st;
+    svgb_set_matrix(&c->b, me->m);
+    switch (kind) {
+    case 0: st = do_path(c, n); break;
+    case 1: st = do_rect(c, n); break;
+    case 2: st = do_ellipse(c, n, 1); break;
+    case 3: st = do_ellipse(c, n, 0); break;
+    case 4: st = do_line(c, n); break;
+    case 5: st = do_points(c, n, 0); break;
+    default: st = do_points(c, n, 1); break;
+    }
+    if (st == KIRI_OK && (st = svgb_end(&c->b)))
+        builder_error(c, n, st);
+    if (st)
+        return st;
+    return add_shapes(c, n, shape_tags[kind], shape_mode(c, me));
+}
+
+static int is_svg_element(xmlNode *n)
+{
+    return n->type == XML_ELEMENT_NODE &&
+           (!n->ns || (n->ns->href && !strcmp((const char *)n->ns->href, SVG_NS)));
+}
+
+/* ---- ids and <use> ---------------------------------------------------- */
+
+static int id_cmp(const void *a, const void *b)
+{
+    const svg_id *x = a, *y = b;
+    int r = strcmp(x->id, y->id);
+    if (r)
+        return r;
+    return x->order < y->order ? -1 : x->order > y->order;
+}
+
+/* Index every SVG element's id (libxml2 registers none without a DTD). */
+static int collect_ids(ctx *c, xmlNode *parent)
+{
+    int st = KIRI_OK;
+    for (xmlNode *n = parent->children; n && !st; n = n->next) {
+        if (!is_svg_element(n))
+            continue;
+        char *id = get_attr(n, "id");
+        if (id) {
+            if (kiri_grow((void **)&c->ids, &c->capids, c->nids + 1, sizeof *c->ids)) {
+                xmlFree(id);
+                return kiri_error_set(c->err, KIRI_ERR_NOMEM, c->name, 0, 0, "out of memory");
+            }
+            c->ids[c->nids].id = id;
+            c->ids[c->nids].node = n;
+            c->ids[c->nids].order = c->nids;
+            c->nids++;
+        }
+        st = collect_ids(c, n);
+    }
+    return st;
+}
+
+/* The first element with this id, or NULL. */
+static xmlNode *find_id(const ctx *c, const char *id)
+{
+    size_t lo = 0, hi = c->nids;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (strcmp(c->ids[mid].id, id) < 0)
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo < c->nids && !strcmp(c->ids[lo].id, id) ? c->ids[lo].node : NULL;
+}
+
+static int visit(ctx *c, xmlNode *n, const inh *pin, int via_use);
+static int walk(ctx *c, xmlNode *parent, const inh *pin);
+
+/* <use href="#id" x y transform>: the referenced element drawn as a child of
+ * the use, under transform then translate(x, y) (SVG 2, 5.6.2), inheriting
+ * the use's style. Other documents' elements are not fetched. */
+static int do_use(ctx *c, xmlNode *n, const inh *me)
+{
+    int st = KIRI_OK;
+    char *href = (char *)xmlGetNsProp(n, (const xmlChar *)"href", (const xmlChar *)XLINK_NS);
+    if (!href)
+        href = get_attr(n, "href");
+    if (!href || href[0] != '#')
+        goto out;
+    xmlNode *ref = find_id(c, href + 1);
+    if (!ref)
+        goto out; /* a dangling reference draws nothing */
+    if (c->use_depth >= SVG_MAX_USE_DEPTH) {
+        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
+                            "<use> nested more than %d deep (does %.60s refer to itself?)",
+                            SVG_MAX_USE_DEPTH, href);
+        goto out;
+    }
+    double x, y;
+    if ((st = attr_length(c, n, "x", c->ref_w, 0, &x)) || (st = attr_length(c, n, "y", c->ref_h, 0, &y)))
+        goto out;
+    inh sub = *me;
+    const double t[6] = {1, 0, 0, 1, x, y};
+    svgp_mat_mul(sub.m, sub.m, t);
+    c->use_depth++;
+    st = visit(c, ref, &sub, 1);
+    c->use_depth--;
+out:
+    if (href)
+        xmlFree(href);
+    return st;
+}
+
+/* Draw element n under the inherited state pin. Containers are walked,
+ * shapes drawn, <use> follows its reference; everything else (defs,
+ * clipPath, mask, marker, pattern, metadata, text, ...) is skipped whole,
+ * and <symbol> is drawn only through a <use> (as a group). */
+static int visit(ctx *c, xmlNode *n, const inh *pin, int via_use)
+{
+    int st = KIRI_OK;
+    const char *tag = (const char *)n->name;
+    int container = !strcmp(tag, "g") || !strcmp(tag, "a") || !strcmp(tag, "svg") ||
+                    !strcmp(tag, "switch") || (via_use && !strcmp(tag, "symbol"));
+    int use = !strcmp(tag, "use");
+    int kind = -1;
+    for (int k = 0; k < (int)(sizeof shape_tags / sizeof shape_tags[0]); k++)
+        if (!strcmp(tag, shape_tags[k]))
+            kind = k;
+    if (!container && !use && kind < 0)
+        goto out;
+    if (++c->visits > SVG_MAX_VISITS) {
+        st = kiri_error_set(c->err, KIRI_ERR_RANGE, c->name, node_line(c, n), 0,
+                            "more than %d elements drawn (<use> multiplying them?)", SVG_MAX_VISITS);
+        goto out;
+    }
+    inh me = *pin;
+    int hidden;
+    if ((st = element_style(c, n, &me, &hidden)) || hidden)
+        goto out;
+    if (container)
+        st = walk(c, n, &me);
+    else if (use)
+        st = do_use(c, n, &me);
+    else
+        st = do_shape(c, n, kind, &me);
+out:
+    return st;
+}
+
+static int walk(ctx *c, xmlNode *parent, const inh *pin)
+{
+    int st = KIRI_OK;
+    for (xmlNode *n = parent->children; n && !st; n = n->next)
+        if (is_svg_element(n))
+            st = visit(c, n, pin, 0);
+    return st;
+}
+
+/* Read the class rules of every SVG <style> element (type text/css or none),
+ * wherever it is, into c->css. */
+static int collect_css(ctx *c, xmlNode *parent)
+{
+    int st = KIRI_OK;
+    for (xmlNode *n = parent->children; n && !st; n = n->next) {
+        if (!is_svg_element(n))
+            continue;
+        if (strcmp((const char *)n->name, "style")) {
+            st = collect_css(c, n);
+            continue;
+        }
+        char *type = get_attr(n, "type");
+        int css = !type || !strcmp(type, "text/css");
+        if (type)
+            xmlFree(type);
+        char *text = css ? (char *)xmlNodeGetContent(n) : NULL;
+        if (text) {
+            st = svgc_parse(&c->css, text);
+            xmlFree(text);
+            if (st)
+                kiri_error_set(c->err, st, c->name, node_line(c, n), 0, "out of memory");
+        }
+    }
+    return st;
+}
+
+/* ---- the root viewport ------------------------------------------------ */
+
+static int read_viewport(ctx *c, xmlNode *root, svg_doc *doc)
+{
+    int st = KIRI_OK;
+    char *vb = get_attr(root, "viewBox"), *ws = get_attr(root, "width"), *hs = get_attr(root, "height");
+    double w = 0, h = 0;
+    len_kind wk = ws ? parse_length(ws, &w) : LEN_BAD;
+    len_kind hk = hs ? parse_length(hs, &h) : LEN_BAD;
+    int wabs = wk == LEN_ABS && w > 0, habs = hk == LEN_ABS && h > 0;
+    if (vb) {
+        double v[4];
+        size_t i = 0;
+        int k = 0;
+        svgp_skip_wsp(vb, &i);
+        for (; k < 4; k++) {
+            if (svgp_number(vb, &i, &v[k]) != 1)
+                break;
+            svgp_skip_comma_wsp(vb, &i);
+        }
+        if (k < 4 || vb[i] || !(v[2] > 0) || !(v[3] > 0)) {
+            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, root), 0,
+                                "bad viewBox \"%.60s\": expected x y width height, width and "
+                                "height > 0",
+                                vb);
+            goto out;
+        }
+        doc->vb_x = v[0], doc->vb_y = v[1], doc->vb_w = v[2], doc->vb_h = v[3];
+        doc->has_viewbox = 1;
+    } else if (wabs && habs) {
+        doc->vb_w = w, doc->vb_h = h;
+        doc->has_viewbox = 1;
+    }
+    if (wabs && habs) {
+        doc->width_mm = w / PX_PER_MM, doc->height_mm = h / PX_PER_MM;
+        doc->has_size = 1;
+    } else if (doc->has_viewbox && (wabs || habs)) {
+        /* one absolute side: the viewBox gives the aspect */
+        double ww = wabs ? w : h * doc->vb_w / doc->vb_h;
+        double hh = habs ? h : w * doc->vb_h / doc->vb_w;
+        doc->width_mm = ww / PX_PER_MM, doc->height_mm = hh / PX_PER_MM;
+        doc->has_size = 1;
+    }
+    c->ref_w = doc->has_viewbox ? doc->vb_w : 100.0;
+    c->ref_h = doc->has_viewbox ? doc->vb_h : 100.0;
+out:
+    if (vb)
+        xmlFree(vb);
+    if (ws)
+        xmlFree(ws);
+    if (hs)
+        xmlFree(hs);
+    return st;
+}
+
+static void bounding_box(svg_doc *doc)
+{
+    double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
+    for (size_t i = 0; i < doc->nshapes; i++)
+        for (size_t k = 0; k < doc->shapes[i].npts; k++) {
+            double x = doc->shapes[i].pts[2 * k], y = doc->shapes[i].pts[2 * k + 1];
+            x0 = fmin(x0, x), y0 = fmin(y0, y), x1 = fmax(x1, x), y1 = fmax(y1, y);
+        }
+    if (x0 <= x1) {
+        doc->vb_x = x0, doc->vb_y = y0, doc->vb_w = x1 - x0, doc->vb_h = y1 - y0;
+    }
+}
+
+/* ---- parsing ---------------------------------------------------------- */
+
+typedef struct xml_capture {
+    int have;
+    long line;
+    char msg[400];
+} xml_capture;
+
+static void capture_error(xml_capture *cap, const xmlError *e)
+{
+    if (!cap || cap->have || !e || e->level < XML_ERR_ERROR)
+        return;
+    cap->have = 1;
+    cap->line = e->line;
+    snprintf(cap->msg, sizeof cap->msg, "%s", e->message ? e->message : "not well-formed XML");
+    size_t len = strlen(cap->msg);
+    while (len > 0 && (cap->msg[len - 1] == '\n' || cap->msg[len - 1] == ' '))
+        cap->msg[--len] = '\0';
+}
+
+#if LIBXML_VERSION >= 21200
+static void on_xml_error(void *data, const xmlError *e)
+#else
+static void on_xml_error(void *data, xmlErrorPtr e)
+#endif
+{
+    xmlParserCtxtPtr pc = data;
+    capture_error(pc ? pc->_private : NULL, e);
+}
+
+static void init_doc_result(ctx *c, svg_doc *doc)
+{
+    doc->shapes = c->shapes;
+    doc->nshapes = c->nshapes;
+    c->shapes = NULL;
+    c->nshapes = c->cap = 0;
+}
+
+static void ctx_free(ctx *c)
+{
+    for (size_t i = 0; i < c->nshapes; i++) {
+        kiri_free(c->shapes[i].pts);
+        kiri_free(c->shapes[i].id);
+    }
+    kiri_free(c->shapes);
+    c->shapes = NULL;
+    c->nshapes = 0;
+    svgb_free(&c->b);
+    svgc_free(&c->css);
+    for (size_t i = 0; i < c->nids; i++)
+        xmlFree(c->ids[i].id);
+    kiri_free(c->ids);
+    c->ids = NULL;
+    c->nids = 0;
+}
+
+int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_options *opt,
+                     svg_doc **out, kiri_error *err)
+{
+    int st = KIRI_OK;
+    svg_options defaults = svg_options_default();
+    xmlParserCtxtPtr pc = NULL;
+    xmlDocPtr xd = NULL;
+    svg_doc *doc = NULL;
+    xml_capture cap = {0, 0, ""};
+    ctx c;
+    memset(&c, 0, sizeof c);
+    if (out)
+        *out = NULL;
+    kiri_error_clear(err);
+    if (!opt)
+        opt = &defaults;
+    c.name = name;
+    c.opt = opt;
+    c.err = err;
+    svgb_init(&c.b, opt->tolerance, opt->max_points);
+    if (!out || (!buf && len)) {
+        st = kiri_error_set(err, KIRI_ERR_INVALID, name, 0, 0, "svg_parse_memory: no buffer or output");
+        goto out;
+    }
+    if (!(opt->tolerance > 0) || !isfinite(opt->tolerance)) {
+        st = kiri_error_set(err, KIRI_ERR_RANGE, name, 0, 0,
+                            "flattening tolerance must be a positive number, not %g", opt->tolerance);
+        goto out;
+    }
+    if (len > INT_MAX) {
+        st = kiri_error_set(err, KIRI_ERR_RANGE, name, 0, 0, "file too large (%zu bytes)", len);
+        goto out;
+    }
+    if (len == 0) {
+        st = kiri_error_set(err, KIRI_ERR_PARSE, name, 0, 0, "Document is empty");
+        goto out;
+    }
+    xmlInitParser();
+    pc = xmlCreateMemoryParserCtxt(buf, (int)len);
+    if (!pc) {
+        st = kiri_error_set(err, KIRI_ERR_NOMEM, name, 0, 0, "out of memory");
+        goto out;
+    }
+    /* No network, no DTD loading, no entity substitution (no NOENT), and
+     * errors reach only our handler: libxml2 prints nothing. */
+    xmlCtxtUseOptions(pc, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
+    pc->_private = &cap;
+    pc->sax->serror = on_xml_error;
+    pc->record_info = 1;
+    c.pc = pc;
+    xmlParseDocument(pc);
+    xd = pc->myDoc;
+    pc->myDoc = NULL;
+    if (!cap.have && (!xd || !pc->wellFormed))
+        capture_error(&cap, xmlCtxtGetLastError(pc));
+    if (!xd || !pc->wellFormed) {
+        st = kiri_error_set(err, KIRI_ERR_PARSE, name, cap.have ? cap.line : 0, 0, "%s",
+                            cap.have ? cap.msg : "not well-formed XML");
+        goto out;
+    }
+    xmlNode *root = xmlDocGetRootElement(xd);
+    if (!root || !is_svg_element(root) || strcmp((const char *)root->name, "svg")) {
+        st = kiri_error_set(err, KIRI_ERR_PARSE, name, root ? node_line(&c, root) : 0, 0,
+                            "the root element is <%s>, not <svg>",
+                            root ? (const char *)root->name : "(none)");
+        goto out;
+    }
+    doc = kiri_calloc(1, sizeof *doc);
+    if (!doc) {
+        st = kiri_error_set(err, KIRI_ERR_NOMEM, name, 0, 0, "out of memory");
+        goto out;
+    }
+    if ((st = read_viewport(&c, root, doc)) || (st = collect_css(&c, root)) ||
+        (st = collect_ids(&c, root)))
+        goto out;
+    if (c.nids)
+        qsort(c.ids, c.nids, sizeof *c.ids, id_cmp);
+    inh top;
+    memset(&top, 0, sizeof top);
+    top.m[0] = top.m[3] = 1.0;
+    top.stroke.kind = SVG_PAINT_NONE;
+    top.fill.kind = SVG_PAINT_COLOR;
+    top.fill.rgb = 0x000000;
+    /* the root's own style and mode are inherited; its transform is not read */
+    int hidden = 0;
+    if ((st = element_style(&c, root, &top, &hidden)))
+        goto out;
+    memset(top.m, 0, sizeof top.m);
+    top.m[0] = top.m[3] = 1.0;
+    if (!hidden && (st = walk(&c, root, &top)))
+        goto out;
+    init_doc_result(&c, doc);
+    if (!doc->has_viewbox)
+        bounding_box(doc);
+    *out = doc;
+    doc = NULL;
+out:
+    svg_doc_free(&doc);
+    ctx_free(&c);
+    if (xd)
+        xmlFreeDoc(xd);
+    if (pc) {
+        xmlClearNodeInfoSeq(&pc->node_seq); /* not freed by xmlFreeParserCtxt */
+        xmlFreeParserCtxt(pc);
+    }
+    return st;
+}
+
+int svg_parse_file(const char *path, const svg_options *opt, svg_doc **out, kiri_error *err)
+{
+    int st = KIRI_OK;
+    char *buf = NULL;
+    size_t len = 0, cap = 0;
+    FILE *f = NULL;
+    if (out)
+        *out = NULL;
+    if (!path) {
+        st = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "svg_parse_file: no path");
+        goto out;
+    }
+    f = fopen(path, "rb");
+    if (!f) {
+        st = kiri_error_set(err, KIRI_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));
+        goto out;
+    }
+    for (;;) {
+        if (kiri_grow((void **)&buf, &cap, len + 65536, 1)) {
+            st = kiri_error_set(err, KIRI_ERR_NOMEM, path, 0, 0, "out of memory");
+            goto out;
+        }
+        size_t got = fread(buf + len, 1, cap - len, f);
+        len += got;
+        if (got == 0) {
+            if (ferror(f)) {
+                st = kiri_error_set(err, KIRI_ERR_IO, path, 0, 0, "read error: %s", strerror(errno));
+                goto out;
+            }
+            break;
+        }
+    }
+    st = svg_parse_memory(buf, len, path, opt, out, err);
+out:
+    if (f)
+        fclose(f);
+    kiri_free(buf);
+    return st;
+}
+
+int svg_parse_path_data(const char *d, double tol, size_t max_points, svg_doc **out,
+                        kiri_error *err)
+{
+    int st = KIRI_OK;
+    svg_options opt = svg_options_default();
+    svg_doc *doc = NULL;
+    size_t np = 0, off = 0;
+    svgb_poly *polys = NULL;
+    svgb b;
+    char msg[200];
+    svgb_init(&b, tol, max_points ? max_points : opt.max_points);
+    if (out)
+        *out = NULL;
+    kiri_error_clear(err);
+    if (!d || !out) {
+        st = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "svg_parse_path_data: no data or output");
+        goto out;
+    }
+    if (!(tol > 0) || !isfinite(tol)) {
+        st = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
+                            "flattening tolerance must be a positive number, not %g", tol);
+        goto out;
+    }
+    st = svgp_parse_d(&b, d, &off, msg, sizeof msg);
+    if (st == KIRI_ERR_PARSE || st == KIRI_ERR_NUMERIC || st == KIRI_ERR_RANGE) {
+        kiri_error_set(err, st, NULL, 0, (long)off + 1, "bad path data at offset %zu in d: %s", off, msg);
+        goto out;
+    }
+    if (st) {
+        kiri_error_set(err, st, NULL, 0, 0, "out of memory");
+        goto out;
+    }
+    doc = kiri_calloc(1, sizeof *doc);
+    polys = svgb_take(&b, &np);
+    if (!doc || (np && !(doc->shapes = kiri_calloc(np, sizeof *doc->shapes)))) {
+        st = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory");
+        goto out;
+    }
+    for (size_t i = 0; i < np; i++) {
+        svg_shape *s = &doc->shapes[i];
+        s->mode = SVG_MODE_CUT;
+        s->closed = polys[i].closed;
+        s->tag = "path";
+        s->npts = polys[i].n;
+        s->pts = polys[i].pts;
+        polys[i].pts = NULL;
+    }
+    doc->nshapes = np;
+    bounding_box(doc);
+    *out = doc;
+    doc = NULL;
+out:
+    for (size_t i = 0; i < np; i++)
+        kiri_free(polys[i].pts);
+    kiri_free(polys);
+    svg_doc_free(&doc);
+    svgb_free(&b);
+    return st;
+}
+
+int svg_parse_transform(const char *s, double m[6], kiri_error *err)
+{
+    size_t off = 0;
+    char msg[200];
+    int st = svgp_parse_transform(s ? s : "", m, &off, msg, sizeof msg);
+    if (st)
+        kiri_error_set(err, st, NULL, 0, (long)off + 1, "bad transform at offset %zu: %s", off, msg);
+    return st;
+}
