@@ -55,7 +55,7 @@ TEST_BIN := $(TEST_SRC:tests/%.c=$(BUILD)/tests/%)
 FIX_SRC  := $(wildcard tests/fixtures*.c)
 FIX_OBJ  := $(FIX_SRC:tests/%.c=$(BUILD)/tests/%.o)
 
-.PHONY: all test check bench fuzz deps install format clean
+.PHONY: all test check layout bench fuzz deps install format clean
 all: $(BIN)
 
 $(LIB): $(LIB_OBJ)
@@ -77,7 +77,11 @@ $(BUILD)/tests/%.o: tests/%.c
 $(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(FIX_OBJ) $(LIB)
 	$(CC) $(LDFLAGS) -o $@ $< $(FIX_OBJ) $(LIB) $(LDLIBS) $(CMOCKA_LIBS)
 
-test: $(TEST_BIN) $(BIN)
+# The include rule between the modules (tests/layout.sh says it).
+layout:
+	@sh tests/layout.sh
+
+test: layout $(TEST_BIN) $(BIN)
 	@KIRI=$(BIN) sh tests/run.sh $(TEST_BIN)
 
 # The same tests under AddressSanitizer and UndefinedBehaviorSanitizer, built
