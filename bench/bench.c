@@ -37,11 +37,11 @@ int bench_sheet(int N, int bending, pd_solver **out, kiri_error *err)
 {
     *out = NULL;
     if (N < 2 || N > 20000)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "bench: N = %d must be in 2..20000", N);
+        return kiri_fail(err, KIRI_ERR_RANGE, "bench: N = %d must be in 2..20000", N);
     int n = N * N;
     double *x = kiri_malloc(3 * (size_t)n * sizeof(double));
     if (!x)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (bench sheet)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (bench sheet)");
     for (int j = 0; j < N; j++)
         for (int i = 0; i < N; i++) {
             double *p = x + 3 * ((size_t)j * N + i);
@@ -224,7 +224,7 @@ int bench_run(const bench_case *c, bench_result *r, kiri_error *err)
     r->scratch_s = rep.t_scratch;
     double *sn = kiri_malloc(2 * (size_t)c->n * sizeof(double));
     if (!sn) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (bench)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (bench)");
         goto out;
     }
     for (int i = 0; i < c->n; i++)
@@ -365,7 +365,7 @@ int bench_accuracy(int N, int bending, int threads, double ref_seconds, bench_ac
         return rc;
     double *x0 = kiri_malloc(3 * (size_t)pd_count(pd) * sizeof(double));
     if (!x0) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (bench)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (bench)");
         goto out;
     }
     memcpy(x0, pd_positions(pd), 3 * (size_t)pd_count(pd) * sizeof(double));
@@ -433,7 +433,7 @@ int bench_budgets(int N, int bending, int threads, const double *budgets, int nb
     tr.t = kiri_malloc((size_t)tr.cap * sizeof(double));
     tr.e = kiri_malloc((size_t)tr.cap * sizeof(double));
     if (!x0 || !tr.t || !tr.e) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (bench)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (bench)");
         goto out;
     }
     memcpy(x0, pd_positions(pd), n3 * sizeof(double));

@@ -6,8 +6,8 @@
 #include <stdio.h>
 #include <string.h>
 
-int kiri_error_set(kiri_error *err, kiri_status status, const char *file, long line, long column,
-                   const char *fmt, ...)
+static int error_vset(kiri_error *err, kiri_status status, const char *file, long line, long column,
+                      const char *fmt, va_list ap)
 {
     if (!err)
         return status;
@@ -17,9 +17,25 @@ int kiri_error_set(kiri_error *err, kiri_status status, const char *file, long l
         snprintf(err->file, sizeof err->file, "%s", file);
     err->line = line;
     err->column = column;
+    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    return status;
+}
+
+int kiri_error_set(kiri_error *err, kiri_status status, const char *file, long line, long column,
+                   const char *fmt, ...)
+{
     va_list ap;
     va_start(ap, fmt);
-    vsnprintf(err->message, sizeof err->message, fmt, ap);
+    error_vset(err, status, file, line, column, fmt, ap);
+    va_end(ap);
+    return status;
+}
+
+int kiri_fail(kiri_error *err, kiri_status status, const char *fmt, ...)
+{
+    va_list ap;
+    va_start(ap, fmt);
+    error_vset(err, status, NULL, 0, 0, fmt, ap);
     va_end(ap);
     return status;
 }

@@ -1,5 +1,17 @@
 /* error.h - the status codes and error record every kiri module reports through.
- * Library code never prints or exits: it fills a kiri_error and returns its status. */
+ * Library code never prints or exits: it fills a kiri_error and returns its status.
+ *
+ * The contract, for every library function that takes a kiri_error *err:
+ * - err may be NULL: the caller wants the status only.
+ * - The status is the return value (KIRI_OK or a negative kiri_status); on
+ *   failure err holds the same status and a message, and on success
+ *   err->status is KIRI_OK. A public entry point clears err on entry
+ *   (kiri_error_clear), so a reused record never carries a stale failure
+ *   into a success; static helpers may leave that to their caller.
+ * - The first failure wins: a callee's record is passed up unchanged, not
+ *   rewritten, unless the caller adds the file or location it alone knows.
+ * - What a failed call leaves behind is said in its header (as a rule:
+ *   its outputs untouched or freed, its inputs unchanged). */
 #ifndef KIRI_ERROR_H
 #define KIRI_ERROR_H
 
@@ -25,11 +37,19 @@ typedef struct kiri_error {
 } kiri_error;
 
 /* Fill err (which may be NULL) and return status, so callers can write
- * `return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "...", ...);`. */
+ * `return kiri_fail(err, KIRI_ERR_RANGE, "...", ...);`. */
 int kiri_error_set(kiri_error *err, kiri_status status, const char *file, long line, long column,
                    const char *fmt, ...)
 #if defined(__GNUC__)
     __attribute__((format(printf, 6, 7)))
+#endif
+    ;
+
+/* The common case of kiri_error_set: no file or location, only a message.
+ * `return kiri_fail(err, KIRI_ERR_RANGE, "weight %g < 0", w);` */
+int kiri_fail(kiri_error *err, kiri_status status, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 3, 4)))
 #endif
     ;
 

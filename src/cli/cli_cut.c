@@ -166,7 +166,7 @@ int cli_cut(int argc, char **argv)
     }
     docs = kiri_calloc(npats, sizeof *docs);
     if (!docs) {
-        kiri_error_set(&err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory");
+        kiri_fail(&err, KIRI_ERR_NOMEM, "out of memory");
         cli_print_error(&err);
         code = CLI_BAD_INPUT;
         goto out;
@@ -207,8 +207,7 @@ int cli_cut(int argc, char **argv)
     } else {
         /* a bug, not bad input: say so and write nothing */
         fprintf(rep, "valid: no %s\n", verr.message);
-        kiri_error_set(&err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                       "the cut mesh is not valid (%s); nothing written", verr.message);
+        kiri_fail(&err, KIRI_ERR_TOPOLOGY, "the cut mesh is not valid (%s); nothing written", verr.message);
         cli_print_error(&err);
         code = CLI_BAD_INPUT;
         goto out;

@@ -225,7 +225,7 @@ int cli_solve(int argc, char **argv)
     fixed = kiri_malloc(m.nv * sizeof *fixed);
     handles = kiri_malloc(m.nv * sizeof *handles);
     if (!mark || !fixed || !handles) {
-        kiri_error_set(&err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory");
+        kiri_fail(&err, KIRI_ERR_NOMEM, "out of memory");
         goto fail;
     }
     for (int s = 0; s < nfix; s++)

@@ -42,28 +42,24 @@ int map_fit(const mesh *m, const svg_doc *doc, const map_options *opt, double t[
         double det = a[0] * a[3] - a[1] * a[2];
         for (int k = 0; k < 6; k++)
             if (!isfinite(a[k]))
-                return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                      "the pattern transform is not finite");
+                return kiri_fail(err, KIRI_ERR_INVALID, "the pattern transform is not finite");
         if (!(fabs(det) > 0))
-            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                  "the pattern transform is singular (determinant 0)");
+            return kiri_fail(err, KIRI_ERR_INVALID, "the pattern transform is singular (determinant 0)");
         memcpy(t, a, 6 * sizeof *t);
         return KIRI_OK;
     }
     if (mesh_n_vertices(m) == 0)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "the mesh is empty");
+        return kiri_fail(err, KIRI_ERR_INVALID, "the mesh is empty");
     double lo[2], hi[2];
     mesh_rest_bbox(m, lo, hi);
     double W = hi[0] - lo[0], H = hi[1] - lo[1];
     if (!(doc->vb_w > 0) && !(doc->vb_h > 0))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "the pattern's viewBox is empty: nothing to fit to the sheet");
+        return kiri_fail(err, KIRI_ERR_INVALID, "the pattern's viewBox is empty: nothing to fit to the sheet");
     double sx = doc->vb_w > 0 ? W / doc->vb_w : INFINITY;
     double sy = doc->vb_h > 0 ? H / doc->vb_h : INFINITY;
     double s = sx < sy ? sx : sy;
     if (!(s > 0) || !isfinite(s))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "the mesh's rest plane has no extent to fit the pattern to");
+        return kiri_fail(err, KIRI_ERR_INVALID, "the mesh's rest plane has no extent to fit the pattern to");
     double cx = 0.5 * (lo[0] + hi[0]), cy = 0.5 * (lo[1] + hi[1]);
     double vx = doc->vb_x + 0.5 * doc->vb_w, vy = doc->vb_y + 0.5 * doc->vb_h;
     /* x' = s (x - vx) + cx, y' = -s (y - vy) + cy: SVG's y points down */
@@ -135,7 +131,7 @@ static int make_refs(const mesh *m, const svg_doc *const *docs, const char *cons
         total += docs[d] ? docs[d]->nshapes : 0;
     shape_ref *refs = kiri_calloc(total ? total : 1, sizeof *refs);
     if (!refs)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory placing patterns");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
     for (size_t d = 0; d < ndocs; d++) {
         const svg_doc *doc = docs[d];
         if (!doc || !doc->nshapes)
@@ -155,8 +151,7 @@ static int make_refs(const mesh *m, const svg_doc *const *docs, const char *cons
             r->closed = sh->closed;
             r->pts = kiri_malloc((sh->npts ? sh->npts : 1) * 2 * sizeof *r->pts);
             if (!r->pts) {
-                rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                    "out of memory placing patterns");
+                rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
                 goto out;
             }
             for (size_t i = 0; i < sh->npts; i++) {
@@ -323,13 +318,12 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
 
     if (!(o.snap >= 0) || !isfinite(o.snap) || !(o.clamp_weight >= 0) ||
         !isfinite(o.clamp_weight) || !(o.tolerance > 0) || !isfinite(o.tolerance)) {
-        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                            "map options out of range: snap and clamp weight must be >= 0, "
+        rc = kiri_fail(err, KIRI_ERR_RANGE, "map options out of range: snap and clamp weight must be >= 0, "
                             "tolerance > 0, all finite");
         goto out;
     }
     if (mesh_n_faces(m) == 0) {
-        rc = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "the mesh has no faces");
+        rc = kiri_fail(err, KIRI_ERR_INVALID, "the mesh has no faces");
         goto out;
     }
     double L = mesh_mean_edge_rest_length(m);
@@ -339,7 +333,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
     if ((rc = mesh_copy(&work, m, err)))
         goto out;
     if (map_walk_init(&w, &work, snap)) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory placing patterns");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
         goto out;
     }
     walk_ready = 1;
@@ -370,7 +364,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
             goto out;
         }
         if (map_walk_sync(&w)) {
-            rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory placing patterns");
+            rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
             goto out;
         }
         for (size_t k = 0; k < cv.n; k++)
@@ -384,8 +378,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
         uint8_t t = e < w.cap_tags ? w.tags[e] : 0;
         if (t & MAP_TAG_CUT) {
             if (map_vec_push(&cut, e)) {
-                rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                    "out of memory placing patterns");
+                rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
                 goto out;
             }
         } else if (t & MAP_TAG_FOLD) {
@@ -397,7 +390,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
     fixmark = kiri_calloc(work.nv ? work.nv : 1, 1);
     handlemark = kiri_calloc(work.nv ? work.nv : 1, 1);
     if (!fixmark || !handlemark) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory placing patterns");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
         goto out;
     }
     if ((rc = run_selections(&work, refs, nrefs, SVG_MODE_FIX, snap, fixmark, names, err)) ||
@@ -430,7 +423,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
         r.cut_length += mesh_edge_rest_length(&work, cr.cut[i]);
     if (expand_selection(&work, &cr, fixmark, MESH_VF_FIXED, &r.fixed, &r.n_fixed) ||
         expand_selection(&work, &cr, handlemark, MESH_VF_HANDLE, &r.handles, &r.n_handles)) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory placing patterns");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
         goto out;
     }
     r.crossings = w.crossings;
@@ -439,7 +432,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
     r.gaps = w.gaps;
     r.components = mesh_count_components(&work);
     if (r.components == 0) { /* it allocates, and says 0 when that fails */
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory placing patterns");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
         goto out;
     }
 

@@ -142,10 +142,10 @@ int map_clamp_run(map_clamp_ws *ws, const mesh *m, const map_grid *g, const doub
     if (n < 2 || (closed && n < 3))
         return KIRI_OK;
     if (ws_reserve(ws, m))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory clamping a curve");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory clamping a curve");
     uint32_t prev = map_grid_nearest_vertex(g, m, &pts[0], &ws->fs);
     if (prev == MESH_NONE)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "the mesh has no faces to clamp to");
+        return kiri_fail(err, KIRI_ERR_INVALID, "the mesh has no faces to clamp to");
     size_t nlegs = closed ? n : n - 1;
     for (size_t i = 0; i < nlegs; i++) {
         const double *a = &pts[2 * i], *b = &pts[2 * ((i + 1) % n)];
@@ -154,13 +154,12 @@ int map_clamp_run(map_clamp_ws *ws, const mesh *m, const map_grid *g, const doub
             continue;
         int found = astar(ws, m, prev, t, a, b, weight);
         if (found < 0) {
-            rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory clamping a curve");
+            rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory clamping a curve");
             goto out;
         }
         if (!found) {
             const double *xs = &m->rest[2 * prev], *xt = &m->rest[2 * t];
-            rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                "leg %zu: no path along the mesh edges from vertex %u (%g, %g) "
+            rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "leg %zu: no path along the mesh edges from vertex %u (%g, %g) "
                                 "to vertex %u (%g, %g): the curve jumps across a hole or "
                                 "between separate pieces",
                                 i + 1, prev, xs[0], xs[1], t, xt[0], xt[1]);
@@ -170,8 +169,7 @@ int map_clamp_run(map_clamp_ws *ws, const mesh *m, const map_grid *g, const doub
         for (uint32_t v = t; v != prev;) {
             uint32_t h = ws->pred[v];
             if (map_vec_push(out, mesh_he_edge(h))) {
-                rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                    "out of memory clamping a curve");
+                rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory clamping a curve");
                 goto out;
             }
             v = mesh_he_from(m, h);
@@ -198,7 +196,7 @@ int map_clamp_polyline(const mesh *m, const double *pts, size_t n, int closed, d
     *edges = NULL;
     *nedges = 0;
     if (map_grid_build(&g, m))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory clamping a curve");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory clamping a curve");
     rc = map_clamp_run(&ws, m, &g, pts, n, closed, weight, &out, err);
     if (rc == KIRI_OK) {
         *edges = out.a;

@@ -21,8 +21,7 @@ int map_read_svg(const mesh *m, const char *path, const svg_options *base,
         return kiri_error_set(err, KIRI_ERR_RANGE, path, 0, 0,
                               "the flattening tolerance must be > 0");
     if (!(L > 0))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "the mesh has no edges to place a pattern on");
+        return kiri_fail(err, KIRI_ERR_INVALID, "the mesh has no edges to place a pattern on");
     if (!o.has_transform) {
         /* a first, coarse read to learn the viewBox; coarser again if even
          * the caller's tolerance gives too many points for that */

@@ -195,14 +195,12 @@ static int split_hits(map_walk *w, hitvec *eh, hitvec *vh, kiri_error *err)
             if (rc)
                 return rc;
             if (map_walk_sync(w))
-                return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                      "out of memory walking a curve");
+                return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
             w->tags[ne] = w->tags[cur];
             w->crossings++;
             h.v = nv;
             if (hit_push(vh, h))
-                return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                      "out of memory walking a curve");
+                return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
             cur = ne; /* 2ne runs from the new vertex to the old far end */
             t_lo = h.t;
             last_t = h.t;
@@ -315,7 +313,7 @@ static int join(map_walk *w, uint32_t u, uint32_t v, const double mid[2], int dr
     if (rc)
         return rc;
     if (map_walk_sync(w) || map_grid_add_face(&w->grid, m, nf))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
     w->face_splits++;
     *edge = ne;
     return 2;
@@ -660,7 +658,7 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
         count_gap(w, c.alt_mid);
     goto out;
 nomem:
-    rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory walking a curve");
+    rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
 out:
     kiri_free(gs);
     kiri_free(vh.a);

@@ -162,7 +162,7 @@ int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_
 {
     uint32_t *scratch = kiri_malloc((n ? 2 * n : 1) * sizeof *scratch);
     if (!scratch)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory relinking vertex %u", v);
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory relinking vertex %u", v);
     int rc = mesh_relink_vertex_scratch(m, v, out, n, scratch, err);
     kiri_free(scratch);
     return rc;
@@ -183,8 +183,7 @@ int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t 
             kout++;
     }
     if (k != kout)
-        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                              "vertex %u: %zu incoming but %zu outgoing boundary halfedges", v, k,
+        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "vertex %u: %zu incoming but %zu outgoing boundary halfedges", v, k,
                               kout);
     if (k == 0) {
         /* An interior vertex: its faces must form one closed fan. */
@@ -197,8 +196,7 @@ int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t 
             h = p ^ 1u;
         } while (h != out[0]);
         if (steps != n || h != out[0])
-            return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                  "vertex %u: its faces form separate closed fans (non-manifold "
+            return kiri_fail(err, KIRI_ERR_TOPOLOGY, "vertex %u: its faces form separate closed fans (non-manifold "
                                   "vertex)",
                                   v);
         m->vhe[v] = out[0];
@@ -216,8 +214,7 @@ int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t 
         while (m->he_face[h] != MESH_NONE) {
             uint32_t p = m->he_prev[h];
             if (p == MESH_NONE || ++steps > n)
-                return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                      "vertex %u: fan starting at halfedge %u does not end on the "
+                return kiri_fail(err, KIRI_ERR_TOPOLOGY, "vertex %u: fan starting at halfedge %u does not end on the "
                                       "boundary",
                                       v, out[i]);
             h = p ^ 1u;
@@ -228,8 +225,7 @@ int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t 
         total += steps;
     }
     if (total != n)
-        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                              "vertex %u: fans cover %zu of its %zu halfedges", v, total, n);
+        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "vertex %u: fans cover %zu of its %zu halfedges", v, total, n);
     /* Chain the fans into one cycle: after fan j's last (boundary) halfedge
      * comes fan j+1, entered through its incoming boundary halfedge. */
     for (j = 0; j < k; j++) {
@@ -278,45 +274,38 @@ int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t n
     uint32_t *cfrom = NULL, *che = NULL, *outl = NULL;
 
     if (m->nv || m->nh || m->nf)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "mesh_build needs an empty mesh");
+        return kiri_fail(err, KIRI_ERR_INVALID, "mesh_build needs an empty mesh");
     if (nv > MESH_MAX_INDEX || nf > MESH_MAX_INDEX)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                              "mesh too large: %zu vertices, %zu faces", nv, nf);
+        return kiri_fail(err, KIRI_ERR_RANGE, "mesh too large: %zu vertices, %zu faces", nv, nf);
     for (size_t i = 0; i < 3 * nv; i++)
         if (!isfinite(x[i]))
-            return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0,
-                                  "vertex %zu: coordinate is not a finite number", i / 3);
+            return kiri_fail(err, KIRI_ERR_NUMERIC, "vertex %zu: coordinate is not a finite number", i / 3);
     if (rest)
         for (size_t i = 0; i < 2 * nv; i++)
             if (!isfinite(rest[i]))
-                return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0,
-                                      "vertex %zu: rest coordinate is not a finite number", i / 2);
+                return kiri_fail(err, KIRI_ERR_NUMERIC, "vertex %zu: rest coordinate is not a finite number", i / 2);
     size_t nc = nf ? face_start[nf] - face_start[0] : 0;
     for (size_t f = 0; f < nf; f++) {
         if (face_start[f + 1] < face_start[f] + 3)
-            return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                  "face %zu has fewer than 3 corners", f);
+            return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu has fewer than 3 corners", f);
         size_t a = face_start[f], b = face_start[f + 1];
         for (size_t i = a; i < b; i++) {
             if (face_verts[i] >= nv)
-                return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                      "face %zu: vertex index %u out of range (%zu vertices)", f,
+                return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: vertex index %u out of range (%zu vertices)", f,
                                       face_verts[i], nv);
             /* A corner repeated in one face is degenerate (checked for small
              * faces exactly, for large ones between neighbours). */
             if (b - a <= 16) {
                 for (size_t j = a; j < i; j++)
                     if (face_verts[j] == face_verts[i])
-                        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                              "face %zu uses vertex %u twice", f, face_verts[i]);
+                        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu uses vertex %u twice", f, face_verts[i]);
             } else if (face_verts[i] == face_verts[i + 1 < b ? i + 1 : a]) {
-                return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                      "face %zu uses vertex %u twice", f, face_verts[i]);
+                return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu uses vertex %u twice", f, face_verts[i]);
             }
         }
     }
     if (nc > MESH_MAX_INDEX / 2)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "mesh too large: %zu corners", nc);
+        return kiri_fail(err, KIRI_ERR_RANGE, "mesh too large: %zu corners", nc);
 
     /* Bucket every directed corner edge by its smaller vertex (a counting
      * sort), then sort each small bucket by the larger one: equal keys are
@@ -372,16 +361,14 @@ int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t n
                 j++;
             if (j - i > 2) {
                 size_t f = face_of_corner(face_start, nf, cs[i + 2].he + face_start[0]);
-                rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                    "face %zu: edge %u-%u is shared by more than two faces "
+                rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: edge %u-%u is shared by more than two faces "
                                     "(non-manifold edge)",
                                     f, cs[i].lo, cs[i].hi);
                 goto out;
             }
             if (j - i == 2 && cfrom[cs[i].he] == cfrom[cs[i + 1].he]) {
                 size_t f = face_of_corner(face_start, nf, cs[i + 1].he + face_start[0]);
-                rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                    "face %zu: edge %u-%u runs the same way as in another face "
+                rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: edge %u-%u runs the same way as in another face "
                                     "(inconsistent orientation)",
                                     f, cfrom[cs[i].he], cfrom[cs[i].he] == cs[i].lo ? cs[i].hi : cs[i].lo);
                 goto out;
@@ -466,8 +453,7 @@ int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t n
     goto out;
 
 nomem:
-    rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                        "out of memory building a mesh of %zu vertices and %zu faces", nv, nf);
+    rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building a mesh of %zu vertices and %zu faces", nv, nf);
 out:
     kiri_free(cs);
     kiri_free(bucket);
@@ -484,10 +470,10 @@ out:
 int mesh_copy(mesh *dst, const mesh *src, kiri_error *err)
 {
     if (dst->nv || dst->nh || dst->nf)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "mesh_copy needs an empty mesh");
+        return kiri_fail(err, KIRI_ERR_INVALID, "mesh_copy needs an empty mesh");
     if (mesh_reserve(dst, src->nv, src->nh / 2, src->nf)) {
         mesh_free(dst);
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory copying a mesh");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory copying a mesh");
     }
     memcpy(dst->x, src->x, 3 * src->nv * sizeof(double));
     memcpy(dst->rest, src->rest, 2 * src->nv * sizeof(double));
@@ -531,7 +517,7 @@ int mesh_compact(mesh *m, mesh_remap *map, kiri_error *err)
         kiri_free(vmap);
         kiri_free(emap);
         kiri_free(fmap);
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory compacting a mesh");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory compacting a mesh");
     }
     uint32_t n = 0;
     for (size_t v = 0; v < m->nv; v++)
@@ -871,8 +857,7 @@ int mesh_boundary_loops(const mesh *m, mesh_loops *out, kiri_error *err)
         uint32_t h = (uint32_t)h0;
         do {
             if (k >= nb || h == MESH_NONE || seen[h] || m->he_face[h] != MESH_NONE) {
-                rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                    "boundary loop through halfedge %zu is not closed", h0);
+                rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "boundary loop through halfedge %zu is not closed", h0);
                 goto fail;
             }
             seen[h] = 1;
@@ -887,7 +872,7 @@ int mesh_boundary_loops(const mesh *m, mesh_loops *out, kiri_error *err)
     kiri_free(seen);
     return KIRI_OK;
 nomem:
-    rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory listing boundary loops");
+    rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory listing boundary loops");
 fail:
     kiri_free(seen);
     mesh_loops_free(out);
@@ -918,7 +903,7 @@ size_t mesh_count_boundary_loops(const mesh *m)
 
 #define BAD(...)                                                                                   \
     do {                                                                                           \
-        rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0, __VA_ARGS__);                      \
+        rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, __VA_ARGS__);                      \
         goto out;                                                                                  \
     } while (0)
 
@@ -930,15 +915,13 @@ int mesh_validate(const mesh *m, kiri_error *err)
     unsigned char *seen = NULL;
 
     if (m->nh % 2)
-        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                              "arrays: odd number of halfedges (%zu)", m->nh);
+        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "arrays: odd number of halfedges (%zu)", m->nh);
     if (m->nv > m->cap_v || m->nh > m->cap_h || m->nf > m->cap_f)
-        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                              "arrays: element counts exceed the attribute array sizes");
+        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "arrays: element counts exceed the attribute array sizes");
     if ((m->nv && (!m->x || !m->rest || !m->vflags || !m->vhe)) ||
         (m->nh && (!m->he_next || !m->he_prev || !m->he_to || !m->he_face || !m->eflags)) ||
         (m->nf && (!m->fhe || !m->fflags)))
-        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0, "arrays: an attribute array is missing");
+        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "arrays: an attribute array is missing");
 
     size_t lv = 0, le = 0, lf = 0;
     for (size_t v = 0; v < m->nv; v++)
@@ -948,8 +931,7 @@ int mesh_validate(const mesh *m, kiri_error *err)
     for (size_t f = 0; f < m->nf; f++)
         lf += !(m->fflags[f] & MESH_DELETED);
     if (lv != m->live_v || le != m->live_e || lf != m->live_f)
-        return kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                              "counts: live counts %zu/%zu/%zu do not match the deletion marks "
+        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "counts: live counts %zu/%zu/%zu do not match the deletion marks "
                               "%zu/%zu/%zu",
                               m->live_v, m->live_e, m->live_f, lv, le, lf);
 
@@ -957,7 +939,7 @@ int mesh_validate(const mesh *m, kiri_error *err)
     seen = kiri_calloc(m->nh ? m->nh : 1, 1);
     stamp = kiri_calloc(m->nv ? m->nv : 1, sizeof *stamp);
     if (!outdeg || !seen || !stamp) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory validating a mesh");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory validating a mesh");
         goto out;
     }
 

@@ -123,13 +123,11 @@ int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *ne
                     kiri_error *err)
 {
     if (!m || bad_edge(m, e))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "split_edge: edge %u is out of range or deleted", e);
+        return kiri_fail(err, KIRI_ERR_INVALID, "split_edge: edge %u is out of range or deleted", e);
     if (!(t >= 0.0 && t <= 1.0))
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                              "split_edge: parameter %g is not in [0, 1]", t);
+        return kiri_fail(err, KIRI_ERR_RANGE, "split_edge: parameter %g is not in [0, 1]", t);
     if (mesh_reserve(m, m->nv + 1, m->nh / 2 + 1, m->nf))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "split_edge: out of memory");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "split_edge: out of memory");
     uint32_t h0 = mesh_edge_he(e), h1 = h0 + 1;
     uint32_t a = m->he_to[h1], b = m->he_to[h0];
     double x[3], r[2];
@@ -170,15 +168,12 @@ int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e
                     uint32_t *new_f, kiri_error *err)
 {
     if (!m || bad_face(m, f))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "split_face: face %u is out of range or deleted", f);
+        return kiri_fail(err, KIRI_ERR_INVALID, "split_face: face %u is out of range or deleted", f);
     if (bad_vertex(m, a) || bad_vertex(m, b))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "split_face: vertex %u is out of range or deleted",
+        return kiri_fail(err, KIRI_ERR_INVALID, "split_face: vertex %u is out of range or deleted",
                               bad_vertex(m, a) ? a : b);
     if (a == b)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "split_face: both corners are vertex %u", a);
+        return kiri_fail(err, KIRI_ERR_INVALID, "split_face: both corners are vertex %u", a);
     uint32_t ha = MESH_NONE, hb = MESH_NONE;
     MESH_FOR_FACE_HE(m, f, h)
     {
@@ -188,15 +183,13 @@ int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e
             hb = h;
     }
     if (ha == MESH_NONE || hb == MESH_NONE)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "split_face: vertex %u is not a corner of face %u",
+        return kiri_fail(err, KIRI_ERR_INVALID, "split_face: vertex %u is not a corner of face %u",
                               ha == MESH_NONE ? a : b, f);
     uint32_t x = m->he_next[ha], y = m->he_next[hb];
     if (x == hb || y == ha)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "split_face: corners %u and %u of face %u are adjacent", a, b, f);
+        return kiri_fail(err, KIRI_ERR_INVALID, "split_face: corners %u and %u of face %u are adjacent", a, b, f);
     if (mesh_reserve(m, m->nv, m->nh / 2 + 1, m->nf + 1))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "split_face: out of memory");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "split_face: out of memory");
     uint32_t g0 = mesh_add_edge(m), g1 = g0 + 1;
     uint32_t g = mesh_add_face(m);
     m->fflags[g] = m->fflags[f];
@@ -252,17 +245,15 @@ int mesh_cut_edge(mesh *m, uint32_t e, uint32_t *new_e, kiri_error *err)
     int rc = KIRI_OK;
     hvec oa = {0}, ob = {0}, sc = {0};
     if (!m || bad_edge(m, e))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "cut_edge: edge %u is out of range or deleted", e);
+        return kiri_fail(err, KIRI_ERR_INVALID, "cut_edge: edge %u is out of range or deleted", e);
     uint32_t h0 = mesh_edge_he(e), h1 = h0 + 1;
     if (is_bnd(m, h0) || is_bnd(m, h1))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "cut_edge: edge %u is already a boundary edge", e);
+        return kiri_fail(err, KIRI_ERR_INVALID, "cut_edge: edge %u is already a boundary edge", e);
     uint32_t a = m->he_to[h1], b = m->he_to[h0];
     if (collect_out(m, a, &oa) || collect_out(m, b, &ob) || hvec_reserve(&oa, oa.n + 1) ||
         hvec_reserve(&ob, ob.n + 1) || hvec_reserve(&sc, 2 * (oa.n + ob.n + 2)) ||
         mesh_reserve(m, m->nv, m->nh / 2 + 1, m->nf)) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "cut_edge: out of memory");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "cut_edge: out of memory");
         goto out;
     }
     uint32_t g0 = mesh_add_edge(m);
@@ -288,10 +279,9 @@ int mesh_split_vertex(mesh *m, uint32_t v, uint32_t *out, size_t out_cap, size_t
     int rc = KIRI_OK;
     hvec o = {0};
     if (!m || bad_vertex(m, v))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "split_vertex: vertex %u is out of range or deleted", v);
+        return kiri_fail(err, KIRI_ERR_INVALID, "split_vertex: vertex %u is out of range or deleted", v);
     if (collect_out(m, v, &o)) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "split_vertex: out of memory");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "split_vertex: out of memory");
         goto out;
     }
     size_t fans = 0;
@@ -300,14 +290,13 @@ int mesh_split_vertex(mesh *m, uint32_t v, uint32_t *out, size_t out_cap, size_t
     if (fans == 0)
         fans = 1;
     if (out && out_cap < fans) {
-        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                            "split_vertex: vertex %u has %zu fans but out holds only %zu", v,
+        rc = kiri_fail(err, KIRI_ERR_RANGE, "split_vertex: vertex %u has %zu fans but out holds only %zu", v,
                             fans, out_cap);
         goto out;
     }
     if (fans > 1) {
         if (mesh_reserve(m, m->nv + fans - 1, m->nh / 2, m->nf)) {
-            rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "split_vertex: out of memory");
+            rc = kiri_fail(err, KIRI_ERR_NOMEM, "split_vertex: out of memory");
             goto out;
         }
         size_t first = m->nv;
@@ -330,26 +319,22 @@ int mesh_merge_vertices(mesh *m, uint32_t a, uint32_t b, kiri_error *err)
     int rc = KIRI_OK;
     hvec o = {0}, sc = {0};
     if (!m || bad_vertex(m, a) || bad_vertex(m, b))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "merge_vertices: vertex %u is out of range or deleted",
+        return kiri_fail(err, KIRI_ERR_INVALID, "merge_vertices: vertex %u is out of range or deleted",
                               (!m || bad_vertex(m, a)) ? a : b);
     if (a == b)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "merge_vertices: cannot merge vertex %u with itself", a);
+        return kiri_fail(err, KIRI_ERR_INVALID, "merge_vertices: cannot merge vertex %u with itself", a);
     if (!mesh_vertex_is_boundary(m, a) || !mesh_vertex_is_boundary(m, b))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "merge_vertices: vertex %u is not on the boundary",
+        return kiri_fail(err, KIRI_ERR_INVALID, "merge_vertices: vertex %u is not on the boundary",
                               mesh_vertex_is_boundary(m, a) ? b : a);
     if (collect_out(m, a, &o)) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "merge_vertices: out of memory");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "merge_vertices: out of memory");
         goto out;
     }
     size_t na = o.n;
     for (size_t i = 0; i < na; i++) {
         uint32_t h = o.a[i];
         if (m->he_to[h] == b) {
-            rc = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                "merge_vertices: vertices %u and %u are joined by edge %u", a, b,
+            rc = kiri_fail(err, KIRI_ERR_INVALID, "merge_vertices: vertices %u and %u are joined by edge %u", a, b,
                                 h >> 1);
             goto out;
         }
@@ -359,8 +344,7 @@ int mesh_merge_vertices(mesh *m, uint32_t a, uint32_t b, kiri_error *err)
         MESH_FOR_FACE_HE(m, f, g)
         {
             if (m->he_to[g] == b) {
-                rc = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                    "merge_vertices: vertices %u and %u are corners of one face "
+                rc = kiri_fail(err, KIRI_ERR_INVALID, "merge_vertices: vertices %u and %u are corners of one face "
                                     "(%u)",
                                     a, b, f);
                 goto out;
@@ -368,7 +352,7 @@ int mesh_merge_vertices(mesh *m, uint32_t a, uint32_t b, kiri_error *err)
         }
     }
     if (collect_out(m, b, &o) || hvec_reserve(&sc, 2 * o.n)) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "merge_vertices: out of memory");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "merge_vertices: out of memory");
         goto out;
     }
     for (size_t i = na; i < o.n; i++)
@@ -396,23 +380,20 @@ int mesh_merge_edges(mesh *m, uint32_t ha, uint32_t hb, uint32_t *kept, kiri_err
     int rc = KIRI_OK;
     hvec ou = {0}, ow = {0}, sc = {0};
     if (!m || bad_he(m, ha) || bad_he(m, hb))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "merge_edges: halfedge %u is out of range or deleted",
+        return kiri_fail(err, KIRI_ERR_INVALID, "merge_edges: halfedge %u is out of range or deleted",
                               (!m || bad_he(m, ha)) ? ha : hb);
     if (!is_bnd(m, ha) || !is_bnd(m, hb))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "merge_edges: halfedge %u is not a boundary halfedge",
+        return kiri_fail(err, KIRI_ERR_INVALID, "merge_edges: halfedge %u is not a boundary halfedge",
                               is_bnd(m, ha) ? hb : ha);
     uint32_t u = mesh_he_from(m, ha), w = m->he_to[ha];
     if ((ha >> 1) == (hb >> 1) || mesh_he_from(m, hb) != w || m->he_to[hb] != u)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "merge_edges: halfedges %u (%u -> %u) and %u (%u -> %u) do not join "
+        return kiri_fail(err, KIRI_ERR_INVALID, "merge_edges: halfedges %u (%u -> %u) and %u (%u -> %u) do not join "
                               "the same vertices in opposite directions",
                               ha, u, w, hb, mesh_he_from(m, hb), m->he_to[hb]);
     uint32_t ga = mesh_opp(ha), gb = mesh_opp(hb);
     if (collect_out(m, u, &ou) || collect_out(m, w, &ow) ||
         hvec_reserve(&sc, 2 * (ou.n + ow.n))) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "merge_edges: out of memory");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "merge_edges: out of memory");
         goto out;
     }
     /* Closing a fan onto itself at a vertex that has other fans would leave
@@ -421,8 +402,7 @@ int mesh_merge_edges(mesh *m, uint32_t ha, uint32_t hb, uint32_t *kept, kiri_err
      * fan ending at hb must not be the one starting at ga. */
     if ((fan_end(m, gb) == ha && count_fans(&ou, m) > 1) ||
         (fan_end(m, ga) == hb && count_fans(&ow, m) > 1)) {
-        rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                            "merge_edges: merging would close a fan at hinge vertex %u",
+        rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "merge_edges: merging would close a fan at hinge vertex %u",
                             fan_end(m, gb) == ha ? u : w);
         goto out;
     }
@@ -469,27 +449,25 @@ int mesh_combine(const mesh *const *meshes, size_t n, mesh *out, mesh_offsets *o
                  kiri_error *err)
 {
     if (!out || (n && !meshes))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "combine: no meshes given");
+        return kiri_fail(err, KIRI_ERR_INVALID, "combine: no meshes given");
     if (out->nv || out->nh || out->nf)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "combine: the output mesh must be empty");
+        return kiri_fail(err, KIRI_ERR_INVALID, "combine: the output mesh must be empty");
     size_t tv = 0, te = 0, tf = 0;
     for (size_t i = 0; i < n; i++) {
         const mesh *s = meshes[i];
         if (!s)
-            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "combine: mesh %zu is NULL",
+            return kiri_fail(err, KIRI_ERR_INVALID, "combine: mesh %zu is NULL",
                                   i);
         if (s->nv > MESH_MAX_INDEX - tv || s->nh / 2 > MESH_MAX_INDEX / 2 - te ||
             s->nf > MESH_MAX_INDEX - tf)
-            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                                  "combine: the combined mesh would be too large");
+            return kiri_fail(err, KIRI_ERR_NOMEM, "combine: the combined mesh would be too large");
         tv += s->nv;
         te += s->nh / 2;
         tf += s->nf;
     }
     if (mesh_reserve(out, tv, te, tf)) {
         mesh_free(out);
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "combine: out of memory");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "combine: out of memory");
     }
     size_t v0 = 0, e0 = 0, f0 = 0;
     for (size_t i = 0; i < n; i++) {
@@ -561,17 +539,15 @@ int mesh_glue(mesh *m, const uint32_t *path_a, const uint32_t *path_b, size_t n,
     mesh tmp;
     mesh_init(&tmp);
     if (!m || !path_a || !path_b || n < 2)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "glue: two paths of at least 2 vertices are needed");
+        return kiri_fail(err, KIRI_ERR_INVALID, "glue: two paths of at least 2 vertices are needed");
     for (size_t i = 0; i < n; i++)
         if (bad_vertex(m, path_a[i]) || bad_vertex(m, path_b[i]))
-            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                  "glue: vertex %u (path %c, item %zu) is out of range or deleted",
+            return kiri_fail(err, KIRI_ERR_INVALID, "glue: vertex %u (path %c, item %zu) is out of range or deleted",
                                   bad_vertex(m, path_a[i]) ? path_a[i] : path_b[i],
                                   bad_vertex(m, path_a[i]) ? 'a' : 'b', i);
     hs = kiri_malloc(2 * (n - 1) * sizeof *hs);
     if (!hs) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "glue: out of memory");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "glue: out of memory");
         goto out;
     }
     for (size_t i = 0; i + 1 < n; i++) {
@@ -580,15 +556,13 @@ int mesh_glue(mesh *m, const uint32_t *path_a, const uint32_t *path_b, size_t n,
         uint32_t hb = boundary_between(m, path_b[i], path_b[i + 1], &db);
         if (ha == MESH_NONE || hb == MESH_NONE) {
             const uint32_t *p = ha == MESH_NONE ? path_a : path_b;
-            rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                "glue: path %c has no boundary edge between vertices %u and %u "
+            rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "glue: path %c has no boundary edge between vertices %u and %u "
                                 "(items %zu and %zu)",
                                 ha == MESH_NONE ? 'a' : 'b', p[i], p[i + 1], i, i + 1);
             goto out;
         }
         if (da == db) {
-            rc = kiri_error_set(err, KIRI_ERR_TOPOLOGY, NULL, 0, 0,
-                                "glue: paths a and b run the same way along the boundary at items "
+            rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "glue: paths a and b run the same way along the boundary at items "
                                 "%zu-%zu, so the glued mesh would not be consistently oriented; "
                                 "reverse one path",
                                 i, i + 1);
@@ -669,11 +643,10 @@ int mesh_cut_along(mesh *m, const uint32_t *edges, size_t n, mesh_cut_result *re
     uint32_t *cut = NULL, *verts = NULL, *list = NULL, *origin = NULL, *twin = NULL;
     size_t *start = NULL;
     if (!m || (n && !edges))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "cut_along: no edge list");
+        return kiri_fail(err, KIRI_ERR_INVALID, "cut_along: no edge list");
     for (size_t i = 0; i < n; i++)
         if (bad_edge(m, edges[i]))
-            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                  "cut_along: edge %u (item %zu) is out of range or deleted",
+            return kiri_fail(err, KIRI_ERR_INVALID, "cut_along: edge %u (item %zu) is out of range or deleted",
                                   edges[i], i);
     size_t ne0 = m->nh / 2, nv0 = m->nv;
     cut = kiri_malloc((n ? n : 1) * sizeof *cut);
@@ -770,7 +743,7 @@ int mesh_cut_along(mesh *m, const uint32_t *edges, size_t n, mesh_cut_result *re
     }
     goto out;
 nomem:
-    rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "cut_along: out of memory");
+    rc = kiri_fail(err, KIRI_ERR_NOMEM, "cut_along: out of memory");
 out:
     kiri_free(cut);
     kiri_free(verts);

@@ -39,8 +39,7 @@ static int gen_buf_alloc(gen_buf *b, size_t nv, size_t nf, size_t nc, kiri_error
     b->fv = kiri_calloc(nc ? nc : 1, sizeof *b->fv);
     if (!b->x || !b->rest || !b->fs || !b->fv) {
         gen_buf_free(b);
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0,
-                              "out of memory generating %zu vertices and %zu faces", nv, nf);
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory generating %zu vertices and %zu faces", nv, nf);
     }
     return KIRI_OK;
 }
@@ -76,8 +75,7 @@ static int gen_build(gen_buf *b, mesh *out, kiri_error *err)
 {
     /* The layouts below are exact; a mismatch is a bug in this file. */
     if (b->iv != b->nv || b->jf != b->nf || b->kc != b->nc)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "internal: generator filled %zu/%zu vertices, %zu/%zu faces", b->iv,
+        return kiri_fail(err, KIRI_ERR_INVALID, "internal: generator filled %zu/%zu vertices, %zu/%zu faces", b->iv,
                               b->nv, b->jf, b->nf);
     return mesh_build(out, b->nv, b->x, b->rest, b->nf, b->fs, b->fv, err);
 }
@@ -86,11 +84,10 @@ static int gen_build(gen_buf *b, mesh *out, kiri_error *err)
 static int gen_check_param(const char *gen, const char *name, long v, long lo, kiri_error *err)
 {
     if (v < lo)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "%s: %s must be at least %ld (got %ld)",
+        return kiri_fail(err, KIRI_ERR_RANGE, "%s: %s must be at least %ld (got %ld)",
                               gen, name, lo, v);
     if (v > MESH_GEN_MAX_PARAM)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                              "%s: %s = %ld is too large (at most %ld)", gen, name, v,
+        return kiri_fail(err, KIRI_ERR_RANGE, "%s: %s = %ld is too large (at most %ld)", gen, name, v,
                               (long)MESH_GEN_MAX_PARAM);
     return KIRI_OK;
 }
@@ -100,8 +97,7 @@ static int gen_check_faces(const char *gen, const char *what, unsigned long long
                            kiri_error *err)
 {
     if (faces > (unsigned long long)MESH_GEN_MAX_FACES)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                              "%s: %s gives %llu faces, more than the limit of %ld", gen, what,
+        return kiri_fail(err, KIRI_ERR_RANGE, "%s: %s gives %llu faces, more than the limit of %ld", gen, what,
                               faces, (long)MESH_GEN_MAX_FACES);
     return KIRI_OK;
 }
@@ -183,7 +179,7 @@ static int gen_hex_layout(gen_buf *b, long r, unsigned char **up, kiri_error *er
     if (up)
         *up = kiri_malloc(nf);
     if (!lb || (up && !*up)) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory generating hex %ld", r);
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory generating hex %ld", r);
         goto out;
     }
     const double s3 = sqrt(3.0) / 2.0;
@@ -435,7 +431,7 @@ static int gen_hinge(const gen_buf *base, const unsigned char *plus, gen_buf *ou
     uint32_t *newv = kiri_calloc(nc ? nc : 1, sizeof *newv);
     memset(out, 0, sizeof *out);
     if (!ce || !parent || !face_of || !newv) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory hinging a sheet");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory hinging a sheet");
         goto out;
     }
     for (size_t f = 0; f < base->nf; f++)
@@ -456,8 +452,7 @@ static int gen_hinge(const gen_buf *base, const unsigned char *plus, gen_buf *ou
         size_t c1 = ce[i].c, c2 = ce[i + 1].c;
         size_t f1 = face_of[c1], f2 = face_of[c2];
         if (!plus[f1] == !plus[f2]) {
-            rc = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                "internal: neighbour faces %zu and %zu hinge the same way", f1, f2);
+            rc = kiri_fail(err, KIRI_ERR_INVALID, "internal: neighbour faces %zu and %zu hinge the same way", f1, f2);
             goto out;
         }
         /* Edge a->b in f1 is b->a in f2: corner c1 and next(c2) sit at a,
@@ -483,8 +478,7 @@ static int gen_hinge(const gen_buf *base, const unsigned char *plus, gen_buf *ou
         size_t r = gen_find(parent, c);
         if (newv[r] == MESH_NONE) {
             if (out->iv >= out->nv) {
-                rc = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                    "internal: hinging made too many vertices");
+                rc = kiri_fail(err, KIRI_ERR_INVALID, "internal: hinging made too many vertices");
                 goto out;
             }
             newv[r] = (uint32_t)out->iv;
@@ -519,7 +513,7 @@ int mesh_gen_hinged_quad(mesh *out, long w, long h, kiri_error *err)
     memset(&hb, 0, sizeof hb);
     plus = kiri_malloc(base.nf);
     if (!plus) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory generating hinged-quad");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory generating hinged-quad");
         goto out;
     }
     for (size_t j = 0; j < (size_t)h; j++)
@@ -609,12 +603,11 @@ int mesh_gen_by_name(const char *name, const long *params, size_t nparams, mesh 
 {
     size_t i = gen_lookup(name);
     if (i == GEN_COUNT)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "unknown generator '%s'",
+        return kiri_fail(err, KIRI_ERR_INVALID, "unknown generator '%s'",
                               name ? name : "(null)");
     const mesh_gen_info *g = &gen_table[i];
     if (nparams != g->nparams || (nparams && !params))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "%s takes %zu parameter%s (%s), got %zu", g->name, g->nparams,
+        return kiri_fail(err, KIRI_ERR_INVALID, "%s takes %zu parameter%s (%s), got %zu", g->name, g->nparams,
                               g->nparams == 1 ? "" : "s", g->params, nparams);
     return gen_runs[i](out, params, err);
 }

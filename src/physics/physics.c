@@ -60,18 +60,17 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
     if (anchor)
         an = *anchor;
     if (!mesh_is_compact(m)) {
-        kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                       "physics needs a compact mesh (call mesh_compact first)");
+        kiri_fail(err, KIRI_ERR_INVALID, "physics needs a compact mesh (call mesh_compact first)");
         return NULL;
     }
     if (m->nv == 0 || m->nv > (size_t)INT32_MAX) {
-        kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "physics needs 1 to %d vertices, got %zu",
+        kiri_fail(err, KIRI_ERR_INVALID, "physics needs 1 to %d vertices, got %zu",
                        INT32_MAX, m->nv);
         return NULL;
     }
     rest = kiri_malloc(3 * m->nv * sizeof *rest);
     if (!rest) {
-        kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory building constraints");
+        kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
         return NULL;
     }
     for (size_t v = 0; v < m->nv; v++) {
@@ -135,7 +134,7 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
     for (size_t k = 0; k < n_fixed; k++) {
         uint32_t v = fixed[k];
         if (v >= m->nv) {
-            kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "fixed vertex %u out of range", v);
+            kiri_fail(err, KIRI_ERR_INVALID, "fixed vertex %u out of range", v);
             goto fail;
         }
         ADD(pd_add_closeness(pd, (int)v, an.fix_w, &m->x[3 * (size_t)v], err), c.fixed);
@@ -143,7 +142,7 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
     for (size_t k = 0; k < n_handles; k++) {
         uint32_t v = handles[k];
         if (v >= m->nv) {
-            kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "handle vertex %u out of range", v);
+            kiri_fail(err, KIRI_ERR_INVALID, "handle vertex %u out of range", v);
             goto fail;
         }
         double t[3];
@@ -179,14 +178,13 @@ int physics_select_side(const mesh *m, const char *side, double tol, uint32_t **
     else if (!strcmp(side, "top"))
         axis = 1, take_max = 1;
     else
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "unknown side '%s' (left, right, bottom or top)", side);
+        return kiri_fail(err, KIRI_ERR_INVALID, "unknown side '%s' (left, right, bottom or top)", side);
     double lo[2], hi[2];
     mesh_rest_bbox(m, lo, hi);
     double edge = take_max ? hi[axis] : lo[axis];
     uint32_t *sel = kiri_malloc((m->nv ? m->nv : 1) * sizeof *sel);
     if (!sel)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory selecting a side");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory selecting a side");
     size_t k = 0;
     for (uint32_t v = 0; v < m->nv; v++)
         if (!mesh_vertex_deleted(m, v) && fabs(m->rest[2 * (size_t)v + axis] - edge) <= tol)
@@ -202,11 +200,10 @@ int physics_select_disc(const mesh *m, double u, double v, double r, uint32_t **
     *out = NULL;
     *n = 0;
     if (!(r >= 0) || !isfinite(u) || !isfinite(v) || !isfinite(r))
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                              "a disc needs a finite centre and radius >= 0");
+        return kiri_fail(err, KIRI_ERR_INVALID, "a disc needs a finite centre and radius >= 0");
     uint32_t *sel = kiri_malloc((m->nv ? m->nv : 1) * sizeof *sel);
     if (!sel)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory selecting a disc");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory selecting a disc");
     size_t k = 0;
     for (uint32_t w = 0; w < m->nv; w++)
         if (!mesh_vertex_deleted(m, w) &&

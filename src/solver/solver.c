@@ -92,12 +92,12 @@ const char *pd_backend_name(pd_backend b)
 pd_solver *pd_new(int n, const double *rest, kiri_error *err)
 {
     if (n < 1 || n > PD_ID_MASK || !rest) {
-        kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "solver needs 1 to %d points, got %d", PD_ID_MASK, n);
+        kiri_fail(err, KIRI_ERR_INVALID, "solver needs 1 to %d points, got %d", PD_ID_MASK, n);
         return NULL;
     }
     for (int i = 0; i < n; i++)
         if (!finite3(rest + 3 * (size_t)i)) {
-            kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "point %d has a non-finite coordinate", i);
+            kiri_fail(err, KIRI_ERR_NUMERIC, "point %d has a non-finite coordinate", i);
             return NULL;
         }
     pd_solver *pd = kiri_calloc(1, sizeof *pd);
@@ -138,7 +138,7 @@ pd_solver *pd_new(int n, const double *rest, kiri_error *err)
     return pd;
 nomem:
     pd_free(&pd);
-    kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver with %d points)", n);
+    kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (solver with %d points)", n);
     return NULL;
 }
 
@@ -211,7 +211,7 @@ int pd_set_positions(pd_solver *pd, const double *x, kiri_error *err)
 {
     for (int i = 0; i < pd->n; i++)
         if (!finite3(x + 3 * (size_t)i))
-            return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "point %d has a non-finite coordinate", i);
+            return kiri_fail(err, KIRI_ERR_NUMERIC, "point %d has a non-finite coordinate", i);
     memcpy(pd->x, x, 3 * (size_t)pd->n * sizeof(double));
     return KIRI_OK;
 }
@@ -285,7 +285,7 @@ static int ensure_scratch(pd_solver *pd, int threads, int accel, int m, kiri_err
     }
     return KIRI_OK;
 nomem:
-    return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver workspace)");
+    return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (solver workspace)");
 }
 
 /* What an iteration under s needs: threads, acceleration and its window. */
@@ -589,8 +589,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     size_t n3 = 3 * (size_t)pd->n;
     int rc;
     if (s.max_iters < 0 || !(s.tol_x >= 0) || !(s.tol_e >= 0) || !(s.max_seconds >= 0)) {
-        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                            "solver settings out of range (max_iters %d, tol_x %g, tol_e %g)", s.max_iters,
+        rc = kiri_fail(err, KIRI_ERR_RANGE, "solver settings out of range (max_iters %d, tol_x %g, tol_e %g)", s.max_iters,
                             s.tol_x, s.tol_e);
         goto fail;
     }
@@ -704,8 +703,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         }
         double mv = dmax;
         if (!isfinite(Enew)) {
-            rc = kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0,
-                                "the solve diverged (non-finite energy at iteration %d)", it + 1);
+            rc = kiri_fail(err, KIRI_ERR_NUMERIC, "the solve diverged (non-finite energy at iteration %d)", it + 1);
             goto fail_restore;
         }
         rep.iterations++;

@@ -29,13 +29,12 @@ static int check_vertices(const pd_solver *pd, const int *v, int k, const char *
 {
     for (int a = 0; a < k; a++) {
         if (v[a] < 0 || v[a] >= pd->n)
-            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "%s: point %d out of range (0..%d)",
+            return kiri_fail(err, KIRI_ERR_INVALID, "%s: point %d out of range (0..%d)",
                                   what, v[a], pd->n - 1);
         if (k <= 8)
             for (int b = 0; b < a; b++)
                 if (v[a] == v[b])
-                    return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0,
-                                          "%s: point %d appears twice", what, v[a]);
+                    return kiri_fail(err, KIRI_ERR_INVALID, "%s: point %d appears twice", what, v[a]);
     }
     return KIRI_OK;
 }
@@ -43,7 +42,7 @@ static int check_vertices(const pd_solver *pd, const int *v, int k, const char *
 static int check_weight(double w, const char *what, kiri_error *err)
 {
     if (!isfinite(w) || w < 0)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "%s: weight %g must be finite and >= 0",
+        return kiri_fail(err, KIRI_ERR_RANGE, "%s: weight %g must be finite and >= 0",
                               what, w);
     return KIRI_OK;
 }
@@ -51,8 +50,7 @@ static int check_weight(double w, const char *what, kiri_error *err)
 static int check_range(double lo, double hi, const char *what, kiri_error *err)
 {
     if (!isfinite(lo) || lo < 0 || isnan(hi) || hi < lo)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                              "%s: range [%g, %g] must have 0 <= min <= max (max may be inf)", what, lo, hi);
+        return kiri_fail(err, KIRI_ERR_RANGE, "%s: range [%g, %g] must have 0 <= min <= max (max may be inf)", what, lo, hi);
     return KIRI_OK;
 }
 
@@ -60,9 +58,9 @@ static int check_range(double lo, double hi, const char *what, kiri_error *err)
 static int grow(pd_solver *pd, int t, void **arr, size_t elem, kiri_error *err)
 {
     if (pd->cnt[t] >= (size_t)PD_ID_MASK)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "too many %s constraints", type_names[t]);
+        return kiri_fail(err, KIRI_ERR_RANGE, "too many %s constraints", type_names[t]);
     if (kiri_grow(arr, &pd->cap[t], pd->cnt[t] + 1, elem))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (%s constraint)", type_names[t]);
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (%s constraint)", type_names[t]);
     return (int)pd->cnt[t]++;
 }
 
@@ -75,14 +73,14 @@ static int grow_edge(pd_solver *pd, kiri_error *err)
 {
     size_t cnt = pd->cnt[PD_T_EDGE], cap = pd->cap[PD_T_EDGE];
     if (cnt >= (size_t)PD_ID_MASK)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "too many %s constraints",
+        return kiri_fail(err, KIRI_ERR_RANGE, "too many %s constraints",
                               type_names[PD_T_EDGE]);
     if (cnt < cap)
         return (int)pd->cnt[PD_T_EDGE]++;
     size_t nc = cap ? 2 * cap : 64, rec = 2 * sizeof(int32_t) + 4 * sizeof(double);
     char *blk = kiri_realloc_array(pd->edge.v, nc, rec);
     if (!blk)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (%s constraint)",
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (%s constraint)",
                               type_names[PD_T_EDGE]);
     pd_edges *e = &pd->edge;
     double *from = (double *)(void *)(blk + cap * 2 * sizeof(int32_t));
@@ -116,7 +114,7 @@ pd_id pd_add_closeness(pd_solver *pd, int i, double weight, const double target[
     if ((rc = check_vertices(pd, &i, 1, "closeness", err)) || (rc = check_weight(weight, "closeness", err)))
         return rc;
     if (!target || !finite3(target))
-        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "closeness: target must be finite");
+        return kiri_fail(err, KIRI_ERR_NUMERIC, "closeness: target must be finite");
     int k = grow(pd, PD_T_CLOSE, (void **)&pd->close, sizeof *pd->close, err);
     if (k < 0)
         return k;
@@ -260,7 +258,7 @@ static pd_id add_quad(pd_solver *pd, int type, const int v[4], double weight, ki
     const char *what = type_names[type];
     int rc;
     if (!v)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "%s: no vertices", what);
+        return kiri_fail(err, KIRI_ERR_INVALID, "%s: no vertices", what);
     if ((rc = check_vertices(pd, v, 4, what, err)) || (rc = check_weight(weight, what, err)))
         return rc;
     pd_quad **arr = type == PD_T_RECT ? &pd->rect : &pd->para;
@@ -294,14 +292,14 @@ pd_id pd_add_plane(pd_solver *pd, const int *v, int count, double weight, kiri_e
 {
     int rc;
     if (!v || count < 3)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "plane: needs at least 3 points, got %d",
+        return kiri_fail(err, KIRI_ERR_INVALID, "plane: needs at least 3 points, got %d",
                               v ? count : 0);
     if ((rc = check_vertices(pd, v, count, "plane", err)) || (rc = check_weight(weight, "plane", err)))
         return rc;
     if (count > 8) {
         int *tmp = kiri_malloc((size_t)count * sizeof(int));
         if (!tmp)
-            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (plane constraint)");
+            return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (plane constraint)");
         memcpy(tmp, v, (size_t)count * sizeof(int));
         qsort(tmp, (size_t)count, sizeof(int), int_cmp);
         int dup = -1;
@@ -310,12 +308,12 @@ pd_id pd_add_plane(pd_solver *pd, const int *v, int count, double weight, kiri_e
                 dup = tmp[a];
         kiri_free(tmp);
         if (dup >= 0)
-            return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "plane: point %d appears twice", dup);
+            return kiri_fail(err, KIRI_ERR_INVALID, "plane: point %d appears twice", dup);
     }
     if (pd->plane_v_cnt + (size_t)count > (size_t)2147483647)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "plane constraints too large");
+        return kiri_fail(err, KIRI_ERR_RANGE, "plane constraints too large");
     if (kiri_grow((void **)&pd->plane_v, &pd->plane_v_cap, pd->plane_v_cnt + (size_t)count, sizeof(int32_t)))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (plane constraint)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (plane constraint)");
     int k = grow(pd, PD_T_PLANE, (void **)&pd->plane, sizeof *pd->plane, err);
     if (k < 0)
         return k;
@@ -337,11 +335,11 @@ pd_id pd_add_plane(pd_solver *pd, const int *v, int count, double weight, kiri_e
 static int lookup(const pd_solver *pd, pd_id id, int *type, size_t *idx, kiri_error *err)
 {
     if (id < 0)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "invalid constraint id %d", id);
+        return kiri_fail(err, KIRI_ERR_INVALID, "invalid constraint id %d", id);
     *type = id >> PD_ID_SHIFT;
     *idx = (size_t)(id & PD_ID_MASK);
     if (*type >= PD_T_COUNT || *idx >= pd->cnt[*type])
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "no constraint with id %d", id);
+        return kiri_fail(err, KIRI_ERR_INVALID, "no constraint with id %d", id);
     if (*idx < pd->cmap_n[*type]) /* stored in the iteration's order */
         *idx = (size_t)pd->cpos[*type][*idx];
     return KIRI_OK;
@@ -383,7 +381,7 @@ int pd_set_range(pd_solver *pd, pd_id id, double min, double max, kiri_error *er
     case PD_T_AREA: pd->area[k].min = min, pd->area[k].max = max; break;
     case PD_T_BEND: pd->bend[k].min = min, pd->bend[k].max = max; break;
     default:
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "a %s constraint has no range",
+        return kiri_fail(err, KIRI_ERR_INVALID, "a %s constraint has no range",
                               type_names[type]);
     }
     return KIRI_OK;
@@ -396,10 +394,10 @@ int pd_set_target(pd_solver *pd, pd_id id, const double target[3], kiri_error *e
     if ((rc = lookup(pd, id, &type, &k, err)))
         return rc;
     if (type != PD_T_CLOSE)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "a %s constraint has no target",
+        return kiri_fail(err, KIRI_ERR_INVALID, "a %s constraint has no target",
                               type_names[type]);
     if (!target || !finite3(target))
-        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "closeness: target must be finite");
+        return kiri_fail(err, KIRI_ERR_NUMERIC, "closeness: target must be finite");
     memcpy(pd->close[k].t, target, sizeof pd->close[k].t);
     return KIRI_OK;
 }
@@ -407,12 +405,12 @@ int pd_set_target(pd_solver *pd, pd_id id, const double target[3], kiri_error *e
 int pd_set_mode(pd_solver *pd, pd_mode mode, double h, double damping, kiri_error *err)
 {
     if (mode != PD_STATIC && mode != PD_DYNAMIC)
-        return kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "unknown solver mode %d", (int)mode);
+        return kiri_fail(err, KIRI_ERR_INVALID, "unknown solver mode %d", (int)mode);
     if (mode == PD_DYNAMIC) {
         if (!isfinite(h) || h <= 0)
-            return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "time step %g must be > 0", h);
+            return kiri_fail(err, KIRI_ERR_RANGE, "time step %g must be > 0", h);
         if (!(damping >= 0 && damping <= 1))
-            return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "damping %g must be in [0, 1]", damping);
+            return kiri_fail(err, KIRI_ERR_RANGE, "damping %g must be in [0, 1]", damping);
         if (pd->mode != mode || pd->h != h)
             pd->values_dirty = 1;
         pd->h = h;
@@ -428,10 +426,10 @@ int pd_set_masses(pd_solver *pd, const double *mass, kiri_error *err)
 {
     for (int i = 0; i < pd->n; i++)
         if (!isfinite(mass[i]) || mass[i] <= 0)
-            return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "mass of point %d is %g, must be > 0", i,
+            return kiri_fail(err, KIRI_ERR_RANGE, "mass of point %d is %g, must be > 0", i,
                                   mass[i]);
     if (!pd->mass && !(pd->mass = kiri_malloc((size_t)pd->n * sizeof(double))))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (masses)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (masses)");
     memcpy(pd->mass, mass, (size_t)pd->n * sizeof(double));
     pd->values_dirty = 1;
     return KIRI_OK;
@@ -440,10 +438,10 @@ int pd_set_masses(pd_solver *pd, const double *mass, kiri_error *err)
 int pd_masses_from_triangles(pd_solver *pd, const int *tri, int ntri, double density, kiri_error *err)
 {
     if (!isfinite(density) || density <= 0)
-        return kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "density %g must be > 0", density);
+        return kiri_fail(err, KIRI_ERR_RANGE, "density %g must be > 0", density);
     double *m = kiri_calloc((size_t)pd->n, sizeof(double));
     if (!m)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (masses)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (masses)");
     int rc = KIRI_OK;
     double total = 0;
     for (int t = 0; t < ntri; t++) {
@@ -471,7 +469,7 @@ out:
 int pd_set_gravity(pd_solver *pd, const double g[3], kiri_error *err)
 {
     if (!g || !finite3(g))
-        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "gravity must be finite");
+        return kiri_fail(err, KIRI_ERR_NUMERIC, "gravity must be finite");
     memcpy(pd->gravity, g, sizeof pd->gravity);
     pd->has_gravity = g[0] != 0 || g[1] != 0 || g[2] != 0;
     return KIRI_OK;
@@ -483,9 +481,9 @@ int pd_set_force(pd_solver *pd, int i, const double f[3], kiri_error *err)
     if ((rc = check_vertices(pd, &i, 1, "force", err)))
         return rc;
     if (!f || !finite3(f))
-        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "force on point %d must be finite", i);
+        return kiri_fail(err, KIRI_ERR_NUMERIC, "force on point %d must be finite", i);
     if (!pd->force && !(pd->force = kiri_calloc(3 * (size_t)pd->n, sizeof(double))))
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (forces)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (forces)");
     memcpy(pd->force + 3 * (size_t)i, f, 3 * sizeof(double));
     return KIRI_OK;
 }
@@ -578,7 +576,7 @@ static int reorder(pd_solver *pd, int t, const int *ip, kiri_error *err)
     void *own = fits ? NULL : kiri_malloc(big), *tmp = fits ? (void *)pd->xs : own;
     int rc = KIRI_OK;
     if (!start || !cid || !cpos || !tmp) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (constraint order)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (constraint order)");
         goto out;
     }
     memset(start, 0, (n + 1) * sizeof *start);
@@ -637,7 +635,7 @@ int pd_hot_order(pd_solver *pd, kiri_error *err)
     int *ip = perm ? kiri_malloc((size_t)pd->n * sizeof *ip) : NULL;
     if (!h || (perm && (!sp || !ip))) {
         kiri_free(h), kiri_free(sp), kiri_free(ip);
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (constraint order)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (constraint order)");
     }
     if (perm) {
         memcpy(sp, perm, (size_t)pd->n * sizeof *sp);

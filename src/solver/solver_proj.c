@@ -767,7 +767,7 @@ int pd_local_split(pd_solver *pd, int T, kiri_error *err)
     goto done;
 nomem:
     pd->lsplit_asked = 0; /* asked again next time */
-    rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (local step split)");
+    rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (local step split)");
 done:
     kiri_free(own);
     return rc;

@@ -1017,7 +1017,7 @@ int svg_parse_file(const char *path, const svg_options *opt, svg_doc **out, kiri
     if (out)
         *out = NULL;
     if (!path) {
-        st = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "svg_parse_file: no path");
+        st = kiri_fail(err, KIRI_ERR_INVALID, "svg_parse_file: no path");
         goto out;
     }
     f = fopen(path, "rb");
@@ -1063,12 +1063,11 @@ int svg_parse_path_data(const char *d, double tol, size_t max_points, svg_doc **
         *out = NULL;
     kiri_error_clear(err);
     if (!d || !out) {
-        st = kiri_error_set(err, KIRI_ERR_INVALID, NULL, 0, 0, "svg_parse_path_data: no data or output");
+        st = kiri_fail(err, KIRI_ERR_INVALID, "svg_parse_path_data: no data or output");
         goto out;
     }
     if (!(tol > 0) || !isfinite(tol)) {
-        st = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0,
-                            "flattening tolerance must be a positive number, not %g", tol);
+        st = kiri_fail(err, KIRI_ERR_RANGE, "flattening tolerance must be a positive number, not %g", tol);
         goto out;
     }
     st = svgp_parse_d(&b, d, &off, msg, sizeof msg);
@@ -1077,13 +1076,13 @@ int svg_parse_path_data(const char *d, double tol, size_t max_points, svg_doc **
         goto out;
     }
     if (st) {
-        kiri_error_set(err, st, NULL, 0, 0, "out of memory");
+        kiri_fail(err, st, "out of memory");
         goto out;
     }
     doc = kiri_calloc(1, sizeof *doc);
     polys = svgb_take(&b, &np);
     if (!doc || (np && !(doc->shapes = kiri_calloc(np, sizeof *doc->shapes)))) {
-        st = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory");
+        st = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
         goto out;
     }
     for (size_t i = 0; i < np; i++) {

@@ -121,7 +121,7 @@ int pd_chol_analyse(pd_factor *f, kiri_error *err)
         kiri_free(iperm);
         kiri_free(at);
         pd_chol_free(f);
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factorization)");
     }
     kiri_free(iperm);
     /* children of each supernode, ascending (the order they finish in) */
@@ -189,7 +189,7 @@ static int plan(pd_factor *f, int T, kiri_error *err)
     int rc = KIRI_OK;
     double *w = kiri_malloc((size_t)(ns ? ns : 1) * sizeof *w);
     if (!w)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization plan)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factorization plan)");
     double flops = 0;
     for (int s = 0; s < ns; s++) {
         double nc = super[s + 1] - super[s], m = pi[s + 1] - pi[s] - nc;
@@ -204,7 +204,7 @@ static int plan(pd_factor *f, int T, kiri_error *err)
     int na = f->csplit.n + 1; /* the subtrees' stacks, then the top's */
     f->arena_off = kiri_malloc((size_t)(na + 1) * sizeof *f->arena_off);
     if (!f->arena_off) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization plan)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factorization plan)");
         goto out;
     }
     size_t total = 0;
@@ -368,13 +368,13 @@ int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err
     if (want_float) {
         /* no double factor at all: each front's float copy goes straight here */
         if (L->xtype != CHOLMOD_PATTERN && !cholmod_change_factor(CHOLMOD_PATTERN, 1, 1, 1, 1, L, &f->c))
-            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factor values)");
+            return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factor values)");
         f->xf = kiri_malloc((L->xsize ? L->xsize : 1) * sizeof *f->xf);
         if (!f->xf)
-            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (float factor)");
+            return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (float factor)");
         f->xf_own = 1;
     } else if (L->xtype == CHOLMOD_PATTERN && !cholmod_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, L, &f->c)) {
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factor values)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factor values)");
     }
     int T = threads < 1 ? 1 : threads;
     if (f->chol_threads != T && (rc = plan(f, T, err)))
@@ -388,7 +388,7 @@ int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err
     f->map = kiri_malloc((size_t)(nsub ? T : 1) * mapsz * sizeof *f->map);
     if (!f->stack || !f->map ||
         (want_float && !(f->fbuf = kiri_malloc(((size_t)T * fsub + ftop) * sizeof *f->fbuf)))) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (factorization stack)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factorization stack)");
         goto fail;
     }
     int bad = n; /* the smallest failed column */

@@ -74,8 +74,7 @@ static void cholmod_handler(int status, const char *file, int line, const char *
                        : status == CHOLMOD_NOT_INSTALLED ? "method not installed"
                                                          : "error";
     const char *base = file ? strrchr(file, '/') : NULL;
-    kiri_error_set(cholmod_err, status == CHOLMOD_OUT_OF_MEMORY ? KIRI_ERR_NOMEM : KIRI_ERR_NUMERIC, NULL, 0,
-                   0, "CHOLMOD %s: %s (%s:%d)", what, message ? message : "?",
+    kiri_fail(cholmod_err, status == CHOLMOD_OUT_OF_MEMORY ? KIRI_ERR_NOMEM : KIRI_ERR_NUMERIC, "CHOLMOD %s: %s (%s:%d)", what, message ? message : "?",
                    base ? base + 1 : file ? file : "?", line);
 }
 
@@ -105,7 +104,7 @@ static int factor_new(pd_solver *pd, kiri_error *err)
     pthread_once(&once, library_setup);
     pd_factor *f = kiri_calloc(1, sizeof *f);
     if (!f)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solver factor)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (solver factor)");
     cholmod_err = err;
     cholmod_start(&f->c);
     f->started = 1;
@@ -311,7 +310,7 @@ static int factorize(pd_solver *pd, int reg_all, int want_float, kiri_error *err
     pd->n_factorize++;
     if (!ok || f->c.status < 0) {
         if (err && err->status == KIRI_OK)
-            kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "CHOLMOD factorization failed (status %d)",
+            kiri_fail(err, KIRI_ERR_NUMERIC, "CHOLMOD factorization failed (status %d)",
                            f->c.status);
         return err ? err->status : KIRI_ERR_NUMERIC;
     }
@@ -319,8 +318,7 @@ static int factorize(pd_solver *pd, int reg_all, int want_float, kiri_error *err
         if (!reg_all)
             return factorize(pd, 1, want_float, err); /* regularise every component once */
         int col = f->L->minor < f->L->n ? ((int *)f->L->Perm)[f->L->minor] : -1;
-        return kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0,
-                              "matrix not positive definite even regularised (point %d)", col);
+        return kiri_fail(err, KIRI_ERR_NUMERIC, "matrix not positive definite even regularised (point %d)", col);
     }
     return KIRI_OK;
 }
@@ -360,7 +358,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
                 return rc;
             int *perm = kiri_malloc((size_t)pd->n * sizeof *perm);
             rc = perm ? pd_order_geometric(&g, pd->rest, pd_threads(s->threads), perm, err)
-                      : kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
+                      : kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (ordering)");
             if (rc) {
                 kiri_free(perm);
                 pd_graph_free(&g);
@@ -381,7 +379,7 @@ int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
         pd->n_analyse++;
         if (!f->L) {
             if (err && err->status == KIRI_OK)
-                kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "CHOLMOD analysis failed (status %d)",
+                kiri_fail(err, KIRI_ERR_NUMERIC, "CHOLMOD analysis failed (status %d)",
                                f->c.status);
             return err ? err->status : KIRI_ERR_NUMERIC;
         }
@@ -502,7 +500,7 @@ int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_er
     if (!f->B) {
         f->B = cholmod_allocate_dense((size_t)n, 3, (size_t)n, CHOLMOD_REAL, &f->c);
         if (!f->B)
-            return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (CHOLMOD rhs)");
+            return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (CHOLMOD rhs)");
     }
     double *b = f->B->x;
     for (int i = 0; i < n; i++)
@@ -510,7 +508,7 @@ int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_er
             b[(size_t)c * n + i] = r[3 * (size_t)i + c];
     if (!cholmod_solve2(CHOLMOD_A, f->L, f->B, NULL, &f->X, NULL, &f->Y, &f->E, &f->c)) {
         if (err && err->status == KIRI_OK)
-            kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0, "CHOLMOD solve failed (status %d)", f->c.status);
+            kiri_fail(err, KIRI_ERR_NUMERIC, "CHOLMOD solve failed (status %d)", f->c.status);
         return err ? err->status : KIRI_ERR_NUMERIC;
     }
     const double *x = f->X->x;

@@ -62,7 +62,7 @@ int pd_ksolve_tree(pd_factor *f, kiri_error *err)
         kiri_free(smap);
         kiri_free(cnt);
         pd_ksolve_free(f);
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (supernodal tree)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (supernodal tree)");
     }
     for (int s = 0; s < ns; s++)
         for (int j = super[s]; j < super[s + 1]; j++)
@@ -122,7 +122,7 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
     out->istop = kiri_calloc((size_t)ns, 1);
     int rc = KIRI_OK;
     if (!sub || !head || !next || !fr || !best_fr || !split || !out->istop) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (tree partition)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (tree partition)");
         goto done;
     }
     double total = 0;
@@ -193,7 +193,7 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
     out->root = kiri_malloc((size_t)best_nf * sizeof(int));
     out->thread = kiri_malloc((size_t)best_nf * sizeof(int));
     if (!out->root || !out->thread) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (tree partition)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (tree partition)");
         goto done;
     }
     /* assign (LPT again, same result as measured) */
@@ -256,7 +256,7 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
     f->ws = kiri_malloc((size_t)T * wsz * sizeof(double));
     f->ws_threads = T;
     if (!f->ws)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve workspace)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (solve workspace)");
     if (T <= 1 || !f->postordered || ns < 2)
         return KIRI_OK;
     pd_split sp;
@@ -269,7 +269,7 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
     f->tasks = kiri_malloc((size_t)sp.n * sizeof(pd_task));
     f->top = kiri_malloc((size_t)(ntop ? ntop : 1) * sizeof(int));
     if (!f->tasks || !f->top) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (solve partition)");
         goto done;
     }
     for (int q = 0; q < sp.n; q++) {
@@ -287,7 +287,7 @@ int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
     f->topcols = kiri_malloc((size_t)(ncols ? ncols : 1) * sizeof(int));
     f->acc = kiri_malloc((size_t)T * 3 * (size_t)(ncols ? ncols : 1) * sizeof(double));
     if (!f->topcols || !f->acc) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (solve partition)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (solve partition)");
         goto done;
     }
     for (int j = 0; j < n; j++)

@@ -208,20 +208,20 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
     kiri_free(f->reg);
     f->reg = kiri_calloc((size_t)n, sizeof(double));
     if (!f->comp || !f->reg) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix pattern)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix pattern)");
         goto out;
     }
     /* one block: column starts (n + 1), then the rows with room for the
      * diagonal of each column */
     size_t bound = pattern_bound(pd);
     if (bound == SIZE_MAX || bound + (size_t)n > (size_t)INT_MAX) {
-        rc = kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "matrix too large for 32-bit indices");
+        rc = kiri_fail(err, KIRI_ERR_RANGE, "matrix too large for 32-bit indices");
         goto out;
     }
     size_t ints = (size_t)n + 1 + bound + (size_t)n;
     col = kiri_malloc(ints * sizeof(int));
     if (!col) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix pattern)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix pattern)");
         goto out;
     }
     int *rows = col + n + 1;
@@ -251,7 +251,7 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
     cholmod_free_sparse(&f->A, &f->c);
     f->A = cholmod_allocate_sparse((size_t)n, (size_t)n, nnz, 1, 1, 1, CHOLMOD_REAL, &f->c);
     if (!f->A) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (CHOLMOD matrix)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (CHOLMOD matrix)");
         goto out;
     }
     memcpy(f->A->p, col, ((size_t)n + 1) * sizeof(int));
@@ -303,7 +303,7 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
     int *csize = kiri_calloc((size_t)f->ncomp + 1, sizeof(int));
     int rc = KIRI_OK;
     if (!scratch || !csum || !csize) {
-        rc = kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (matrix values)");
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix values)");
         goto out;
     }
     /* closeness and edges without a call each; the other types' blocks after */

@@ -330,7 +330,7 @@ int pd_graph_build(int n, const int *Ap, const int *Ai, pd_graph *g, kiri_error 
 nomem:
     kiri_free(fill);
     pd_graph_free(g);
-    return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (constraint graph)");
+    return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (constraint graph)");
 }
 
 void pd_graph_free(pd_graph *g)
@@ -353,7 +353,7 @@ int pd_order_geometric(const pd_graph *g, const double *x, int threads, int *per
     size_t o_slot = block_part(&size, (size_t)n, 1);
     char *blk = size == SIZE_MAX ? NULL : kiri_calloc(1, size);
     if (!blk)
-        return kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (ordering)");
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (ordering)");
     opt *pts = (opt *)(blk + o_pts);
     order_ctx c = {g->p, g->i, (atomic_uint *)(blk + o_label), 0, (unsigned char *)(blk + o_slot),
                    {pts, pts + n}, perm, {0, 0, 0}};

@@ -245,7 +245,7 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
         ssize += (size_t)nr;
         xsize += (size_t)nr * (size_t)nc;
         if (ssize > (size_t)2147483647 || xsize > (size_t)2147483647) {
-            kiri_error_set(err, KIRI_ERR_RANGE, NULL, 0, 0, "factor too large for 32-bit indices");
+            kiri_fail(err, KIRI_ERR_RANGE, "factor too large for 32-bit indices");
             goto fail;
         }
         size_t m = (size_t)(nr - nc);
@@ -299,8 +299,7 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
     }
     for (int s = 0; s < ns; s++)
         if (fill[s] != pi[s + 1]) {
-            kiri_error_set(err, KIRI_ERR_NUMERIC, NULL, 0, 0,
-                           "symbolic analysis: supernode %d has %d rows, %d expected", s, fill[s] - pi[s],
+            kiri_fail(err, KIRI_ERR_NUMERIC, "symbolic analysis: supernode %d has %d rows, %d expected", s, fill[s] - pi[s],
                            pi[s + 1] - pi[s]);
             goto fail;
         }
@@ -317,11 +316,11 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
     goto out;
 
 nomem:
-    kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (symbolic analysis)");
+    kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (symbolic analysis)");
     goto fail;
 cholmod_fail:
     if (err && err->status == KIRI_OK)
-        kiri_error_set(err, KIRI_ERR_NOMEM, NULL, 0, 0, "out of memory (CHOLMOD symbolic factor)");
+        kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (CHOLMOD symbolic factor)");
 fail:
     cholmod_free_factor(&L, c);
 out:
