@@ -497,3 +497,7 @@ int kiri_grow(void **p, size_t *cap, size_t need, size_t elem)
     *cap = ncap;
     return 0;
 }
+
+/* (for now the general path already maps large blocks in huge pages) */
+void *kiri_huge_alloc(size_t size, int zero) { return zero ? kiri_calloc(1, size) : kiri_malloc(size); }
+void kiri_huge_free(void *p) { kiri_free(p); }

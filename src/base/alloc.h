@@ -16,6 +16,14 @@ void kiri_free(void *p);
  * size would overflow or memory runs out. */
 int kiri_grow(void **p, size_t *cap, size_t need, size_t elem);
 
+/* The solver's few large arrays (the factor, its work stacks, the
+ * iteration's vectors), which it touches once per analysis: the place to
+ * give them huge pages. zero: the block is zeroed. kiri_huge_free frees a
+ * block from kiri_huge_alloc or from kiri_malloc (it tells them apart), so
+ * it can be CHOLMOD's free hook. Failure injection applies. */
+void *kiri_huge_alloc(size_t size, int zero);
+void kiri_huge_free(void *p);
+
 /* n >= 0: the allocation after the next n succeed fails (0 = the very next).
  * n < 0: never fail (the default). */
 void kiri_alloc_fail_after(long n);
