@@ -4,12 +4,11 @@
 #include "solver/solver_internal.h"
 
 #include "base/alloc.h"
+#include "base/vec3.h"
 
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
-
-static int finite3(const double *v) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
 
 void pd_settings_default(pd_settings *s)
 {

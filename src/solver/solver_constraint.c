@@ -4,6 +4,7 @@
 #include "solver/solver_internal.h"
 
 #include "base/alloc.h"
+#include "base/vec3.h"
 
 #include <math.h>
 #include <stdlib.h>
@@ -11,8 +12,6 @@
 
 static const char *const type_names[PD_T_COUNT] = {"closeness", "edge",      "triangle",      "area",
                                                    "bending",   "rectangle", "parallelogram", "plane"};
-
-static int finite3(const double *v) { return isfinite(v[0]) && isfinite(v[1]) && isfinite(v[2]); }
 
 const char *pd_constraint_type(pd_id id)
 {
@@ -96,15 +95,10 @@ static int grow_edge(pd_solver *pd, kiri_error *err)
 
 static const double *R(const pd_solver *pd, int i) { return pd->rest + 3 * (size_t)i; }
 
-static void sub3(const double *a, const double *b, double *c)
-{
-    c[0] = a[0] - b[0], c[1] = a[1] - b[1], c[2] = a[2] - b[2];
-}
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-static double norm3(const double *a) { return sqrt(dot3(a, a)); }
 static double cross_norm(const double *a, const double *b)
 {
-    double c[3] = {a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]};
+    double c[3];
+    cross3(a, b, c);
     return norm3(c);
 }
 

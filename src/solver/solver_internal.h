@@ -4,6 +4,8 @@
 #define KIRI_SOLVER_INTERNAL_H
 
 #include "solver/solver.h"
+#include "solver/linsolve/solver_simd.h"
+#include "solver/linsolve/solver_threads.h"
 
 #include <stddef.h>
 #include <stdint.h>
@@ -20,7 +22,6 @@ enum {
     PD_T_PLANE = 7,
     PD_T_COUNT = 8
 };
-#define PD_MAX_THREADS 64
 #define PD_ID_SHIFT 28
 #define PD_ID_MASK ((1 << PD_ID_SHIFT) - 1)
 #define PD_ID(type, index) ((pd_id)(((type) << PD_ID_SHIFT) | (index)))
@@ -237,35 +238,5 @@ int pd_factor_is_float(const pd_solver *pd);
 /* CHOLMOD objects still allocated when the last solver called cholmod_finish (0). */
 long pd_cholmod_leaked(void);
 void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
-/* Hot kernels in three builds, picked at load time: AVX-512 (the local
- * step measured 17% faster than with AVX2), AVX2 and FMA (the solves 15-20%
- * faster than the baseline), and the baseline. */
-#if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define PD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
-#else
-#define PD_CLONES
-#endif
-
-/* Four doubles as one vector (GCC's vector extensions): AVX registers in
- * the x86-64-v4 and v3 clones, SSE pairs in the baseline one. Loads and
- * stores are macros: a function taking or returning a vector would change
- * the ABI between the clones. */
-typedef double v4d __attribute__((vector_size(32)));
-typedef double v4du __attribute__((vector_size(32), aligned(8), may_alias));
-#define load4_d(p) (*(const v4du *)(p))
-/* four floats as doubles: spelt element by element, GCC 12 makes it the one
- * vcvtps2pd from memory; __builtin_convertvector of a float vector became a
- * load, a shuffle, two half conversions and an insert */
-#define load4_f(p) ((v4d){(p)[0], (p)[1], (p)[2], (p)[3]})
-#define store4(p, v) (*(v4du *)(p) = (v))
-#define hsum4(v) (((v)[0] + (v)[1]) + ((v)[2] + (v)[3]))
-
-int pd_threads(int requested);
-/* This thread's number in the current parallel team and the team's size
- * (0 and 1 outside one, or without OpenMP): the team may be smaller than
- * asked, so work is split by what it is. */
-void pd_team(int *t, int *nthr);
-
-double pd_now(void);
 
 #endif

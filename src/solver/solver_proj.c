@@ -3,6 +3,7 @@
 #include "solver/solver_internal.h"
 
 #include "base/alloc.h"
+#include "base/vec3.h"
 
 #include <math.h>
 #include <string.h>
@@ -14,16 +15,6 @@ static double clampd(double v, double lo, double hi)
     if (v > hi)
         v = hi;
     return v;
-}
-
-static double dot3(const double *a, const double *b) { return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]; }
-static double norm3(const double *a) { return sqrt(dot3(a, a)); }
-
-static void cross3(const double *a, const double *b, double *c)
-{
-    c[0] = a[1] * b[2] - a[2] * b[1];
-    c[1] = a[2] * b[0] - a[0] * b[2];
-    c[2] = a[0] * b[1] - a[1] * b[0];
 }
 
 /* A unit vector orthogonal to the unit vector u. */

@@ -4,6 +4,7 @@
 #define KIRI_SOLVER_FACTOR_H
 
 #include "solver/solver_internal.h"
+#include "solver/linsolve/solver_split.h"
 
 #include <cholmod.h>
 
@@ -36,14 +37,6 @@ typedef struct pd_task {
     int thread;
 } pd_task;
 
-/* Subtrees of a postordered tree chosen for parallel work (pd_tree_split). */
-typedef struct pd_split {
-    int n;          /* subtrees; 0: serial is best */
-    int *root;      /* n: their roots */
-    int *thread;    /* n: the thread each goes to */
-    char *istop;    /* per node: above the subtrees, done after them */
-    double share;   /* of the weight in the subtrees */
-} pd_split;
 
 struct pd_factor {
     cholmod_common c;
@@ -121,10 +114,6 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err);
  * subtrees of the elimination tree on the threads. */
 int pd_ksolve_tree(pd_factor *f, kiri_error *err);
 int pd_ksolve_partition(pd_factor *f, int threads, kiri_error *err);
-/* Split a postordered tree (ns nodes, parents sparent, node weights w) for T
- * threads; out is empty (n = 0) when serial is best. */
-int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *out, kiri_error *err);
-void pd_split_free(pd_split *sp);
 /* Rows lo..hi of the plain step: x += y, y's rows zeroed (the next residual
  * is summed into them); returns their largest |y_i|^2. With x NULL, only
  * that. */
