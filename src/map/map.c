@@ -295,169 +295,220 @@ static int expand_selection(mesh *m, const mesh_cut_result *cr, const uint8_t *m
     return 0;
 }
 
-int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, size_t ndocs,
-              const map_options *opt, map_result *res, kiri_error *err)
-{
-    int rc = KIRI_OK;
-    map_options o = opt ? *opt : map_options_default();
+/* What the stages of map_apply share: the copy being worked on, the walk
+ * over it, the clamp's workspace, the shapes on the rest plane, the cut
+ * set, the selections, and the result being filled. */
+typedef struct apply_ctx {
     mesh work;
     map_walk w;
+    int walk_ready; /* w was initialised (map_walk_free it) */
     map_clamp_ws ws;
-    map_vec cv = {0}, cut = {0};
+    map_vec cv, cut; /* one clamp's edges; every edge to cut */
     mesh_cut_result cr;
-    shape_ref *refs = NULL;
-    size_t nrefs = 0;
-    uint8_t *fixmark = NULL, *handlemark = NULL;
+    shape_ref *refs;
+    size_t nrefs;
+    uint8_t *fixmark, *handlemark; /* per vertex of the walked mesh */
     map_result r;
-    int walk_ready = 0;
-    mesh_init(&work);
-    memset(&w, 0, sizeof w);
-    memset(&ws, 0, sizeof ws);
-    mesh_cut_result_init(&cr);
-    map_result_init(&r);
+    double snap; /* absolute */
+} apply_ctx;
 
-    if (!(o.snap >= 0) || !isfinite(o.snap) || !(o.clamp_weight >= 0) ||
-        !isfinite(o.clamp_weight) || !(o.tolerance > 0) || !isfinite(o.tolerance)) {
-        rc = kiri_fail(err, KIRI_ERR_RANGE, "map options out of range: snap and clamp weight must be >= 0, "
-                            "tolerance > 0, all finite");
-        goto out;
-    }
-    if (mesh_n_faces(m) == 0) {
-        rc = kiri_fail(err, KIRI_ERR_INVALID, "the mesh has no faces");
-        goto out;
-    }
-    double L = mesh_mean_edge_rest_length(m);
-    double snap = o.snap * L;
-    if ((rc = make_refs(m, docs, names, ndocs, &o, &refs, &nrefs, err)))
-        goto out;
-    if ((rc = mesh_copy(&work, m, err)))
-        goto out;
-    if (map_walk_init(&w, &work, snap)) {
-        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
-        goto out;
-    }
-    walk_ready = 1;
-    snap = w.snap;
+static int apply_nomem(kiri_error *err)
+{
+    return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
+}
 
-    /* 1. walk */
-    for (size_t i = 0; i < nrefs; i++) {
-        svg_mode md = refs[i].sh->mode;
+/* The options are in range and the mesh has faces to place shapes on. */
+static int apply_check(const mesh *m, const map_options *o, kiri_error *err)
+{
+    if (!(o->snap >= 0) || !isfinite(o->snap) || !(o->clamp_weight >= 0) ||
+        !isfinite(o->clamp_weight) || !(o->tolerance > 0) || !isfinite(o->tolerance))
+        return kiri_fail(err, KIRI_ERR_RANGE, "map options out of range: snap and clamp weight must be >= 0, "
+                         "tolerance > 0, all finite");
+    if (mesh_n_faces(m) == 0)
+        return kiri_fail(err, KIRI_ERR_INVALID, "the mesh has no faces");
+    return KIRI_OK;
+}
+
+/* 1. Walk every cut and fold shape in order, inserting its edges into the
+ * copy and tagging them; each shape's touched count is its tagged edges. */
+static int apply_walk(apply_ctx *c, const char *const *names, kiri_error *err)
+{
+    for (size_t i = 0; i < c->nrefs; i++) {
+        shape_ref *ref = &c->refs[i];
+        svg_mode md = ref->sh->mode;
         if (md != SVG_MODE_CUT && md != SVG_MODE_FOLD)
             continue;
         uint8_t tag = md == SVG_MODE_CUT ? MAP_TAG_CUT : MAP_TAG_FOLD;
-        rc = map_walk_polyline(&w, refs[i].pts, refs[i].n, refs[i].closed, tag,
-                               &refs[i].touched, err);
-        if (rc) {
-            rc = shape_error(err, rc, names, &refs[i], md == SVG_MODE_CUT ? "cut" : "fold");
-            goto out;
-        }
+        int rc = map_walk_polyline(&c->w, ref->pts, ref->n, ref->closed, tag, &ref->touched, err);
+        if (rc)
+            return shape_error(err, rc, names, ref, md == SVG_MODE_CUT ? "cut" : "fold");
     }
-    /* 2. clamp, on the walked mesh */
-    for (size_t i = 0; i < nrefs; i++) {
-        if (refs[i].sh->mode != SVG_MODE_CLAMP)
+    return KIRI_OK;
+}
+
+/* 2. Clamp every clamp shape to the walked mesh's edges (so clamp paths
+ * can use walked edges) and tag those edges for cutting. */
+static int apply_clamp(apply_ctx *c, double weight, const char *const *names, kiri_error *err)
+{
+    for (size_t i = 0; i < c->nrefs; i++) {
+        shape_ref *ref = &c->refs[i];
+        if (ref->sh->mode != SVG_MODE_CLAMP)
             continue;
-        cv.n = 0;
-        rc = map_clamp_run(&ws, &work, &w.grid, refs[i].pts, refs[i].n, refs[i].closed,
-                           o.clamp_weight, &cv, err);
-        if (rc) {
-            rc = shape_error(err, rc, names, &refs[i], "clamp");
-            goto out;
-        }
-        if (map_walk_sync(&w)) {
-            rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
-            goto out;
-        }
-        for (size_t k = 0; k < cv.n; k++)
-            w.tags[cv.a[k]] |= MAP_TAG_CUT;
-        refs[i].touched = cv.n;
+        c->cv.n = 0;
+        int rc = map_clamp_run(&c->ws, &c->work, &c->w.grid, ref->pts, ref->n, ref->closed, weight, &c->cv,
+                               err);
+        if (rc)
+            return shape_error(err, rc, names, ref, "clamp");
+        if (map_walk_sync(&c->w))
+            return apply_nomem(err);
+        for (size_t k = 0; k < c->cv.n; k++)
+            c->w.tags[c->cv.a[k]] |= MAP_TAG_CUT;
+        ref->touched = c->cv.n;
     }
-    /* 3. creases and the cut set */
-    for (uint32_t e = 0; e < mesh_edge_slots(&work); e++) {
-        if (mesh_edge_deleted(&work, e) || mesh_edge_is_boundary(&work, e))
+    return KIRI_OK;
+}
+
+/* 3. Collect the interior edges tagged for cutting into c->cut, and mark
+ * the interior fold edges that are not cut MESH_EF_CREASE. */
+static int apply_creases(apply_ctx *c, kiri_error *err)
+{
+    mesh *work = &c->work;
+    for (uint32_t e = 0; e < mesh_edge_slots(work); e++) {
+        if (mesh_edge_deleted(work, e) || mesh_edge_is_boundary(work, e))
             continue;
-        uint8_t t = e < w.cap_tags ? w.tags[e] : 0;
+        uint8_t t = e < c->w.cap_tags ? c->w.tags[e] : 0;
         if (t & MAP_TAG_CUT) {
-            if (map_vec_push(&cut, e)) {
-                rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
-                goto out;
-            }
+            if (map_vec_push(&c->cut, e))
+                return apply_nomem(err);
         } else if (t & MAP_TAG_FOLD) {
-            work.eflags[e] |= MESH_EF_CREASE;
-            r.creases++;
+            work->eflags[e] |= MESH_EF_CREASE;
+            c->r.creases++;
         }
     }
-    /* 4. selections, on the walked mesh before the cut */
-    fixmark = kiri_calloc(work.nv ? work.nv : 1, 1);
-    handlemark = kiri_calloc(work.nv ? work.nv : 1, 1);
-    if (!fixmark || !handlemark) {
-        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
-        goto out;
-    }
-    if ((rc = run_selections(&work, refs, nrefs, SVG_MODE_FIX, snap, fixmark, names, err)) ||
-        (rc = run_selections(&work, refs, nrefs, SVG_MODE_HANDLE, snap, handlemark, names, err)))
-        goto out;
-    /* a document none of whose shapes reaches the sheet is an error */
+    return KIRI_OK;
+}
+
+/* 4. Select the vertices inside fix and handle shapes, on the walked mesh
+ * before the cut (the cut's vertex map carries them over); then count the
+ * shapes that touched nothing, and fail for a document none of whose
+ * shapes reaches the sheet. */
+static int apply_selections(apply_ctx *c, size_t ndocs, const char *const *names, kiri_error *err)
+{
+    int rc;
+    mesh *work = &c->work;
+    c->fixmark = kiri_calloc(work->nv ? work->nv : 1, 1);
+    c->handlemark = kiri_calloc(work->nv ? work->nv : 1, 1);
+    if (!c->fixmark || !c->handlemark)
+        return apply_nomem(err);
+    if ((rc = run_selections(work, c->refs, c->nrefs, SVG_MODE_FIX, c->snap, c->fixmark, names, err)) ||
+        (rc = run_selections(work, c->refs, c->nrefs, SVG_MODE_HANDLE, c->snap, c->handlemark, names, err)))
+        return rc;
+    /* refs are in document order: each document's shapes stand together */
     for (size_t a = 0, d = 0; d < ndocs; d++) {
         size_t b = a, hitcount = 0;
-        while (b < nrefs && refs[b].doc == d) {
-            if (refs[b].touched)
+        while (b < c->nrefs && c->refs[b].doc == d) {
+            if (c->refs[b].touched)
                 hitcount++;
             else
-                r.missed++;
+                c->r.missed++;
             b++;
         }
-        if (b > a && hitcount == 0) {
-            rc = kiri_error_set(err, KIRI_ERR_RANGE, doc_name(names, d), 0, 0,
-                                "the pattern misses the sheet: none of its %zu shapes touches "
-                                "the mesh (check its viewBox or the transform)",
-                                b - a);
-            goto out;
-        }
+        if (b > a && hitcount == 0)
+            return kiri_error_set(err, KIRI_ERR_RANGE, doc_name(names, d), 0, 0,
+                                  "the pattern misses the sheet: none of its %zu shapes touches "
+                                  "the mesh (check its viewBox or the transform)",
+                                  b - a);
         a = b;
     }
-    /* 5. one cut, selections carried through its vertex map */
-    if ((rc = mesh_cut_along(&work, cut.a, cut.n, &cr, err)))
+    return KIRI_OK;
+}
+
+/* 5. Cut once along every collected edge, carry the selections through the
+ * cut's vertex map (every copy of a split vertex), and fill the counts. */
+static int apply_cut(apply_ctx *c, kiri_error *err)
+{
+    mesh *work = &c->work;
+    map_result *r = &c->r;
+    int rc = mesh_cut_along(work, c->cut.a, c->cut.n, &c->cr, err);
+    if (rc)
+        return rc;
+    r->edges_cut = c->cr.n_cut;
+    for (size_t i = 0; i < c->cr.n_cut; i++)
+        r->cut_length += mesh_edge_rest_length(work, c->cr.cut[i]);
+    if (expand_selection(work, &c->cr, c->fixmark, MESH_VF_FIXED, &r->fixed, &r->n_fixed) ||
+        expand_selection(work, &c->cr, c->handlemark, MESH_VF_HANDLE, &r->handles, &r->n_handles))
+        return apply_nomem(err);
+    r->crossings = c->w.crossings;
+    r->snapped = c->w.snapped;
+    r->face_splits = c->w.face_splits;
+    r->gaps = c->w.gaps;
+    r->components = mesh_count_components(work);
+    if (r->components == 0) /* it allocates, and says 0 when that fails */
+        return apply_nomem(err);
+    return KIRI_OK;
+}
+
+/* Free everything the stages made (the work copy too). */
+static void apply_ctx_free(apply_ctx *c)
+{
+    map_result_free(&c->r);
+    if (c->walk_ready)
+        map_walk_free(&c->w);
+    map_clamp_ws_free(&c->ws);
+    map_vec_free(&c->cv);
+    map_vec_free(&c->cut);
+    mesh_cut_result_free(&c->cr);
+    free_refs(c->refs, c->nrefs);
+    kiri_free(c->fixmark);
+    kiri_free(c->handlemark);
+    mesh_free(&c->work);
+}
+
+int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, size_t ndocs,
+              const map_options *opt, map_result *res, kiri_error *err)
+{
+    kiri_error_clear(err);
+    int rc = KIRI_OK;
+    map_options o = opt ? *opt : map_options_default();
+    apply_ctx c;
+    memset(&c, 0, sizeof c);
+    mesh_init(&c.work);
+    mesh_cut_result_init(&c.cr);
+    map_result_init(&c.r);
+
+    if ((rc = apply_check(m, &o, err)))
         goto out;
-    r.edges_cut = cr.n_cut;
-    for (size_t i = 0; i < cr.n_cut; i++)
-        r.cut_length += mesh_edge_rest_length(&work, cr.cut[i]);
-    if (expand_selection(&work, &cr, fixmark, MESH_VF_FIXED, &r.fixed, &r.n_fixed) ||
-        expand_selection(&work, &cr, handlemark, MESH_VF_HANDLE, &r.handles, &r.n_handles)) {
-        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
+    c.snap = o.snap * mesh_mean_edge_rest_length(m);
+    if ((rc = make_refs(m, docs, names, ndocs, &o, &c.refs, &c.nrefs, err)))
+        goto out;
+    if ((rc = mesh_copy(&c.work, m, err)))
+        goto out;
+    if (map_walk_init(&c.w, &c.work, c.snap)) {
+        rc = apply_nomem(err);
         goto out;
     }
-    r.crossings = w.crossings;
-    r.snapped = w.snapped;
-    r.face_splits = w.face_splits;
-    r.gaps = w.gaps;
-    r.components = mesh_count_components(&work);
-    if (r.components == 0) { /* it allocates, and says 0 when that fails */
-        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory placing patterns");
+    c.walk_ready = 1;
+    c.snap = c.w.snap;
+    /* the order matters: clamps and selections see the walked mesh, and
+     * the one cut comes last, after everything that reads the uncut mesh */
+    if ((rc = apply_walk(&c, names, err)) || (rc = apply_clamp(&c, o.clamp_weight, names, err)) ||
+        (rc = apply_creases(&c, err)) || (rc = apply_selections(&c, ndocs, names, err)) ||
+        (rc = apply_cut(&c, err)))
         goto out;
-    }
 
     /* success: swap the worked copy in */
     {
         mesh old = *m;
-        *m = work;
-        work = old;
+        *m = c.work;
+        c.work = old;
     }
+    MESH_DEBUG_CHECK(m);
     if (res) {
         map_result_free(res);
-        *res = r;
-        map_result_init(&r);
+        *res = c.r;
+        map_result_init(&c.r);
     }
 out:
-    map_result_free(&r);
-    if (walk_ready)
-        map_walk_free(&w);
-    map_clamp_ws_free(&ws);
-    map_vec_free(&cv);
-    map_vec_free(&cut);
-    mesh_cut_result_free(&cr);
-    free_refs(refs, nrefs);
-    kiri_free(fixmark);
-    kiri_free(handlemark);
-    mesh_free(&work);
+    apply_ctx_free(&c);
     return rc;
 }

@@ -4,6 +4,7 @@
 
 #include "base/alloc.h"
 
+#include <assert.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -158,18 +159,17 @@ void mesh_delete_face(mesh *m, uint32_t f)
 
 /* ---- boundary linking ---------------------------------------------------- */
 
-int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_error *err)
-{
-    uint32_t *scratch = kiri_malloc((n ? 2 * n : 1) * sizeof *scratch);
-    if (!scratch)
-        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory relinking vertex %u", v);
-    int rc = mesh_relink_vertex_scratch(m, v, out, n, scratch, err);
-    kiri_free(scratch);
-    return rc;
-}
-
-int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t n,
-                               uint32_t *scratch, kiri_error *err)
+/* The halfedges out of v fall into fans: maximal runs of faces joined
+ * through interior edges, walked h -> opp(prev(h)). A fan is closed (v
+ * interior) or open: it starts at an outgoing halfedge whose opposite is a
+ * boundary halfedge (ib, coming into v) and ends at an outgoing boundary
+ * halfedge (ob). Linking sets next(ib of fan j+1) = ob of fan j, so that
+ * circulating from fan j's last halfedge ob, opp(prev(ob)) enters fan j+1:
+ * that is what lets MESH_FOR_VERTEX_OUT visit every fan, hinges included.
+ * It reads only the face loops (and writes only boundary next/prev and
+ * vhe), so edits fix the face loops first and relink after. relink is
+ * mesh_relink_vertex_scratch without the clearing of err. */
+static int relink(mesh *m, uint32_t v, const uint32_t *out, size_t n, uint32_t *scratch, kiri_error *err)
 {
     if (n == 0) {
         m->vhe[v] = MESH_NONE;
@@ -236,12 +236,52 @@ int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t 
     return KIRI_OK;
 }
 
+/* relink with scratch of its own. */
+static int relink_alloc(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_error *err)
+{
+    uint32_t *scratch = kiri_malloc((n ? 2 * n : 1) * sizeof *scratch);
+    if (!scratch)
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory relinking vertex %u", v);
+    int rc = relink(m, v, out, n, scratch, err);
+    kiri_free(scratch);
+    return rc;
+}
+
+int mesh_relink_vertex(mesh *m, uint32_t v, const uint32_t *out, size_t n, kiri_error *err)
+{
+    kiri_error_clear(err);
+    return relink_alloc(m, v, out, n, err);
+}
+
+int mesh_relink_vertex_scratch(mesh *m, uint32_t v, const uint32_t *out, size_t n,
+                               uint32_t *scratch, kiri_error *err)
+{
+    kiri_error_clear(err);
+    return relink(m, v, out, n, scratch, err);
+}
+
 /* ---- building from a face list ------------------------------------------- */
+
+/* mesh_build runs in the steps below, each a function of its own. Corners
+ * are numbered 0 .. nc-1 in face order (corner c of the input is
+ * face_verts[face_start[0] + c]); corner c is also the directed edge from
+ * its vertex to the next corner of its face, and becomes one halfedge. */
 
 struct corner {
     uint32_t lo, hi; /* the edge's vertices, sorted */
     uint32_t he;     /* index of the halfedge in face-corner order */
 };
+
+/* What the steps of mesh_build share. */
+typedef struct build_ws {
+    size_t nv, nf, nc;        /* vertices, faces, corners */
+    const size_t *face_start; /* the input faces, CSR */
+    const uint32_t *face_verts;
+    struct corner *cs; /* the corners, grouped by edge (see build_sort_corners) */
+    size_t *bucket;    /* nv + 1: cs[bucket[v] .. bucket[v+1]-1] have lo == v */
+    uint32_t *cfrom;   /* nc: the vertex each corner starts at */
+    uint32_t *che;     /* nc: the halfedge each corner became */
+} build_ws;
 
 static int corner_cmp(const void *a, const void *b)
 {
@@ -265,16 +305,14 @@ static size_t face_of_corner(const size_t *face_start, size_t nf, size_t c)
     return lo;
 }
 
-int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t nf,
-               const size_t *face_start, const uint32_t *face_verts, kiri_error *err)
+/* Reject what no mesh can hold: sizes past the index range, non-finite
+ * coordinates, faces of fewer than 3 corners, corners out of range or
+ * repeated. Sets b->nc. Touches no memory but the input's. */
+static int build_check_input(build_ws *b, const double *x, const double *rest, kiri_error *err)
 {
-    int rc = KIRI_OK;
-    struct corner *cs = NULL;
-    size_t *bucket = NULL, *ostart = NULL, *ofill = NULL;
-    uint32_t *cfrom = NULL, *che = NULL, *outl = NULL;
-
-    if (m->nv || m->nh || m->nf)
-        return kiri_fail(err, KIRI_ERR_INVALID, "mesh_build needs an empty mesh");
+    size_t nv = b->nv, nf = b->nf;
+    const size_t *face_start = b->face_start;
+    const uint32_t *face_verts = b->face_verts;
     if (nv > MESH_MAX_INDEX || nf > MESH_MAX_INDEX)
         return kiri_fail(err, KIRI_ERR_RANGE, "mesh too large: %zu vertices, %zu faces", nv, nf);
     for (size_t i = 0; i < 3 * nv; i++)
@@ -284,105 +322,117 @@ int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t n
         for (size_t i = 0; i < 2 * nv; i++)
             if (!isfinite(rest[i]))
                 return kiri_fail(err, KIRI_ERR_NUMERIC, "vertex %zu: rest coordinate is not a finite number", i / 2);
-    size_t nc = nf ? face_start[nf] - face_start[0] : 0;
+    b->nc = nf ? face_start[nf] - face_start[0] : 0;
     for (size_t f = 0; f < nf; f++) {
         if (face_start[f + 1] < face_start[f] + 3)
             return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu has fewer than 3 corners", f);
-        size_t a = face_start[f], b = face_start[f + 1];
-        for (size_t i = a; i < b; i++) {
+        size_t a = face_start[f], e = face_start[f + 1];
+        for (size_t i = a; i < e; i++) {
             if (face_verts[i] >= nv)
                 return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: vertex index %u out of range (%zu vertices)", f,
-                                      face_verts[i], nv);
+                                 face_verts[i], nv);
             /* A corner repeated in one face is degenerate (checked for small
              * faces exactly, for large ones between neighbours). */
-            if (b - a <= 16) {
+            if (e - a <= 16) {
                 for (size_t j = a; j < i; j++)
                     if (face_verts[j] == face_verts[i])
                         return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu uses vertex %u twice", f, face_verts[i]);
-            } else if (face_verts[i] == face_verts[i + 1 < b ? i + 1 : a]) {
+            } else if (face_verts[i] == face_verts[i + 1 < e ? i + 1 : a]) {
                 return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu uses vertex %u twice", f, face_verts[i]);
             }
         }
     }
-    if (nc > MESH_MAX_INDEX / 2)
-        return kiri_fail(err, KIRI_ERR_RANGE, "mesh too large: %zu corners", nc);
+    if (b->nc > MESH_MAX_INDEX / 2)
+        return kiri_fail(err, KIRI_ERR_RANGE, "mesh too large: %zu corners", b->nc);
+    return KIRI_OK;
+}
 
-    /* Bucket every directed corner edge by its smaller vertex (a counting
-     * sort), then sort each small bucket by the larger one: equal keys are
-     * the halfedges of one edge. Linear apart from the per-bucket sorts. */
-    cs = kiri_malloc((nc ? nc : 1) * sizeof *cs);
-    bucket = kiri_calloc(nv + 1, sizeof *bucket);
-    cfrom = kiri_malloc((nc ? nc : 1) * sizeof *cfrom);
-    che = kiri_malloc((nc ? nc : 1) * sizeof *che);
-    if (!cs || !bucket || !cfrom || !che) {
-        rc = KIRI_ERR_NOMEM;
-        goto nomem;
-    }
+/* Bucket every directed corner edge by its smaller vertex (a counting sort
+ * into b->cs, b->bucket), recording each corner's start vertex in b->cfrom.
+ * Each bucket is sorted by the larger vertex later, in build_count_edges.
+ * -1 on out of memory (b->cs etc. may then be partly allocated). */
+static int build_sort_corners(build_ws *b)
+{
+    size_t nv = b->nv, nf = b->nf, nc = b->nc;
+    const size_t *face_start = b->face_start;
+    const uint32_t *face_verts = b->face_verts;
+    b->cs = kiri_malloc((nc ? nc : 1) * sizeof *b->cs);
+    b->bucket = kiri_calloc(nv + 1, sizeof *b->bucket);
+    b->cfrom = kiri_malloc((nc ? nc : 1) * sizeof *b->cfrom);
+    b->che = kiri_malloc((nc ? nc : 1) * sizeof *b->che);
+    if (!b->cs || !b->bucket || !b->cfrom || !b->che)
+        return -1;
+    size_t *bucket = b->bucket;
     for (size_t f = 0; f < nf; f++) {
-        size_t a = face_start[f], b = face_start[f + 1];
-        for (size_t i = a; i < b; i++) {
-            uint32_t u = face_verts[i], w = face_verts[i + 1 < b ? i + 1 : a];
-            cfrom[i - face_start[0]] = u;
+        size_t a = face_start[f], e = face_start[f + 1];
+        for (size_t i = a; i < e; i++) {
+            uint32_t u = face_verts[i], w = face_verts[i + 1 < e ? i + 1 : a];
+            b->cfrom[i - face_start[0]] = u;
             bucket[(u < w ? u : w) + 1]++;
         }
     }
     for (size_t v = 0; v < nv; v++)
         bucket[v + 1] += bucket[v];
-    {
-        size_t *fill = kiri_malloc((nv ? nv : 1) * sizeof *fill);
-        if (!fill) {
-            rc = KIRI_ERR_NOMEM;
-            goto nomem;
+    size_t *fill = kiri_malloc((nv ? nv : 1) * sizeof *fill);
+    if (!fill)
+        return -1;
+    memcpy(fill, bucket, nv * sizeof *fill);
+    for (size_t f = 0; f < nf; f++) {
+        size_t a = face_start[f], e = face_start[f + 1];
+        for (size_t i = a; i < e; i++) {
+            uint32_t u = face_verts[i], w = face_verts[i + 1 < e ? i + 1 : a];
+            uint32_t lo = u < w ? u : w;
+            struct corner *c = &b->cs[fill[lo]++];
+            c->lo = lo;
+            c->hi = u < w ? w : u;
+            c->he = (uint32_t)(i - face_start[0]);
         }
-        memcpy(fill, bucket, nv * sizeof *fill);
-        for (size_t f = 0; f < nf; f++) {
-            size_t a = face_start[f], b = face_start[f + 1];
-            for (size_t i = a; i < b; i++) {
-                uint32_t u = face_verts[i], w = face_verts[i + 1 < b ? i + 1 : a];
-                uint32_t lo = u < w ? u : w;
-                struct corner *c = &cs[fill[lo]++];
-                c->lo = lo;
-                c->hi = u < w ? w : u;
-                c->he = (uint32_t)(i - face_start[0]);
-            }
-        }
-        kiri_free(fill);
     }
+    kiri_free(fill);
+    return 0;
+}
 
-    /* Count edges and check manifoldness and orientation. */
-    size_t ne = 0;
-    for (size_t v = 0; v < nv; v++) {
-        size_t a = bucket[v], b = bucket[v + 1];
-        if (b - a > 1)
-            qsort(cs + a, b - a, sizeof *cs, corner_cmp);
-        for (size_t i = a; i < b;) {
+/* Sort each bucket by the larger vertex, so that the corners of one edge
+ * stand together (in corner order, by corner_cmp's tie-break), count the
+ * edges into *ne, and reject an edge of three or more corners
+ * (non-manifold) or two corners running the same way (inconsistent
+ * orientation): a manifold, oriented edge has one corner or two opposite ones. */
+static int build_count_edges(build_ws *b, size_t *ne, kiri_error *err)
+{
+    struct corner *cs = b->cs;
+    const uint32_t *cfrom = b->cfrom;
+    *ne = 0;
+    for (size_t v = 0; v < b->nv; v++) {
+        size_t a = b->bucket[v], e = b->bucket[v + 1];
+        if (e - a > 1)
+            qsort(cs + a, e - a, sizeof *cs, corner_cmp);
+        for (size_t i = a; i < e;) {
             size_t j = i + 1;
-            while (j < b && cs[j].hi == cs[i].hi)
+            while (j < e && cs[j].hi == cs[i].hi)
                 j++;
             if (j - i > 2) {
-                size_t f = face_of_corner(face_start, nf, cs[i + 2].he + face_start[0]);
-                rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: edge %u-%u is shared by more than two faces "
-                                    "(non-manifold edge)",
-                                    f, cs[i].lo, cs[i].hi);
-                goto out;
+                size_t f = face_of_corner(b->face_start, b->nf, cs[i + 2].he + b->face_start[0]);
+                return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: edge %u-%u is shared by more than two faces "
+                                 "(non-manifold edge)",
+                                 f, cs[i].lo, cs[i].hi);
             }
             if (j - i == 2 && cfrom[cs[i].he] == cfrom[cs[i + 1].he]) {
-                size_t f = face_of_corner(face_start, nf, cs[i + 1].he + face_start[0]);
-                rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: edge %u-%u runs the same way as in another face "
-                                    "(inconsistent orientation)",
-                                    f, cfrom[cs[i].he], cfrom[cs[i].he] == cs[i].lo ? cs[i].hi : cs[i].lo);
-                goto out;
+                size_t f = face_of_corner(b->face_start, b->nf, cs[i + 1].he + b->face_start[0]);
+                return kiri_fail(err, KIRI_ERR_TOPOLOGY, "face %zu: edge %u-%u runs the same way as in another face "
+                                 "(inconsistent orientation)",
+                                 f, cfrom[cs[i].he], cfrom[cs[i].he] == cs[i].lo ? cs[i].hi : cs[i].lo);
             }
-            ne++;
+            (*ne)++;
             i = j;
         }
     }
-    if (mesh_reserve(m, nv, ne, nf)) {
-        rc = KIRI_ERR_NOMEM;
-        goto nomem;
-    }
+    return KIRI_OK;
+}
 
-    /* Vertices. */
+/* Copy the vertices in: positions, rest positions (x and y of x when rest
+ * is NULL), no flags, no halfedge yet. */
+static void build_vertices(mesh *m, size_t nv, const double *x, const double *rest)
+{
     m->nv = m->live_v = nv;
     for (size_t v = 0; v < nv; v++) {
         memcpy(&m->x[3 * v], &x[3 * v], 3 * sizeof(double));
@@ -391,52 +441,70 @@ int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t n
         m->vflags[v] = 0;
         m->vhe[v] = MESH_NONE;
     }
-    /* Edges: the first corner of each group takes the even halfedge. */
+}
+
+/* Number the edges in bucket order: edge e's even halfedge 2e is its first
+ * corner (the lowest corner index), 2e+1 the other corner or, for a border
+ * edge, a new boundary halfedge. Sets he_to and b->che; next, prev and
+ * face stay MESH_NONE. */
+static void build_edges(mesh *m, build_ws *b, size_t ne)
+{
+    const struct corner *cs = b->cs;
     m->nh = 2 * ne;
     m->live_e = ne;
     for (size_t h = 0; h < m->nh; h++)
         m->he_next[h] = m->he_prev[h] = m->he_to[h] = m->he_face[h] = MESH_NONE;
     for (size_t e = 0; e < ne; e++)
         m->eflags[e] = 0;
-    {
-        size_t e = 0;
-        for (size_t v = 0; v < nv; v++) {
-            size_t a = bucket[v], b = bucket[v + 1];
-            for (size_t i = a; i < b;) {
-                size_t j = i + 1;
-                while (j < b && cs[j].hi == cs[i].hi)
-                    j++;
-                uint32_t u = cfrom[cs[i].he], w = u == cs[i].lo ? cs[i].hi : cs[i].lo;
-                che[cs[i].he] = (uint32_t)(2 * e);
-                m->he_to[2 * e] = w;
-                m->he_to[2 * e + 1] = u;
-                if (j - i == 2)
-                    che[cs[i + 1].he] = (uint32_t)(2 * e + 1);
-                e++;
-                i = j;
-            }
+    size_t e = 0;
+    for (size_t v = 0; v < b->nv; v++) {
+        size_t a = b->bucket[v], end = b->bucket[v + 1];
+        for (size_t i = a; i < end;) {
+            size_t j = i + 1;
+            while (j < end && cs[j].hi == cs[i].hi)
+                j++;
+            uint32_t u = b->cfrom[cs[i].he], w = u == cs[i].lo ? cs[i].hi : cs[i].lo;
+            b->che[cs[i].he] = (uint32_t)(2 * e);
+            m->he_to[2 * e] = w;
+            m->he_to[2 * e + 1] = u;
+            if (j - i == 2)
+                b->che[cs[i + 1].he] = (uint32_t)(2 * e + 1);
+            e++;
+            i = j;
         }
     }
-    /* Faces: loops through their corners. */
-    m->nf = m->live_f = nf;
-    for (size_t f = 0; f < nf; f++) {
-        size_t a = face_start[f] - face_start[0], b = face_start[f + 1] - face_start[0];
+}
+
+/* Close each face's loop through its corners' halfedges, in corner order;
+ * fhe[f] is the halfedge of its first corner. */
+static void build_faces(mesh *m, const build_ws *b)
+{
+    m->nf = m->live_f = b->nf;
+    for (size_t f = 0; f < b->nf; f++) {
+        size_t a = b->face_start[f] - b->face_start[0], e = b->face_start[f + 1] - b->face_start[0];
         m->fflags[f] = 0;
-        m->fhe[f] = che[a];
-        for (size_t i = a; i < b; i++) {
-            uint32_t h = che[i], hn = che[i + 1 < b ? i + 1 : a];
+        m->fhe[f] = b->che[a];
+        for (size_t i = a; i < e; i++) {
+            uint32_t h = b->che[i], hn = b->che[i + 1 < e ? i + 1 : a];
             m->he_face[h] = (uint32_t)f;
             mesh_he_link(m, h, hn);
         }
     }
+}
 
-    /* Outgoing halfedge lists per vertex, then link the boundary fans. */
-    ostart = kiri_calloc(nv + 1, sizeof *ostart);
-    ofill = kiri_malloc((nv ? nv : 1) * sizeof *ofill);
-    outl = kiri_malloc((m->nh ? m->nh : 1) * sizeof *outl);
+/* List every vertex's outgoing halfedges (a counting sort by from-vertex),
+ * then link the boundary halfedges around each vertex (relink_alloc): this
+ * closes the boundary loops and sets vhe. The face loops must be complete. */
+static int build_link_vertices(mesh *m, size_t nv, kiri_error *err)
+{
+    int rc = KIRI_OK;
+    size_t *ostart = kiri_calloc(nv + 1, sizeof *ostart);
+    size_t *ofill = kiri_malloc((nv ? nv : 1) * sizeof *ofill);
+    uint32_t *outl = kiri_malloc((m->nh ? m->nh : 1) * sizeof *outl);
     if (!ostart || !ofill || !outl) {
-        rc = KIRI_ERR_NOMEM;
-        goto nomem;
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building a mesh of %zu vertices and %zu faces", nv,
+                       m->nf);
+        goto out;
     }
     for (size_t h = 0; h < m->nh; h++)
         ostart[m->he_to[h ^ 1] + 1]++;
@@ -446,22 +514,53 @@ int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t n
     for (size_t h = 0; h < m->nh; h++)
         outl[ofill[m->he_to[h ^ 1]]++] = (uint32_t)h;
     for (size_t v = 0; v < nv; v++) {
-        rc = mesh_relink_vertex(m, (uint32_t)v, outl + ostart[v], ostart[v + 1] - ostart[v], err);
+        rc = relink_alloc(m, (uint32_t)v, outl + ostart[v], ostart[v + 1] - ostart[v], err);
         if (rc)
-            goto out;
+            break;
     }
+out:
+    kiri_free(ostart);
+    kiri_free(ofill);
+    kiri_free(outl);
+    return rc;
+}
+
+int mesh_build(mesh *m, size_t nv, const double *x, const double *rest, size_t nf,
+               const size_t *face_start, const uint32_t *face_verts, kiri_error *err)
+{
+    kiri_error_clear(err);
+    int rc = KIRI_OK;
+    build_ws b = {nv, nf, 0, face_start, face_verts, NULL, NULL, NULL, NULL};
+    size_t ne = 0;
+
+    if (m->nv || m->nh || m->nf)
+        return kiri_fail(err, KIRI_ERR_INVALID, "mesh_build needs an empty mesh");
+    if ((rc = build_check_input(&b, x, rest, err)))
+        return rc;
+    if (build_sort_corners(&b)) {
+        rc = KIRI_ERR_NOMEM;
+        goto nomem;
+    }
+    if ((rc = build_count_edges(&b, &ne, err)))
+        goto out;
+    if (mesh_reserve(m, nv, ne, nf)) {
+        rc = KIRI_ERR_NOMEM;
+        goto nomem;
+    }
+    /* From here on nothing can fail but the vertex linking's memory. */
+    build_vertices(m, nv, x, rest);
+    build_edges(m, &b, ne);
+    build_faces(m, &b);
+    rc = build_link_vertices(m, nv, err);
     goto out;
 
 nomem:
     rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building a mesh of %zu vertices and %zu faces", nv, nf);
 out:
-    kiri_free(cs);
-    kiri_free(bucket);
-    kiri_free(cfrom);
-    kiri_free(che);
-    kiri_free(ostart);
-    kiri_free(ofill);
-    kiri_free(outl);
+    kiri_free(b.cs);
+    kiri_free(b.bucket);
+    kiri_free(b.cfrom);
+    kiri_free(b.che);
     if (rc)
         mesh_free(m);
     return rc;
@@ -901,28 +1000,25 @@ size_t mesh_count_boundary_loops(const mesh *m)
 
 /* ---- validation ---------------------------------------------------------- */
 
-#define BAD(...)                                                                                   \
-    do {                                                                                           \
-        rc = kiri_fail(err, KIRI_ERR_TOPOLOGY, __VA_ARGS__);                      \
-        goto out;                                                                                  \
-    } while (0)
+/* Each step below checks one group of invariants and relies on the ones
+ * before it: once validate_links passes, every index stored in a live
+ * element is in range and names a live element, so the later steps index
+ * freely. */
 
-int mesh_validate(const mesh *m, kiri_error *err)
+#define BAD(...) return kiri_fail(err, KIRI_ERR_TOPOLOGY, __VA_ARGS__)
+
+/* The arrays exist for the counts, and the live counts match the marks. */
+static int validate_arrays(const mesh *m, kiri_error *err)
 {
-    int rc = KIRI_OK;
     size_t ne = m->nh / 2;
-    uint32_t *outdeg = NULL, *stamp = NULL;
-    unsigned char *seen = NULL;
-
     if (m->nh % 2)
-        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "arrays: odd number of halfedges (%zu)", m->nh);
+        BAD("arrays: odd number of halfedges (%zu)", m->nh);
     if (m->nv > m->cap_v || m->nh > m->cap_h || m->nf > m->cap_f)
-        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "arrays: element counts exceed the attribute array sizes");
+        BAD("arrays: element counts exceed the attribute array sizes");
     if ((m->nv && (!m->x || !m->rest || !m->vflags || !m->vhe)) ||
         (m->nh && (!m->he_next || !m->he_prev || !m->he_to || !m->he_face || !m->eflags)) ||
         (m->nf && (!m->fhe || !m->fflags)))
-        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "arrays: an attribute array is missing");
-
+        BAD("arrays: an attribute array is missing");
     size_t lv = 0, le = 0, lf = 0;
     for (size_t v = 0; v < m->nv; v++)
         lv += !(m->vflags[v] & MESH_DELETED);
@@ -931,18 +1027,14 @@ int mesh_validate(const mesh *m, kiri_error *err)
     for (size_t f = 0; f < m->nf; f++)
         lf += !(m->fflags[f] & MESH_DELETED);
     if (lv != m->live_v || le != m->live_e || lf != m->live_f)
-        return kiri_fail(err, KIRI_ERR_TOPOLOGY, "counts: live counts %zu/%zu/%zu do not match the deletion marks "
-                              "%zu/%zu/%zu",
-                              m->live_v, m->live_e, m->live_f, lv, le, lf);
+        BAD("counts: live counts %zu/%zu/%zu do not match the deletion marks %zu/%zu/%zu", m->live_v,
+            m->live_e, m->live_f, lv, le, lf);
+    return KIRI_OK;
+}
 
-    outdeg = kiri_calloc(m->nv ? m->nv : 1, sizeof *outdeg);
-    seen = kiri_calloc(m->nh ? m->nh : 1, 1);
-    stamp = kiri_calloc(m->nv ? m->nv : 1, sizeof *stamp);
-    if (!outdeg || !seen || !stamp) {
-        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory validating a mesh");
-        goto out;
-    }
-
+/* Every live vertex has finite 3D and rest coordinates. */
+static int validate_positions(const mesh *m, kiri_error *err)
+{
     for (size_t v = 0; v < m->nv; v++) {
         if (m->vflags[v] & MESH_DELETED)
             continue;
@@ -952,14 +1044,22 @@ int mesh_validate(const mesh *m, kiri_error *err)
         if (!isfinite(m->rest[2 * v]) || !isfinite(m->rest[2 * v + 1]))
             BAD("positions: vertex %zu has a non-finite rest coordinate", v);
     }
+    return KIRI_OK;
+}
 
+/* Every live halfedge points at live elements (to, next, prev, face) and
+ * lives with its opposite; then next and prev are inverse, a halfedge
+ * starts where its prev ends, next stays in the same face (or on the
+ * boundary), no edge is a loop or faceless on both sides. Counts each
+ * vertex's outgoing halfedges into outdeg. */
+static int validate_links(const mesh *m, uint32_t *outdeg, kiri_error *err)
+{
     for (size_t h = 0; h < m->nh; h++) {
         if (m->eflags[h / 2] & MESH_DELETED)
             continue;
         uint32_t to = m->he_to[h], nx = m->he_next[h], pv = m->he_prev[h], fc = m->he_face[h];
         if (to >= m->nv || (m->vflags[to] & MESH_DELETED))
-            BAD("dangling: halfedge %zu points to %s vertex %u", h,
-                to >= m->nv ? "no" : "deleted", to);
+            BAD("dangling: halfedge %zu points to %s vertex %u", h, to >= m->nv ? "no" : "deleted", to);
         if (nx >= m->nh || (m->eflags[nx / 2] & MESH_DELETED))
             BAD("dangling: halfedge %zu has an invalid next (%u)", h, nx);
         if (pv >= m->nh || (m->eflags[pv / 2] & MESH_DELETED))
@@ -979,8 +1079,8 @@ int mesh_validate(const mesh *m, kiri_error *err)
         if (m->he_next[pv] != h)
             BAD("next/prev: next(prev(%zu)) is %u, not %zu", h, m->he_next[pv], h);
         if (m->he_to[pv] != m->he_to[h ^ 1])
-            BAD("next/prev: halfedge %zu starts at vertex %u but its prev ends at %u", h,
-                m->he_to[h ^ 1], m->he_to[pv]);
+            BAD("next/prev: halfedge %zu starts at vertex %u but its prev ends at %u", h, m->he_to[h ^ 1],
+                m->he_to[pv]);
         if (m->he_face[nx] != fc)
             BAD("face loops: halfedge %zu and its next lie in different faces", h);
         if (to == m->he_to[h ^ 1])
@@ -989,7 +1089,16 @@ int mesh_validate(const mesh *m, kiri_error *err)
             BAD("opposite: edge %zu has no face on either side", h / 2);
         outdeg[m->he_to[h ^ 1]]++;
     }
+    return KIRI_OK;
+}
 
+/* Each live face's halfedge is its own, its loop closes through at least 3
+ * distinct corners, and every halfedge claiming a face is on that face's
+ * loop. seen (one byte per halfedge) and stamp (one per vertex) are zeroed
+ * scratch. Boundary loops need no check of their own: next/prev being
+ * inverse makes every loop a cycle, and next keeps to the boundary. */
+static int validate_faces(const mesh *m, unsigned char *seen, uint32_t *stamp, kiri_error *err)
+{
     for (size_t f = 0; f < m->nf; f++) {
         if (m->fflags[f] & MESH_DELETED)
             continue;
@@ -1021,9 +1130,14 @@ int mesh_validate(const mesh *m, kiri_error *err)
         if (m->he_face[h] != MESH_NONE && !seen[h])
             BAD("face loops: halfedge %zu claims face %u but is not on its loop", h, m->he_face[h]);
     }
-    /* Boundary loops close (the next/prev checks above make every loop a
-     * cycle; here: boundary halfedges stay among boundary halfedges). */
+    return KIRI_OK;
+}
 
+/* Each live vertex's halfedge leaves it, circulating from it visits all
+ * outdeg[v] outgoing halfedges (the fans are linked into one cycle), and
+ * a vertex on the boundary holds a boundary halfedge. */
+static int validate_vertices(const mesh *m, const uint32_t *outdeg, kiri_error *err)
+{
     for (size_t v = 0; v < m->nv; v++) {
         if (m->vflags[v] & MESH_DELETED)
             continue;
@@ -1050,12 +1164,65 @@ int mesh_validate(const mesh *m, kiri_error *err)
                 "(fans not linked into one cycle)",
                 v, n, outdeg[v]);
         if (boundary && m->he_face[h0] != MESH_NONE)
-            BAD("vertex: vertex %zu is on the boundary but its halfedge %u is not a boundary one", v,
-                h0);
+            BAD("vertex: vertex %zu is on the boundary but its halfedge %u is not a boundary one", v, h0);
     }
-out:
+    return KIRI_OK;
+}
+
+#undef BAD
+
+/* The checks after validate_arrays, with zeroed scratch: outdeg and stamp
+ * one per vertex slot, seen one byte per halfedge. */
+static int validate_with(const mesh *m, uint32_t *outdeg, unsigned char *seen, uint32_t *stamp,
+                         kiri_error *err)
+{
+    int rc;
+    if ((rc = validate_positions(m, err)) || (rc = validate_links(m, outdeg, err)) ||
+        (rc = validate_faces(m, seen, stamp, err)) || (rc = validate_vertices(m, outdeg, err)))
+        return rc;
+    return KIRI_OK;
+}
+
+int mesh_validate(const mesh *m, kiri_error *err)
+{
+    kiri_error_clear(err);
+    int rc = validate_arrays(m, err);
+    if (rc)
+        return rc;
+    uint32_t *outdeg = kiri_calloc(m->nv ? m->nv : 1, sizeof *outdeg);
+    unsigned char *seen = kiri_calloc(m->nh ? m->nh : 1, 1);
+    uint32_t *stamp = kiri_calloc(m->nv ? m->nv : 1, sizeof *stamp);
+    if (!outdeg || !seen || !stamp)
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory validating a mesh");
+    else
+        rc = validate_with(m, outdeg, seen, stamp, err);
     kiri_free(outdeg);
     kiri_free(seen);
     kiri_free(stamp);
     return rc;
 }
+
+#ifdef KIRI_DEBUG
+/* The scratch comes from libc, not kiri_calloc: the check must neither
+ * consume nor be hit by the tests' failure injection, nor show in
+ * kiri_alloc_count. When libc has no memory the check is skipped. */
+void mesh_debug_check(const mesh *m)
+{
+    kiri_error e;
+    kiri_error_clear(&e);
+    int rc = validate_arrays(m, &e);
+    if (rc == KIRI_OK) {
+        uint32_t *outdeg = calloc(m->nv ? m->nv : 1, sizeof *outdeg);
+        unsigned char *seen = calloc(m->nh ? m->nh : 1, 1);
+        uint32_t *stamp = calloc(m->nv ? m->nv : 1, sizeof *stamp);
+        if (outdeg && seen && stamp)
+            rc = validate_with(m, outdeg, seen, stamp, &e);
+        free(outdeg);
+        free(seen);
+        free(stamp);
+    }
+    /* e.message names the broken invariant (read it in the debugger) */
+    assert(rc == KIRI_OK && "mesh_debug_check: the edit left the mesh invalid");
+    (void)rc;
+}
+#endif

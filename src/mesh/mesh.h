@@ -173,6 +173,16 @@ size_t mesh_count_boundary_loops(const mesh *m);
  * the invariant and the element ("next/prev: halfedge 12 ..."). */
 int mesh_validate(const mesh *m, kiri_error *err);
 
+/* Debug builds (KIRI_DEBUG, `make DEBUG=1`; `make check` too): every edit
+ * (mesh_edit.h, mesh_compact, map_apply) ends with MESH_DEBUG_CHECK, which
+ * runs the mesh_validate checks and asserts they pass. Other builds: nothing. */
+#ifdef KIRI_DEBUG
+void mesh_debug_check(const mesh *m);
+#define MESH_DEBUG_CHECK(m) mesh_debug_check(m)
+#else
+#define MESH_DEBUG_CHECK(m) ((void)0)
+#endif
+
 /* Relink the boundary halfedges around vertex v so that its outgoing
  * halfedges form a single cycle through all its fans, and vhe[v] is a
  * boundary halfedge when v has one. out lists every outgoing halfedge of v

@@ -525,183 +525,220 @@ static int pcheck(pparse *p, size_t at, int st)
 
 static int is_num_start(char c) { return is_digit(c) || c == '.' || c == '+' || c == '-'; }
 
+/* The state of a path between segments (SVG 1.1, 8.3): the current point,
+ * the subpath's start (where Z returns), the last control point (for the
+ * smooth S and T, which reflect it), and the command in force with the one
+ * before it. Coordinates are local (before the builder's transform). */
+typedef struct pstate {
+    char cmd;  /* in force: later number groups repeat it; 0 before the first */
+    char prev; /* the previous segment's command, upper case */
+    double cx, cy, sx, sy, ctlx, ctly;
+} pstate;
+
+/* One segment's arguments as read. */
+typedef struct pargs {
+    double v[7];
+    int f1, f2; /* the arc's large-arc and sweep flags */
+} pargs;
+
+/* Read a command letter at p->i, or accept a number that repeats the
+ * command in force. Z closes the subpath at once (*done = 1: no arguments
+ * follow). Rejects an unknown letter, anything before the first M/m, a
+ * stray character, and a number after Z. */
+static int path_command(pparse *p, pstate *ps, size_t at, int *done)
+{
+    char c = p->s[p->i];
+    *done = 0;
+    if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z')) {
+        if (!strchr("MmLlHhVvCcSsQqTtAaZz", c))
+            return pfail(p, at, "unknown command '%c'", c);
+        if (!ps->cmd && c != 'M' && c != 'm')
+            return pfail(p, at, "path data must start with a moveto (M or m), found '%c'", c);
+        ps->cmd = c;
+        p->i++;
+        svgp_skip_wsp(p->s, &p->i);
+        if (c == 'Z' || c == 'z') {
+            int st = pcheck(p, at, svgb_close(p->b));
+            if (st)
+                return st;
+            ps->cx = ps->sx, ps->cy = ps->sy;
+            p->b->lx = ps->sx, p->b->ly = ps->sy;
+            ps->prev = c;
+            *done = 1;
+        }
+        return KIRI_OK;
+    }
+    if (!(ps->cmd && is_num_start(c))) {
+        char what[32];
+        describe(p->s, at, what, sizeof what);
+        return pfail(p, at, ps->cmd ? "unexpected %s" : "path data must start with a moveto (M or m), found %s",
+                     what);
+    }
+    if (ps->cmd == 'Z' || ps->cmd == 'z')
+        return pfail(p, at, "unexpected number after '%c'", ps->cmd);
+    return KIRI_OK;
+}
+
+/* Read the numbers (and an arc's flags) of one segment of the command in
+ * force. L, H, V and M move the current point here, as offsets from (ox,
+ * oy) (the current point for a relative command, else 0); M also starts a
+ * subpath and turns the command in force into L or l, since SVG reads the
+ * pairs after a moveto as linetos. */
+static int path_args(pparse *p, pstate *ps, size_t at, double ox, double oy, pargs *a)
+{
+    char cmd = ps->cmd;
+    double *v = a->v;
+    int st = KIRI_OK;
+    switch (cmd) {
+    case 'M': case 'm':
+        if ((st = pnum(p, cmd, &v[0])) || (st = pnum(p, cmd, &v[1])))
+            return st;
+        ps->cx = ox + v[0], ps->cy = oy + v[1];
+        if (!isfinite(ps->cx) || !isfinite(ps->cy))
+            return pfail(p, at, "coordinate out of range");
+        ps->sx = ps->cx, ps->sy = ps->cy;
+        if ((st = pcheck(p, at, svgb_move(p->b, ps->cx, ps->cy))))
+            return st;
+        ps->cmd = cmd >= 'a' ? 'l' : 'L'; /* later pairs are implicit linetos */
+        break;
+    case 'L': case 'l':
+        if ((st = pnum(p, cmd, &v[0])) || (st = pnum(p, cmd, &v[1])))
+            return st;
+        ps->cx = ox + v[0], ps->cy = oy + v[1];
+        break;
+    case 'H': case 'h':
+        if ((st = pnum(p, cmd, &v[0])))
+            return st;
+        ps->cx = ox + v[0];
+        break;
+    case 'V': case 'v':
+        if ((st = pnum(p, cmd, &v[0])))
+            return st;
+        ps->cy = oy + v[0];
+        break;
+    case 'C': case 'c':
+        for (int k = 0; k < 6; k++)
+            if ((st = pnum(p, cmd, &v[k])))
+                return st;
+        break;
+    case 'S': case 's': case 'Q': case 'q':
+        for (int k = 0; k < 4; k++)
+            if ((st = pnum(p, cmd, &v[k])))
+                return st;
+        break;
+    case 'T': case 't':
+        if ((st = pnum(p, cmd, &v[0])) || (st = pnum(p, cmd, &v[1])))
+            return st;
+        break;
+    case 'A': case 'a':
+        for (int k = 0; k < 3; k++)
+            if ((st = pnum(p, cmd, &v[k])))
+                return st;
+        if ((st = pflag(p, &a->f1)) || (st = pflag(p, &a->f2)))
+            return st;
+        if ((st = pnum(p, cmd, &v[3])) || (st = pnum(p, cmd, &v[4])))
+            return st;
+        break;
+    }
+    return KIRI_OK;
+}
+
+/* Draw the segment whose arguments path_args read, from (px, py), the
+ * current point before it, and move the current point to its end. Returns
+ * the builder's status (unchecked) or a parse failure for a non-finite
+ * coordinate. A moveto arrives here as L (see path_args): its line to its
+ * own point is what opens the subpath in the builder. Quadratics are drawn
+ * as the cubics they equal (degree elevation); S and T reflect the last
+ * control point only after a curve of their own kind. */
+static int path_draw(pparse *p, pstate *ps, size_t at, char up, double ox, double oy, const pargs *a)
+{
+    const double *v = a->v;
+    double px = ps->cx, py = ps->cy; /* for L, H, V: already the end point */
+    svgb *b = p->b;
+    int st = KIRI_OK;
+    switch (up) {
+    case 'L': case 'H': case 'V':
+        if (!isfinite(ps->cx) || !isfinite(ps->cy))
+            return pfail(p, at, "coordinate out of range");
+        st = svgb_line(b, ps->cx, ps->cy);
+        break;
+    case 'C': {
+        double x1 = ox + v[0], y1 = oy + v[1], x2 = ox + v[2], y2 = oy + v[3];
+        ps->cx = ox + v[4], ps->cy = oy + v[5];
+        if (!isfinite(x1 + y1 + x2 + y2 + ps->cx + ps->cy))
+            return pfail(p, at, "coordinate out of range");
+        st = svgb_cubic(b, x1, y1, x2, y2, ps->cx, ps->cy);
+        ps->ctlx = x2, ps->ctly = y2;
+        break;
+    }
+    case 'S': {
+        double x1 = px, y1 = py;
+        if (ps->prev == 'C' || ps->prev == 'S')
+            x1 = 2 * px - ps->ctlx, y1 = 2 * py - ps->ctly;
+        double x2 = ox + v[0], y2 = oy + v[1];
+        ps->cx = ox + v[2], ps->cy = oy + v[3];
+        if (!isfinite(x1 + y1 + x2 + y2 + ps->cx + ps->cy))
+            return pfail(p, at, "coordinate out of range");
+        st = svgb_cubic(b, x1, y1, x2, y2, ps->cx, ps->cy);
+        ps->ctlx = x2, ps->ctly = y2;
+        break;
+    }
+    case 'Q': case 'T': {
+        double qx, qy, cx, cy;
+        if (up == 'Q') {
+            qx = ox + v[0], qy = oy + v[1];
+            cx = ox + v[2], cy = oy + v[3];
+        } else {
+            qx = px, qy = py;
+            if (ps->prev == 'Q' || ps->prev == 'T')
+                qx = 2 * px - ps->ctlx, qy = 2 * py - ps->ctly;
+            cx = ox + v[0], cy = oy + v[1];
+        }
+        ps->cx = cx, ps->cy = cy;
+        if (!isfinite(qx + qy + cx + cy))
+            return pfail(p, at, "coordinate out of range");
+        /* degree elevation: the same curve as a cubic */
+        st = svgb_cubic(b, px + 2.0 / 3.0 * (qx - px), py + 2.0 / 3.0 * (qy - py),
+                        cx + 2.0 / 3.0 * (qx - cx), cy + 2.0 / 3.0 * (qy - cy), cx, cy);
+        ps->ctlx = qx, ps->ctly = qy;
+        break;
+    }
+    case 'A':
+        ps->cx = ox + v[3], ps->cy = oy + v[4];
+        if (!isfinite(ps->cx) || !isfinite(ps->cy))
+            return pfail(p, at, "coordinate out of range");
+        st = svgb_arc(b, v[0], v[1], v[2], a->f1, a->f2, ps->cx, ps->cy);
+        b->lx = ps->cx, b->ly = ps->cy;
+        break;
+    }
+    return st;
+}
+
 int svgp_parse_d(svgb *b, const char *d, size_t *off, char *msg, size_t msgsize)
 {
     pparse p = {d, 0, b, off, msg, msgsize};
-    char cmd = 0, prev = 0;
-    double cx = 0, cy = 0, sx = 0, sy = 0, ctlx = 0, ctly = 0;
+    pstate ps = {0, 0, 0, 0, 0, 0, 0, 0};
     int st = KIRI_OK;
     svgp_skip_wsp(d, &p.i);
+    /* one segment per round: a command letter or a repeated number group */
     while (d[p.i]) {
         size_t at = p.i;
-        char c = d[p.i];
-        if ((c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z')) {
-            if (!strchr("MmLlHhVvCcSsQqTtAaZz", c)) {
-                st = pfail(&p, at, "unknown command '%c'", c);
-                goto out;
-            }
-            if (!cmd && c != 'M' && c != 'm') {
-                st = pfail(&p, at, "path data must start with a moveto (M or m), found '%c'", c);
-                goto out;
-            }
-            cmd = c;
-            p.i++;
-            svgp_skip_wsp(d, &p.i);
-            if (c == 'Z' || c == 'z') {
-                st = pcheck(&p, at, svgb_close(b));
-                if (st)
-                    goto out;
-                cx = sx, cy = sy;
-                b->lx = sx, b->ly = sy;
-                prev = c;
-                continue;
-            }
-        } else if (!(cmd && is_num_start(c))) {
-            char what[32];
-            describe(d, at, what, sizeof what);
-            st = pfail(&p, at, cmd ? "unexpected %s" : "path data must start with a moveto (M or m), found %s",
-                       what);
-            goto out;
-        } else if (cmd == 'Z' || cmd == 'z') {
-            st = pfail(&p, at, "unexpected number after '%c'", cmd);
-            goto out;
-        }
-        int rel = cmd >= 'a';
-        double ox = rel ? cx : 0, oy = rel ? cy : 0;
-        double v[7];
-        int f1 = 0, f2 = 0;
-        switch (cmd) {
-        case 'M': case 'm':
-            if ((st = pnum(&p, cmd, &v[0])) || (st = pnum(&p, cmd, &v[1])))
-                goto out;
-            cx = ox + v[0], cy = oy + v[1];
-            if (!isfinite(cx) || !isfinite(cy)) {
-                st = pfail(&p, at, "coordinate out of range");
-                goto out;
-            }
-            sx = cx, sy = cy;
-            if ((st = pcheck(&p, at, svgb_move(b, cx, cy))))
-                goto out;
-            cmd = rel ? 'l' : 'L'; /* later pairs are implicit linetos */
-            break;
-        case 'L': case 'l':
-            if ((st = pnum(&p, cmd, &v[0])) || (st = pnum(&p, cmd, &v[1])))
-                goto out;
-            cx = ox + v[0], cy = oy + v[1];
-            break;
-        case 'H': case 'h':
-            if ((st = pnum(&p, cmd, &v[0])))
-                goto out;
-            cx = ox + v[0];
-            break;
-        case 'V': case 'v':
-            if ((st = pnum(&p, cmd, &v[0])))
-                goto out;
-            cy = oy + v[0];
-            break;
-        case 'C': case 'c':
-            for (int k = 0; k < 6; k++)
-                if ((st = pnum(&p, cmd, &v[k])))
-                    goto out;
-            break;
-        case 'S': case 's': case 'Q': case 'q':
-            for (int k = 0; k < 4; k++)
-                if ((st = pnum(&p, cmd, &v[k])))
-                    goto out;
-            break;
-        case 'T': case 't':
-            if ((st = pnum(&p, cmd, &v[0])) || (st = pnum(&p, cmd, &v[1])))
-                goto out;
-            break;
-        case 'A': case 'a':
-            for (int k = 0; k < 3; k++)
-                if ((st = pnum(&p, cmd, &v[k])))
-                    goto out;
-            if ((st = pflag(&p, &f1)) || (st = pflag(&p, &f2)))
-                goto out;
-            if ((st = pnum(&p, cmd, &v[3])) || (st = pnum(&p, cmd, &v[4])))
-                goto out;
-            break;
-        }
-        char up = (char)(cmd & ~0x20);
-        /* L, H, V moved cx, cy already; the others start at cx, cy */
-        double px = cx, py = cy;
-        if (up == 'M') {
-            prev = 'M';
+        int done = 0;
+        if ((st = path_command(&p, &ps, at, &done)))
+            return st;
+        if (done)
             continue;
-        }
-        switch (up) {
-        case 'L': case 'H': case 'V':
-            /* cx, cy already moved */
-            if (!isfinite(cx) || !isfinite(cy)) {
-                st = pfail(&p, at, "coordinate out of range");
-                goto out;
-            }
-            st = svgb_line(b, cx, cy);
-            break;
-        case 'C': {
-            double x1 = ox + v[0], y1 = oy + v[1], x2 = ox + v[2], y2 = oy + v[3];
-            cx = ox + v[4], cy = oy + v[5];
-            if (!isfinite(x1 + y1 + x2 + y2 + cx + cy)) {
-                st = pfail(&p, at, "coordinate out of range");
-                goto out;
-            }
-            st = svgb_cubic(b, x1, y1, x2, y2, cx, cy);
-            ctlx = x2, ctly = y2;
-            break;
-        }
-        case 'S': {
-            double x1 = px, y1 = py;
-            if (prev == 'C' || prev == 'S')
-                x1 = 2 * px - ctlx, y1 = 2 * py - ctly;
-            double x2 = ox + v[0], y2 = oy + v[1];
-            cx = ox + v[2], cy = oy + v[3];
-            if (!isfinite(x1 + y1 + x2 + y2 + cx + cy)) {
-                st = pfail(&p, at, "coordinate out of range");
-                goto out;
-            }
-            st = svgb_cubic(b, x1, y1, x2, y2, cx, cy);
-            ctlx = x2, ctly = y2;
-            break;
-        }
-        case 'Q': case 'T': {
-            double qx, qy;
-            if (up == 'Q') {
-                qx = ox + v[0], qy = oy + v[1];
-                cx = ox + v[2], cy = oy + v[3];
-            } else {
-                qx = px, qy = py;
-                if (prev == 'Q' || prev == 'T')
-                    qx = 2 * px - ctlx, qy = 2 * py - ctly;
-                cx = ox + v[0], cy = oy + v[1];
-            }
-            if (!isfinite(qx + qy + cx + cy)) {
-                st = pfail(&p, at, "coordinate out of range");
-                goto out;
-            }
-            /* degree elevation: the same curve as a cubic */
-            st = svgb_cubic(b, px + 2.0 / 3.0 * (qx - px), py + 2.0 / 3.0 * (qy - py),
-                            cx + 2.0 / 3.0 * (qx - cx), cy + 2.0 / 3.0 * (qy - cy), cx, cy);
-            ctlx = qx, ctly = qy;
-            break;
-        }
-        case 'A':
-            cx = ox + v[3], cy = oy + v[4];
-            if (!isfinite(cx) || !isfinite(cy)) {
-                st = pfail(&p, at, "coordinate out of range");
-                goto out;
-            }
-            st = svgb_arc(b, v[0], v[1], v[2], f1, f2, cx, cy);
-            b->lx = cx, b->ly = cy;
-            break;
-        }
-        if ((st = pcheck(&p, at, st)))
-            goto out;
-        prev = up;
+        int rel = ps.cmd >= 'a';
+        double ox = rel ? ps.cx : 0, oy = rel ? ps.cy : 0;
+        pargs a = {{0}, 0, 0};
+        if ((st = path_args(&p, &ps, at, ox, oy, &a)))
+            return st;
+        char up = (char)(ps.cmd & ~0x20);
+        if ((st = pcheck(&p, at, path_draw(&p, &ps, at, up, ox, oy, &a))))
+            return st;
+        ps.prev = up;
     }
-    st = pcheck(&p, p.i, svgb_end(b));
-out:
-    return st;
+    return pcheck(&p, p.i, svgb_end(b));
 }
 
 /* ---- transform lists -------------------------------------------------- */
