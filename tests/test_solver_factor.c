@@ -10,7 +10,7 @@
 
 #include "base/alloc.h"
 #include "solver/solver.h"
-#include "solver/linsolve/solver_factor.h"
+#include "solver/linsolve/linsolve_int.h"
 #include "solver/solver_internal.h"
 #include "solver/linsolve/solver_order.h"
 #include "solver/linsolve/solver_symbolic.h"

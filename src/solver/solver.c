@@ -146,7 +146,7 @@ void pd_free(pd_solver **pdp)
     if (!pdp || !*pdp)
         return;
     pd_solver *pd = *pdp;
-    pd_factor_free(&pd->f);
+    pd_global_free(pd);
     kiri_free(pd->x);
     kiri_free(pd->rest);
     kiri_free(pd->v);
@@ -302,9 +302,17 @@ static int iteration_ready(pd_solver *pd, int T, int accel, int m, kiri_error *e
 {
     int rc = ensure_scratch(pd, T, accel, m, err);
     if (!rc)
-        rc = pd_hot_order(pd, err);
-    if (!rc)
-        rc = pd_local_split(pd, T, err);
+        rc = pd_hot_order(pd, pd_global_perm(pd), err);
+    if (rc || pd_local_split_current(pd, T))
+        return rc;
+    if (T < 2)
+        return pd_local_split(pd, T, NULL, err);
+    /* the local step's split follows the solve's: the owner of each row */
+    unsigned char *own = kiri_malloc((size_t)pd->n);
+    if (!own)
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (local step split)");
+    rc = pd_local_split(pd, T, T > 1 && pd_global_owner(pd, T, own) ? own : NULL, err);
+    kiri_free(own);
     return rc;
 }
 
@@ -493,7 +501,7 @@ static void fill_report_common(pd_solver *pd, pd_report *rep, const pd_local_out
     rep->n_analyse = pd->n_analyse;
     rep->n_factorize = pd->n_factorize;
     rep->n_iterations = pd->n_iterations;
-    pd_factor_fill_report(pd, rep);
+    pd_global_fill_report(pd, rep);
 }
 
 int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_error *err)
@@ -503,7 +511,7 @@ int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_erro
         s = *s_in;
     else
         pd_settings_default(&s);
-    int rc = pd_factor_prepare(pd, &s, rep, err);
+    int rc = pd_global_prepare(pd, &s, rep, err);
     if (rc)
         return rc;
     /* and the iteration's scratch, so that pd_solve starts with nothing to
@@ -519,7 +527,7 @@ int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_erro
 
 double pd_energy(pd_solver *pd)
 {
-    if (pd->x_stale || ensure_scratch(pd, 1, 0, 0, NULL) || pd_hot_order(pd, NULL))
+    if (pd->x_stale || ensure_scratch(pd, 1, 0, 0, NULL) || pd_hot_order(pd, pd_global_perm(pd), NULL))
         return NAN; /* (inside a solve its scratch is the iterate) */
     pd_mode m = pd->mode;
     pd->mode = PD_STATIC; /* no inertia outside a step */
@@ -595,7 +603,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     /* factor first: the iteration's scratch (and Anderson's history) then
      * never coexists with the factorization's own peak (its update stacks
      * and front buffers, freed when it ends) */
-    if ((rc = pd_factor_prepare(pd, &s, &rep, err)))
+    if ((rc = pd_global_prepare(pd, &s, &rep, err)))
         goto fail;
     if ((rc = iteration_ready(pd, T, accel, m, err)))
         goto fail;
@@ -646,7 +654,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
         int Tg = adapt_pick(&pd->adapt_global, T, adapt);
         double dmax = 0; /* the plain step's largest move */
         /* without acceleration the solve takes the step itself: x += d, r = 0 */
-        if ((rc = accel ? pd_factor_solve(pd, r, Tg, &dmax, err) : pd_factor_step(pd, r, x, Tg, &dmax, err)))
+        if ((rc = accel ? pd_global_solve(pd, r, Tg, &dmax, err) : pd_global_step(pd, r, x, Tg, &dmax, err)))
             goto fail_restore;
         adapt_note(&pd->adapt_global, pd_now() - t0);
         rep.t_global += pd_now() - t0;
@@ -690,11 +698,11 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             rep.t_local += pd_now() - t0;
             /* a plain step never raises the energy but by rounding; when a
              * float factor's step does, go back to double (numeric refactor) */
-            if (Enew > E + 1e-9 * fabs(E) && pd_factor_is_float(pd)) {
-                pd_factor_float_failed(pd);
+            if (Enew > E + 1e-9 * fabs(E) && pd_global_is_float(pd)) {
+                pd_global_float_failed(pd);
                 rep.precision_fallback = 1;
                 pd_report rp;
-                if ((rc = pd_factor_prepare(pd, &s, &rp, err)))
+                if ((rc = pd_global_prepare(pd, &s, &rp, err)))
                     goto fail_restore;
                 rep.t_factorize += rp.t_factorize;
                 rep.factorized = 1;

@@ -615,9 +615,8 @@ pd_id pd_public_id(const pd_solver *pd, pd_id pos)
     return p < pd->cmap_n[t] ? PD_ID(t, pd->cid[t][p]) : pos;
 }
 
-int pd_hot_order(pd_solver *pd, kiri_error *err)
+int pd_hot_order(pd_solver *pd, const int *perm, kiri_error *err)
 {
-    const int *perm = pd_factor_perm(pd);
     if (hot_current(pd, perm))
         return KIRI_OK;
     pd->hot_valid = 0;

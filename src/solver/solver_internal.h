@@ -4,6 +4,7 @@
 #define KIRI_SOLVER_INTERNAL_H
 
 #include "solver/solver.h"
+#include "solver/linsolve/linsolve.h"
 #include "solver/linsolve/solver_simd.h"
 #include "solver/linsolve/solver_threads.h"
 
@@ -71,9 +72,6 @@ typedef struct pd_plane {
     double sw;
 } pd_plane;
 
-/* The CHOLMOD side, opaque outside solver_factor.c. */
-typedef struct pd_factor pd_factor;
-
 /* A stage's choice between one thread (0) and all (1), from timings. */
 typedef struct pd_adapt {
     double t[2];
@@ -115,7 +113,19 @@ struct pd_solver {
     int structure_dirty; /* constraints added: new pattern, re-analyse */
     int values_dirty;    /* weights, masses or time step changed: refactor */
 
-    pd_factor *f;
+    /* the global step: K (solver_matrix.c) and its backend (solver_global.c) */
+    pd_csc K;
+    int *comp;   /* n: the component of the constraint graph, for the anchoring test */
+    int ncomp;
+    double *reg; /* n: regularisation added to the diagonal */
+    int reg_components, reg_vertices, reg_all;
+    pd_ls *ls;
+    pd_ordering ls_ordering;    /* what the analysis was made with */
+    int ls_factored;
+    pd_precision ls_precision;  /* of the factor held */
+    int float_failed;           /* a float step raised the energy: double from now on */
+    double t_analyse, t_factorize; /* of the last prepare */
+    double t_pattern, t_ordering, t_symbolic, t_plan;
 
     /* The iteration's order of the points: the factor's, so that the solve
      * works in place on r with no permutation on the way in or out (N=100:
@@ -199,44 +209,53 @@ typedef struct pd_local_out {
 void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out);
 
 /* Make the local step's split for T threads (solver_proj.c), after
- * pd_hot_order; and free it. */
-int pd_local_split(pd_solver *pd, int T, kiri_error *err);
+ * pd_hot_order, from own (n: the thread that solves each position of the
+ * iteration's order; NULL: the solve is not split, so neither is the local
+ * step); current says whether the split is made for T and today's hidx
+ * (then own is not needed). And free it. */
+int pd_local_split_current(const pd_solver *pd, int T);
+int pd_local_split(pd_solver *pd, int T, const unsigned char *own, kiri_error *err);
 void pd_local_split_free(pd_solver *pd);
 /* Points per constraint of each type in hidx (planes: their plane_v). */
 extern const int pd_hot_per[PD_T_COUNT];
-/* Bring sperm and hidx up to date, the constraints' storage sorted to the
- * order (solver_constraint.c). */
-int pd_hot_order(pd_solver *pd, kiri_error *err);
+/* Bring sperm and hidx up to date for the order perm (n, perm[k] = the
+ * point at position k; NULL: the points' own), the constraints' storage
+ * sorted to it (solver_constraint.c). */
+int pd_hot_order(pd_solver *pd, const int *perm, kiri_error *err);
 /* The id of the constraint stored at position id pos (type and position). */
 pd_id pd_public_id(const pd_solver *pd, pd_id pos);
 /* x (3n, the points' order) into the iteration's order, and back. */
 void pd_to_order(const pd_solver *pd, const double *x, double *xo);
 void pd_from_order(const pd_solver *pd, const double *xo, double *x);
 
-/* ---- the factor (solver_factor.c) ---- */
-int pd_factor_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
+/* ---- K (solver_matrix.c): its pattern (and the components of the
+ * constraint graph), then its values with the masses and the
+ * regularisation of weak components (every component with reg_all). ---- */
+int pd_matrix_pattern(pd_solver *pd, kiri_error *err);
+int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err);
+void pd_matrix_free(pd_solver *pd);
+/* Debug builds: assert K's invariants (sorted rows in range, each column's
+ * diagonal last, finite values, a diagonal that is not negative). */
+void pd_matrix_check(const pd_solver *pd);
+
+/* ---- the global step (solver_global.c), through linsolve.h ---- */
+int pd_global_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
 /* Solve K d = r in place (r is 3n interleaved, in the iteration's order);
  * *dmax = the largest |d_i| when non-NULL. */
-int pd_factor_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_error *err);
+int pd_global_solve(pd_solver *pd, double *r, int threads, double *dmax, kiri_error *err);
 /* The plain step: x += K^-1 r, r = 0 (ready for the next residual), *dmax
- * as pd_factor_solve's. kiri's solve takes it row by row on the threads
- * that solved the rows. */
-int pd_factor_step(pd_solver *pd, double *r, double *x, int threads, double *dmax, kiri_error *err);
-/* The order the current factor solves in (its fill-reducing permutation)
- * when its solve takes r in that order, else NULL. */
-const int *pd_factor_perm(const pd_solver *pd);
-/* own[k] (n) = the thread that solves position k of the iteration's order
- * in the current factor's parallel solve for T threads; returns 0 (own
- * untouched) when that solve is not split. */
-int pd_factor_owner(const pd_solver *pd, int T, unsigned char *own);
-/* The diagonal regularisation weight of point i in the current factor (0 if none). */
-double pd_factor_reg(const pd_solver *pd, int i);
-void pd_factor_free(pd_factor **f);
+ * as pd_global_solve's. */
+int pd_global_step(pd_solver *pd, double *r, double *x, int threads, double *dmax, kiri_error *err);
+/* The order the current factor solves in when its solve takes r in that
+ * order, else NULL. */
+const int *pd_global_perm(const pd_solver *pd);
+/* own (n) = the thread that solves each position in the current factor's
+ * solve for T threads; 0 (own untouched) when that solve is not split. */
+int pd_global_owner(const pd_solver *pd, int T, unsigned char *own);
+void pd_global_free(pd_solver *pd);
 /* A float step raised the energy: use double from the next prepare on. */
-void pd_factor_float_failed(pd_solver *pd);
-int pd_factor_is_float(const pd_solver *pd);
-/* CHOLMOD objects still allocated when the last solver called cholmod_finish (0). */
-long pd_cholmod_leaked(void);
-void pd_factor_fill_report(const pd_solver *pd, pd_report *rep);
+void pd_global_float_failed(pd_solver *pd);
+int pd_global_is_float(const pd_solver *pd);
+void pd_global_fill_report(const pd_solver *pd, pd_report *rep);
 
 #endif

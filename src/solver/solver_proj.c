@@ -719,9 +719,14 @@ static size_t split_runs(const pd_solver *pd, const unsigned char *own, int T, s
     return nr;
 }
 
-int pd_local_split(pd_solver *pd, int T, kiri_error *err)
+int pd_local_split_current(const pd_solver *pd, int T)
 {
-    if (pd->lsplit_asked == T && pd->lsplit_hot == pd->hot_builds)
+    return pd->lsplit_asked == T && pd->lsplit_hot == pd->hot_builds;
+}
+
+int pd_local_split(pd_solver *pd, int T, const unsigned char *own, kiri_error *err)
+{
+    if (pd_local_split_current(pd, T))
         return KIRI_OK;
     pd_local_split_free(pd);
     pd->lsplit_asked = T;
@@ -729,11 +734,8 @@ int pd_local_split(pd_solver *pd, int T, kiri_error *err)
     if (T < 2 || T > PD_MAX_THREADS || !pd->hidx)
         return KIRI_OK;
     int n = pd->n, rc = KIRI_OK;
-    unsigned char *own = kiri_malloc((size_t)n);
     if (!own)
-        goto nomem;
-    if (!pd_factor_owner(pd, T, own))
-        goto done; /* no split solve: an even share of each type */
+        return KIRI_OK; /* no split solve: an even share of each type */
     size_t nr = split_runs(pd, own, T, NULL, NULL), nv = 0;
     for (int k = 0; k < n; k++)
         nv += k == 0 || own[k] != own[k - 1];
@@ -760,7 +762,6 @@ nomem:
     pd->lsplit_asked = 0; /* asked again next time */
     rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (local step split)");
 done:
-    kiri_free(own);
     return rc;
 }
 

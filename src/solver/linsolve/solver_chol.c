@@ -15,7 +15,7 @@
  * complement for its parent on a stack. Subtrees of the supernodal tree run
  * on separate threads, each with its own stack; the separators above them
  * run after, their large fronts split over two threads (dense_update). */
-#include "solver/linsolve/solver_factor.h"
+#include "solver/linsolve/linsolve_int.h"
 
 #include "base/alloc.h"
 
@@ -34,18 +34,18 @@ void dsyrk_(const char *uplo, const char *trans, const int *n, const int *k, con
 
 int pd_dense_max_rows = 300;
 
-void pd_chol_free(pd_factor *f)
+void pd_chol_free(pd_kfactor *f)
 {
     kiri_free(f->cp), f->cp = NULL;
     kiri_free(f->ci), f->ci = NULL;
     kiri_free(f->cq), f->cq = NULL;
     kiri_free(f->kid_p), f->kid_p = NULL;
     kiri_free(f->kid), f->kid = NULL;
-    kiri_free(f->stack), f->stack = NULL;
+    kiri_huge_free(f->stack), f->stack = NULL;
     kiri_free(f->map), f->map = NULL;
     kiri_free(f->uptr), f->uptr = NULL;
     kiri_free(f->arena_off), f->arena_off = NULL;
-    kiri_free(f->fbuf), f->fbuf = NULL;
+    kiri_huge_free(f->fbuf), f->fbuf = NULL;
     pd_split_free(&f->csplit);
     f->stack_size = 0;
     f->chol_threads = 0;
@@ -63,10 +63,9 @@ static size_t upd_size(const cholmod_factor *L, int s)
  * rows i >= j), A the upper triangle, iperm the inverse order: Lp (n + 1),
  * and *Li, *Lq allocated, Lq each entry's position in A; fill is n ints of
  * scratch. Returns -1 when out of memory. */
-static int lower_pattern(const cholmod_sparse *A, const int *iperm, int *Lp, int **Li_out, int **Lq_out,
-                         int *fill)
+static int lower_pattern(const pd_csc *A, const int *iperm, int *Lp, int **Li_out, int **Lq_out, int *fill)
 {
-    int n = (int)A->ncol;
+    int n = A->n;
     const int *Ap = A->p, *Ai = A->i;
     memset(Lp, 0, ((size_t)n + 1) * sizeof *Lp);
     for (int j = 0; j < n; j++)
@@ -96,11 +95,10 @@ static int lower_pattern(const cholmod_sparse *A, const int *iperm, int *Lp, int
     return 0;
 }
 
-int pd_chol_analyse(pd_factor *f, kiri_error *err)
+int pd_chol_analyse(pd_kfactor *f, const pd_csc *A, kiri_error *err)
 {
     pd_chol_free(f);
     const cholmod_factor *L = f->L;
-    const cholmod_sparse *A = f->A;
     if (!L->is_super || !f->postordered)
         return KIRI_OK; /* CHOLMOD factorizes this one */
     int n = (int)L->n, ns = (int)L->nsuper;
@@ -143,7 +141,7 @@ static int member(const char *in, int s, int want) { return !in || (in[s] != 0) 
 
 /* The peak of an update-matrix stack over supernodes first..last (those
  * with in[s] == want; in NULL: all), children outside the set not on it. */
-static size_t stack_peak(const pd_factor *f, int first, int last, const char *in, int want)
+static size_t stack_peak(const pd_kfactor *f, int first, int last, const char *in, int want)
 {
     const cholmod_factor *L = f->L;
     size_t top = 0, peak = 0;
@@ -178,7 +176,7 @@ static size_t max_front(const cholmod_factor *L, const char *in, int want)
 
 /* The subtrees for T threads (weighted by the flops of their fronts), each
  * with its own stack, and a stack for the separators above them. */
-static int plan(pd_factor *f, int T, kiri_error *err)
+static int plan(pd_kfactor *f, int T, kiri_error *err)
 {
     const cholmod_factor *L = f->L;
     const int *super = L->super, *pi = L->pi;
@@ -274,16 +272,16 @@ typedef struct front_out {
     double min_pivot;
 } front_out;
 
-static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int *rel, int par, double *xbuf,
+static int front(pd_kfactor *f, int s, double *arena, size_t *top, int *map, int *rel, int par, double *xbuf,
                  front_out *out)
 {
     cholmod_factor *L = f->L;
     const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;
-    const double *Ax = f->A->x;
+    const double *Ax = f->K->x;
     int k0 = super[s], nc = super[s + 1] - k0, nr = pi[s + 1] - pi[s], m = nr - nc;
     const int *rows = Ls + pi[s];
     /* in float mode the front is built in xbuf and only its float copy kept */
-    double *X = xbuf ? xbuf : (double *)L->x + px[s];
+    double *X = xbuf ? xbuf : f->Lx + px[s];
     for (int i = 0; i < nr; i++)
         map[rows[i]] = i;
     memset(X, 0, (size_t)nr * nc * sizeof *X);
@@ -321,7 +319,7 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
         dpotrf_("L", &nc, X, &nr, &info);
     if (info)
         return info;
-    const int *Ap = f->A->p, *Perm = L->Perm;
+    const int *Ap = f->K->p, *Perm = L->Perm;
     for (int j = 0; j < nc; j++) {
         double d = X[(size_t)j * nr + j], k = Ax[Ap[Perm[k0 + j] + 1] - 1]; /* K's diagonal: last in its column */
         double r = k > 0 ? d * d / k : 0;
@@ -353,28 +351,30 @@ static int front(pd_factor *f, int s, double *arena, size_t *top, int *map, int 
 }
 
 /* The work memory lives through one factorization only (the plan stays). */
-static void release_work(pd_factor *f)
+static void release_work(pd_kfactor *f)
 {
-    kiri_free(f->stack), f->stack = NULL;
+    kiri_huge_free(f->stack), f->stack = NULL;
     kiri_free(f->map), f->map = NULL;
-    kiri_free(f->fbuf), f->fbuf = NULL;
+    kiri_huge_free(f->fbuf), f->fbuf = NULL;
 }
 
-int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err)
+int pd_chol_factorize(pd_kfactor *f, int threads, int want_float, kiri_error *err)
 {
     cholmod_factor *L = f->L;
     int rc;
     pd_float_drop(f);
-    if (want_float) {
-        /* no double factor at all: each front's float copy goes straight here */
-        if (L->xtype != CHOLMOD_PATTERN && !cholmod_change_factor(CHOLMOD_PATTERN, 1, 1, 1, 1, L, &f->c))
+    /* the values in a block of their own (L stays symbolic); with
+     * want_float no double factor at all: each front's float copy goes
+     * straight to xf */
+    size_t xs = L->xsize ? L->xsize : 1;
+    if (want_float && !(f->xf = kiri_huge_alloc(xs * sizeof *f->xf, 0)))
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (float factor)");
+    if (!want_float) {
+        if (!f->Lx_own)
+            f->Lx = NULL;
+        if (!f->Lx && !(f->Lx = kiri_huge_alloc(xs * sizeof *f->Lx, 0)))
             return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factor values)");
-        f->xf = kiri_malloc((L->xsize ? L->xsize : 1) * sizeof *f->xf);
-        if (!f->xf)
-            return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (float factor)");
-        f->xf_own = 1;
-    } else if (L->xtype == CHOLMOD_PATTERN && !cholmod_change_factor(CHOLMOD_REAL, 1, 1, 1, 1, L, &f->c)) {
-        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factor values)");
+        f->Lx_own = 1;
     }
     int T = threads < 1 ? 1 : threads;
     if (f->chol_threads != T && (rc = plan(f, T, err)))
@@ -384,10 +384,10 @@ int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err
     const int *super = L->super;
     int ns = (int)L->nsuper, n = (int)L->n, nsub = f->csplit.n;
     size_t mapsz = (size_t)n + L->maxesize + 1, fsub = f->front_sub, ftop = f->front_top;
-    f->stack = kiri_malloc((f->stack_size ? f->stack_size : 1) * sizeof *f->stack);
+    f->stack = kiri_huge_alloc((f->stack_size ? f->stack_size : 1) * sizeof *f->stack, 0);
     f->map = kiri_malloc((size_t)(nsub ? T : 1) * mapsz * sizeof *f->map);
     if (!f->stack || !f->map ||
-        (want_float && !(f->fbuf = kiri_malloc(((size_t)T * fsub + ftop) * sizeof *f->fbuf)))) {
+        (want_float && !(f->fbuf = kiri_huge_alloc(((size_t)T * fsub + ftop) * sizeof *f->fbuf, 0)))) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (factorization stack)");
         goto fail;
     }

@@ -20,7 +20,7 @@
  * Golub & Van Loan, "Matrix Computations", ch. 4, by blocks of 4 columns:
  * a block is updated by all the columns left of it with that product, then
  * factored column by column. */
-#include "solver/linsolve/solver_factor.h"
+#include "solver/linsolve/linsolve_int.h"
 
 #include <math.h>
 

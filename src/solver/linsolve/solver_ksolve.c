@@ -2,22 +2,20 @@
  * elimination tree of supernodes split into subtrees for the threads (the top
  * separators serially), kernels for double or float values, 3 right-hand
  * sides interleaved. Reads the factor in CHOLMOD's layout. */
-#include "solver/linsolve/solver_factor.h"
+#include "solver/linsolve/linsolve_int.h"
 
 #include "base/alloc.h"
 
 #include <string.h>
 
-void pd_float_drop(pd_factor *f)
+void pd_float_drop(pd_kfactor *f)
 {
-    if (f->xf_own)
-        kiri_free(f->xf);
-    f->xf = NULL; /* else it lived in L->x */
-    f->xf_own = 0;
+    kiri_huge_free(f->xf);
+    f->xf = NULL;
 }
 
 /* The partition of the solve for a thread count (pd_ksolve_partition). */
-static void partition_free(pd_factor *f)
+static void partition_free(pd_kfactor *f)
 {
     kiri_free(f->tasks), f->tasks = NULL;
     kiri_free(f->top), f->top = NULL;
@@ -30,7 +28,7 @@ static void partition_free(pd_factor *f)
     f->part_threads = 0;
 }
 
-void pd_ksolve_free(pd_factor *f)
+void pd_ksolve_free(pd_kfactor *f)
 {
     pd_float_drop(f);
     kiri_free(f->dinv), f->dinv = NULL;
@@ -45,7 +43,7 @@ void pd_ksolve_free(pd_factor *f)
 /* kiri's supernodal solve: the elimination tree of supernodes, split into
  * subtrees for the threads (the top separators are solved serially). */
 
-int pd_ksolve_tree(pd_factor *f, kiri_error *err)
+int pd_ksolve_tree(pd_kfactor *f, kiri_error *err)
 {
     cholmod_factor *L = f->L;
     int ns = (int)L->nsuper, n = (int)L->n;
@@ -109,7 +107,7 @@ static size_t ws_size(const cholmod_factor *L)
 }
 
 /* The solve's partition: subtrees weighted by their factor entries. */
-int pd_ksolve_partition(pd_factor *f, int T, kiri_error *err)
+int pd_ksolve_partition(pd_kfactor *f, int T, kiri_error *err)
 {
     cholmod_factor *L = f->L;
     int ns = (int)L->nsuper, n = (int)L->n;
@@ -206,7 +204,7 @@ done:
 #undef KLOAD4
 #undef KINV
 
-int pd_ksolve_owner(const pd_factor *f, int T, unsigned char *own)
+int pd_ksolve_owner(const pd_kfactor *f, int T, unsigned char *own)
 {
     const cholmod_factor *L = f->L;
     if (f->ntasks == 0 || T <= 1 || T != f->part_threads)
@@ -234,11 +232,11 @@ double pd_take_step(double *y, double *x, int lo, int hi)
     return mx;
 }
 
-double pd_ksolve_run(pd_factor *f, double *y, int T, double *x)
+double pd_ksolve_run(pd_kfactor *f, double *y, int T, double *x)
 {
     const cholmod_factor *L = f->L;
     int n = (int)L->n, ns = (int)L->nsuper;
-    const double *Lxd = L->x, *dinv = f->dinv;
+    const double *Lxd = f->Lx, *dinv = f->dinv;
     const float *Lxf = f->xf;
     size_t wsz = f->ws_size;
     int nacc = f->ntopcols;

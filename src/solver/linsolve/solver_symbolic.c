@@ -26,6 +26,7 @@
 #include "solver/linsolve/solver_symbolic.h"
 
 #include "base/alloc.h"
+#include "solver/linsolve/linsolve_int.h"
 
 #include <string.h>
 
@@ -319,8 +320,7 @@ nomem:
     kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (symbolic analysis)");
     goto fail;
 cholmod_fail:
-    if (err && err->status == KIRI_OK)
-        kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (CHOLMOD symbolic factor)");
+    pd_cm_status(c, 0, "symbolic factor", err);
 fail:
     cholmod_free_factor(&L, c);
 out:

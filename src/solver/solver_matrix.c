@@ -1,10 +1,12 @@
-/* solver_matrix.c - the global matrix K = sum A_i^T A_i: its pattern from the
- * constraints' vertex sets, its values (+ masses / h^2, + the weak closeness
- * that regularises a component nothing anchors), and the components. */
-#include "solver/linsolve/solver_factor.h"
+/* solver_matrix.c - the global matrix K = sum A_i^T A_i as a plain CSC matrix
+ * (linsolve.h): its pattern from the constraints' vertex sets, its values
+ * (+ masses / h^2, + the weak closeness that regularises a component
+ * nothing anchors), and the components of the constraint graph. */
+#include "solver/solver_internal.h"
 
 #include "base/alloc.h"
 
+#include <assert.h>
 #include <limits.h>
 #include <math.h>
 #include <stdint.h>
@@ -197,17 +199,26 @@ static int pattern_components(int n, const int *Ap, const int *Ai, int *comp)
     return nc;
 }
 
+void pd_matrix_free(pd_solver *pd)
+{
+    kiri_free(pd->K.p), pd->K.p = NULL;
+    kiri_free(pd->K.i), pd->K.i = NULL;
+    kiri_huge_free(pd->K.x), pd->K.x = NULL;
+    kiri_free(pd->comp), pd->comp = NULL;
+    kiri_free(pd->reg), pd->reg = NULL;
+    pd->K.n = 0;
+}
+
 int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
 {
-    pd_factor *f = pd->f;
     int n = pd->n;
     int rc = KIRI_OK;
     int *col = NULL;
-    kiri_free(f->comp);
-    f->comp = kiri_malloc((size_t)n * sizeof(int));
-    kiri_free(f->reg);
-    f->reg = kiri_calloc((size_t)n, sizeof(double));
-    if (!f->comp || !f->reg) {
+    kiri_free(pd->comp);
+    pd->comp = kiri_malloc((size_t)n * sizeof(int));
+    kiri_free(pd->reg);
+    pd->reg = kiri_calloc((size_t)n, sizeof(double));
+    if (!pd->comp || !pd->reg) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix pattern)");
         goto out;
     }
@@ -247,18 +258,24 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
     }
     col[n] = q;
     size_t nnz = (size_t)q;
-    pd_cholmod_errors_to(err);
-    cholmod_free_sparse(&f->A, &f->c);
-    f->A = cholmod_allocate_sparse((size_t)n, (size_t)n, nnz, 1, 1, 1, CHOLMOD_REAL, &f->c);
-    if (!f->A) {
-        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (CHOLMOD matrix)");
+    /* K: copies of the block's columns and rows, values of their own */
+    pd_csc *K = &pd->K;
+    kiri_free(K->p), kiri_free(K->i), kiri_huge_free(K->x);
+    K->n = n;
+    K->p = kiri_malloc(((size_t)n + 1) * sizeof(int));
+    K->i = kiri_malloc((nnz ? nnz : 1) * sizeof(int));
+    K->x = kiri_huge_alloc((nnz ? nnz : 1) * sizeof(double), 0);
+    if (!K->p || !K->i || !K->x) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix)");
         goto out;
     }
-    memcpy(f->A->p, col, ((size_t)n + 1) * sizeof(int));
-    memcpy(f->A->i, rows, nnz * sizeof(int));
-    f->ncomp = pattern_components(n, col, rows, f->comp);
+    memcpy(K->p, col, ((size_t)n + 1) * sizeof(int));
+    memcpy(K->i, rows, nnz * sizeof(int));
+    pd->ncomp = pattern_components(n, col, rows, pd->comp);
 out:
     kiri_free(col);
+    if (rc)
+        pd_matrix_free(pd);
     return rc;
 }
 
@@ -277,7 +294,7 @@ static int find_row(const int *Ai, int a, int b, int row)
 
 static void values_fn(void *vctx, const int32_t *v, int k, const double *blk)
 {
-    cholmod_sparse *A = vctx;
+    pd_csc *A = vctx;
     const int *Ap = A->p, *Ai = A->i;
     double *Ax = A->x;
     for (int a = 0; a < k; a++)
@@ -292,15 +309,14 @@ static void values_fn(void *vctx, const int32_t *v, int k, const double *blk)
 
 int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
 {
-    pd_factor *f = pd->f;
     int n = pd->n;
-    cholmod_sparse *A = f->A;
+    pd_csc *A = &pd->K;
     double *Ax = A->x;
     const int *Ap = A->p;
     memset(Ax, 0, (size_t)Ap[n] * sizeof(double));
     double *scratch = kiri_malloc((size_t)pd->kmax * (size_t)pd->kmax * sizeof(double));
-    double *csum = kiri_calloc(2 * (size_t)f->ncomp + 1, sizeof(double));
-    int *csize = kiri_calloc((size_t)f->ncomp + 1, sizeof(int));
+    double *csum = kiri_calloc(2 * (size_t)pd->ncomp + 1, sizeof(double));
+    int *csize = kiri_calloc((size_t)pd->ncomp + 1, sizeof(int));
     int rc = KIRI_OK;
     if (!scratch || !csum || !csize) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix values)");
@@ -326,27 +342,27 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
     }
     for_each_block(pd, values_fn, A, scratch);
     /* anchoring: closeness weight against the component's total stiffness */
-    double *anchor = csum, *dsum = csum + f->ncomp;
+    double *anchor = csum, *dsum = csum + pd->ncomp;
     for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++)
-        anchor[f->comp[pd->close[c].v]] += pd->close[c].sw * pd->close[c].sw;
+        anchor[pd->comp[pd->close[c].v]] += pd->close[c].sw * pd->close[c].sw;
     for (int i = 0; i < n; i++) {
-        dsum[f->comp[i]] += Ax[Ap[i + 1] - 1];
-        csize[f->comp[i]]++;
+        dsum[pd->comp[i]] += Ax[Ap[i + 1] - 1];
+        csize[pd->comp[i]]++;
     }
     if (pd->mode == PD_DYNAMIC) {
         double ih2 = 1 / (pd->h * pd->h);
         for (int i = 0; i < n; i++)
             Ax[Ap[i + 1] - 1] += (pd->mass ? pd->mass[i] : 1.0) * ih2;
     }
-    f->reg_components = f->reg_vertices = 0;
-    f->reg_all = reg_all;
+    pd->reg_components = pd->reg_vertices = 0;
+    pd->reg_all = reg_all;
     double dtot = 0;
-    for (int c = 0; c < f->ncomp; c++)
+    for (int c = 0; c < pd->ncomp; c++)
         dtot += dsum[c];
     for (int i = 0; i < n; i++)
-        f->reg[i] = 0;
+        pd->reg[i] = 0;
     if (pd->mode == PD_STATIC || reg_all) {
-        for (int c = 0; c < f->ncomp; c++) {
+        for (int c = 0; c < pd->ncomp; c++) {
             int weak = anchor[c] <= 1e-9 * dsum[c];
             if (pd->mode == PD_DYNAMIC)
                 weak = 0;
@@ -355,14 +371,14 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
             /* weak closeness to the current positions: 1e-6 of the mean diagonal */
             double eps = dsum[c] > 0 ? 1e-6 * dsum[c] / csize[c] : (dtot > 0 ? 1e-6 * dtot / n : 1);
             anchor[c] = -eps; /* mark */
-            f->reg_components++;
+            pd->reg_components++;
         }
         for (int i = 0; i < n; i++) {
-            double e = anchor[f->comp[i]];
+            double e = anchor[pd->comp[i]];
             if (e < 0) {
-                f->reg[i] = -e;
+                pd->reg[i] = -e;
                 Ax[Ap[i + 1] - 1] += -e;
-                f->reg_vertices++;
+                pd->reg_vertices++;
             }
         }
     }
@@ -373,8 +389,17 @@ out:
     return rc;
 }
 
-double pd_factor_reg(const pd_solver *pd, int i)
+void pd_matrix_check(const pd_solver *pd)
 {
-    return pd->f && pd->f->reg ? pd->f->reg[i] : 0;
+    const pd_csc *K = &pd->K;
+    assert(K->n == pd->n && K->p[0] == 0);
+    for (int j = 0; j < K->n; j++) {
+        assert(K->p[j + 1] > K->p[j] && K->i[K->p[j + 1] - 1] == j);
+        for (int q = K->p[j]; q < K->p[j + 1] - 1; q++)
+            assert(K->i[q] >= 0 && K->i[q] < j && (q == K->p[j] || K->i[q - 1] < K->i[q]));
+        for (int q = K->p[j]; q < K->p[j + 1]; q++)
+            assert(isfinite(K->x[q]));
+        assert(K->x[K->p[j + 1] - 1] >= 0);
+    }
+    (void)K;
 }
-

@@ -1,10 +1,13 @@
-/* solver_factor.h - what the solver's CHOLMOD files share: the factor record
- * (matrix, CHOLMOD factor, kiri's solve structures) and their functions. */
-#ifndef KIRI_SOLVER_FACTOR_H
-#define KIRI_SOLVER_FACTOR_H
+/* linsolve_int.h - what the global step's files share, private to
+ * src/solver/linsolve/: CHOLMOD's common handling (both backends), kiri's
+ * backend record and its factorization, solve and dense kernels. */
+#ifndef KIRI_LINSOLVE_INT_H
+#define KIRI_LINSOLVE_INT_H
 
-#include "solver/solver_internal.h"
+#include "solver/linsolve/linsolve.h"
+#include "solver/linsolve/solver_simd.h"
 #include "solver/linsolve/solver_split.h"
+#include "solver/linsolve/solver_threads.h"
 
 #include <cholmod.h>
 
@@ -38,31 +41,22 @@ typedef struct pd_task {
 } pd_task;
 
 
-struct pd_factor {
-    cholmod_common c;
+/* kiri's backend: its record (ls_kiri.c), read by its factorization
+ * (solver_chol.c) and solves (solver_ksolve.c). */
+typedef struct pd_kfactor {
+    pd_ls base;
+    cholmod_common c; /* CHOLMOD holds the symbolic factor's layout (and AMD / METIS) */
     int started;
-    cholmod_sparse *A; /* K, upper triangle (stype 1), sorted columns */
-    cholmod_factor *L;
-    cholmod_dense *B, *X, *Y, *E; /* cholmod_solve2's input and reused workspace */
+    cholmod_factor *L; /* supernodal, symbolic: values in Lx or xf */
+    const pd_csc *K;   /* during a factorization: the matrix */
 
-    /* components of the constraint graph, for the anchoring test */
-    int *comp;
-    int ncomp;
-    double *reg; /* n: regularisation added to the diagonal */
-    int reg_components, reg_vertices, reg_all;
-
-    /* what the current analysis / factorization was made with */
-    pd_ordering ordering;
-    pd_backend backend;
-    pd_precision precision;
     int analysed, factored;
-    double t_analyse, t_factorize;
-    double t_pattern, t_ordering, t_symbolic, t_plan; /* parts of the last analysis */
-    int threads;      /* for the factorization */
 
-    /* kiri's supernodal solve */
-    float *xf;      /* the float copy of the factor, in L->x itself (NULL: double) */
-    int float_failed; /* a float step raised the energy: double from now on */
+    /* the factor's values: double (Lx, CHOLMOD's layout, kept out of L so
+     * that L never claims values it does not hold) or float (xf) */
+    double *Lx;
+    int Lx_own;     /* Lx is kiri's block (else CHOLMOD's values in L, lent) */
+    float *xf;
     double *dinv;   /* n: 1 / L_jj */
     double *ws;     /* per thread: ws_size doubles (7 x the most rows of a supernode) */
     size_t ws_size;
@@ -71,7 +65,7 @@ struct pd_factor {
     int *sfirst;    /* nsuper */
     double *sweight;
     int postordered;
-    /* the partition for part_threads threads */
+    /* the solve's partition for part_threads threads */
     int part_threads;
     pd_task *tasks;
     int ntasks;
@@ -83,9 +77,9 @@ struct pd_factor {
     double *acc;    /* threads * 3 * ntopcols */
     double share;   /* of the factor in parallel tasks */
 
-    /* kiri's multifrontal factorization (solver_chol.c) */
+    /* the multifrontal factorization (solver_chol.c) */
     int chol_ready;   /* the structures below match L */
-    int *cp, *ci, *cq; /* K's lower triangle in factor order: rows, and positions in A->x */
+    int *cp, *ci, *cq; /* K's lower triangle in factor order: rows, and positions in K->x */
     int *kid_p, *kid;  /* children of each supernode */
     double **uptr;     /* where each supernode's update matrix sits */
     double *stack;     /* the stacks of the update matrices, one per subtree and the top's */
@@ -98,35 +92,49 @@ struct pd_factor {
     double *fbuf;      /* float mode: the fronts' double buffers, per thread */
     size_t front_sub, front_top; /* their sizes: per subtree thread, and the top's */
     double min_pivot;  /* of the last factorization: smallest L_jj^2 / K_jj */
-    int xf_own;        /* xf is its own block (kiri's float mode), not in L->x */
-};
+} pd_kfactor;
 
-/* CHOLMOD's errors in this thread go to err from now on (solver_factor.c). */
-void pd_cholmod_errors_to(kiri_error *err);
+/* ---- CHOLMOD's side, shared by both backends (ls_cholmod.c) ---- */
 
-/* solver_matrix.c: K's pattern (and the components of the constraint graph),
- * then its values with the masses and the regularisation of weak components. */
-int pd_matrix_pattern(pd_solver *pd, kiri_error *err);
-int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err);
+/* cholmod_start on c with kiri's settings (errors kept, not printed),
+ * the library set up once per process; and cholmod_finish, noting what
+ * it leaked (pd_cholmod_leaked). */
+void pd_cm_start(cholmod_common *c);
+void pd_cm_finish(cholmod_common *c);
+/* The status of the CHOLMOD call just made on c (ok its return value): KIRI_OK,
+ * or CHOLMOD's error as a kiri_status with its message in err. The one place
+ * CHOLMOD's status is read. */
+int pd_cm_status(cholmod_common *c, int ok, const char *what, kiri_error *err);
+/* K as CHOLMOD sees it (a header over K's arrays, upper triangle). */
+cholmod_sparse pd_cm_wrap(const pd_csc *K);
+/* The symbolic factor of K for a (CHOLMOD's analysis, or with the geometric
+ * ordering kiri's own when kiri_symbolic). NULL with err set. */
+cholmod_factor *pd_cm_analyse(cholmod_common *c, const pd_csc *K, const pd_ls_analysis *a, int simplicial,
+                              int kiri_symbolic, pd_ls_times *t, kiri_error *err);
+/* CHOLMOD's own numeric factorization of K into L, its OpenMP regions run
+ * inactive (see ls_cholmod.c). */
+int pd_cm_factorize(cholmod_common *c, const pd_csc *K, cholmod_factor *L, kiri_error *err);
+/* The smallest pivot relative to its diagonal entry of K for a factor
+ * whose values are Lx (CHOLMOD's layout). */
+double pd_cm_min_pivot(const cholmod_factor *L, const double *Lx, const pd_csc *K);
+
+pd_ls *pd_ls_cholmod_new(pd_backend b, kiri_error *err);
+pd_ls *pd_ls_kiri_new(kiri_error *err);
 
 /* solver_ksolve.c: kiri's supernodal solves of L L^T y = y in place (y in
  * the factor's order, x y z interleaved: the iteration works in that order),
  * subtrees of the elimination tree on the threads. */
-int pd_ksolve_tree(pd_factor *f, kiri_error *err);
-int pd_ksolve_partition(pd_factor *f, int threads, kiri_error *err);
-/* Rows lo..hi of the plain step: x += y, y's rows zeroed (the next residual
- * is summed into them); returns their largest |y_i|^2. With x NULL, only
- * that. */
-double pd_take_step(double *y, double *x, int lo, int hi);
+int pd_ksolve_tree(pd_kfactor *f, kiri_error *err);
+int pd_ksolve_partition(pd_kfactor *f, int threads, kiri_error *err);
 /* With x (3n, the same order), also take the plain step (pd_take_step) on
  * the rows each thread solved; returns its largest |y_i|^2 (0 without x). */
-double pd_ksolve_run(pd_factor *f, double *y, int threads, double *x);
+double pd_ksolve_run(pd_kfactor *f, double *y, int threads, double *x);
 /* own[k] (n) = the thread whose subtrees hold column k (the top's: 0) in
  * the solve's partition for T threads; 0 when it has none. */
-int pd_ksolve_owner(const pd_factor *f, int T, unsigned char *own);
-void pd_ksolve_free(pd_factor *f);
+int pd_ksolve_owner(const pd_kfactor *f, int T, unsigned char *own);
+void pd_ksolve_free(pd_kfactor *f);
 /* Forget the float factor (freeing it when it is its own block). */
-void pd_float_drop(pd_factor *f);
+void pd_float_drop(pd_kfactor *f);
 
 /* solver_chol.c: kiri's multifrontal numeric factorization into L (which
  * must be supernodal and postordered; otherwise analyse leaves chol_ready 0
@@ -134,7 +142,7 @@ void pd_float_drop(pd_factor *f);
  * pd_ksolve_tree; factorize sets L->minor to n or the failed column, fills
  * dinv and min_pivot, and with want_float keeps only a float factor in xf
  * (L stays symbolic). */
-int pd_chol_analyse(pd_factor *f, kiri_error *err);
+int pd_chol_analyse(pd_kfactor *f, const pd_csc *K, kiri_error *err);
 /* solver_dense.c: the small fronts' dense work. pd_dense_panel factors X
  * (nr x nc, column-major, ld nr) in place: its top nc x nc block becomes the
  * lower Cholesky factor L11 (the strict upper part untouched), the rows
@@ -161,7 +169,7 @@ void pd_dense_syrk(double *U, int m, const double *B, int ld, int k);
  * triangle with a positive diagonal, replaced by its inverse; its strict
  * upper part set to zero. */
 void pd_dense_trinv(double *X, int nr, int nc);
-int pd_chol_factorize(pd_factor *f, int threads, int want_float, kiri_error *err);
-void pd_chol_free(pd_factor *f);
+int pd_chol_factorize(pd_kfactor *f, int threads, int want_float, kiri_error *err);
+void pd_chol_free(pd_kfactor *f);
 
 #endif
