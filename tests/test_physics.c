@@ -15,10 +15,31 @@
 #include "solver/solver.h"
 
 #include <math.h>
+#include <stdio.h>
 
 /* cmocka 1.1's assert_float_equal compares in float; compare doubles. */
 #define assert_near(a, b, tol) assert_true(fabs((double)(a) - (double)(b)) <= (tol))
 #include <string.h>
+
+/* physics_build on a scene of m made of the material named, holding fixed
+ * and pulling handles by pull (NULL: none), the other fields defaults. The vertex arrays stay the
+ * caller's: this scene is never given to physics_scene_free. */
+static pd_solver *build(const mesh *m, const char *material, const uint32_t *fixed, size_t n_fixed,
+                        const uint32_t *handles, size_t n_handles, const double pull[3],
+                        pd_id *handle_ids, physics_counts *counts, kiri_error *err)
+{
+    physics_scene sc;
+    physics_scene_init(&sc);
+    sc.mesh = m;
+    sc.material = physics_material_find(material);
+    sc.fixed = (uint32_t *)fixed;
+    sc.n_fixed = n_fixed;
+    sc.handles = (uint32_t *)handles;
+    sc.n_handles = n_handles;
+    if (pull)
+        memcpy(sc.pull, pull, sizeof sc.pull);
+    return physics_build(&sc, handle_ids, counts, err);
+}
 
 static void solve_static(pd_solver *pd, pd_report *rep)
 {
@@ -71,8 +92,7 @@ static void test_counts_and_sides(void **state)
     assert_non_null(strstr(err.message, "middle"));
 
     physics_counts c;
-    pd_solver *pd = physics_build(&m, physics_material_find("paper"), NULL, left, nl, top, nt,
-                                  NULL, NULL, &c, &err);
+    pd_solver *pd = build(&m, "paper", left, nl, top, nt, NULL, NULL, &c, &err);
     assert_non_null(pd);
     /* 4x3 quads: 31 edges, 12 faces = 24 fan triangles, 17 interior edges. */
     assert_int_equal(c.edges, 31);
@@ -89,8 +109,7 @@ static void test_counts_and_sides(void **state)
 
     /* A mesh with deleted slots must be compacted first. */
     mesh_delete_face(&m, 0);
-    assert_null(physics_build(&m, physics_material_find("paper"), NULL, NULL, 0, NULL, 0, NULL,
-                              NULL, NULL, &err));
+    assert_null(build(&m, "paper", NULL, 0, NULL, 0, NULL, NULL, NULL, &err));
     assert_int_equal(err.status, KIRI_ERR_INVALID);
     assert_non_null(strstr(err.message, "compact"));
     kiri_free(left);
@@ -105,12 +124,62 @@ static void test_counts_and_sides(void **state)
         m.rest[i] *= 1e-9;
     for (size_t i = 0; i < 3 * m.nv; i++)
         m.x[i] *= 1e-9;
-    pd = physics_build(&m, physics_material_find("paper"), NULL, NULL, 0, NULL, 0, NULL, NULL, &c,
-                       &err);
+    pd = build(&m, "paper", NULL, 0, NULL, 0, NULL, NULL, &c, &err);
     assert_non_null(pd);
     assert_int_equal(c.triangles, 24);
     assert_int_equal(c.skipped, 0);
     pd_free(&pd);
+    mesh_free(&m);
+}
+
+/* The scene's selectors become vertex sets: each vertex once per set, in
+ * selector order; the scene frees them. */
+static void test_scene_select(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 4, 3, NULL), KIRI_OK);
+    physics_scene sc;
+    physics_scene_init(&sc);
+    assert_string_equal(sc.material->name, "paper");
+    sc.mesh = &m;
+    const physics_selector left = {"left", 0, 0, 0}, disc = {"", 2, 1, 1}, top = {"top", 0, 0, 0};
+    sc.fix_sel[sc.n_fix_sel++] = left;
+    sc.fix_sel[sc.n_fix_sel++] = disc;
+    sc.fix_sel[sc.n_fix_sel++] = left; /* again: nothing new */
+    sc.handle_sel[sc.n_handle_sel++] = top;
+    sc.handle_sel[sc.n_handle_sel++] = left; /* a vertex may be fixed and a handle */
+    assert_int_equal(physics_scene_select(&sc, NULL), KIRI_OK);
+    assert_int_equal(sc.n_fixed, 4 + 5);
+    assert_int_equal(sc.n_handles, 5 + 3); /* the top-left corner once */
+    for (size_t k = 0; k < 4; k++)
+        assert_true(m.rest[2 * sc.fixed[k]] == 0);
+    physics_counts c;
+    pd_solver *pd = physics_build(&sc, NULL, &c, NULL);
+    assert_non_null(pd);
+    assert_int_equal(c.fixed, 9);
+    assert_int_equal(c.handles, 8);
+    pd_free(&pd);
+    pd_settings set;
+    sc.preset = PD_PRESET_DRAFT;
+    sc.max_iters = 7;
+    sc.accel = 0;
+    physics_scene_settings(&sc, &set);
+    assert_int_equal(set.max_iters, 7);
+    assert_int_equal(set.accel, 0);
+    physics_scene_free(&sc);
+    assert_null(sc.fixed);
+    assert_null(sc.handles);
+    assert_int_equal(sc.n_fixed + sc.n_handles, 0);
+    /* A bad selector leaves both sets empty. */
+    snprintf(sc.handle_sel[0].side, sizeof sc.handle_sel[0].side, "middle");
+    kiri_error err = {0};
+    assert_int_equal(physics_scene_select(&sc, &err), KIRI_ERR_INVALID);
+    assert_non_null(strstr(err.message, "middle"));
+    assert_null(sc.fixed);
+    assert_int_equal(sc.n_fixed, 0);
+    physics_scene_free(&sc);
     mesh_free(&m);
 }
 
@@ -139,8 +208,7 @@ static void test_slit_opens(void **state)
     assert_int_equal(physics_select_side(&m, "top", 1e-9, &top, &nt, NULL), KIRI_OK);
     const double pull[3] = {0, 3, 0};
     kiri_error err = {0};
-    pd_solver *pd = physics_build(&m, physics_material_find("cloth"), NULL, bottom, nb, top, nt,
-                                  pull, NULL, NULL, &err);
+    pd_solver *pd = build(&m, "cloth", bottom, nb, top, nt, pull, NULL, NULL, &err);
     assert_non_null(pd);
     pd_report rep;
     solve_static(pd, &rep);
@@ -177,8 +245,7 @@ static void test_rotating_squares_auxetic(void **state)
     assert_int_equal(physics_select_side(&m, "left", 1e-9, &left, &nl, NULL), KIRI_OK);
     assert_int_equal(physics_select_side(&m, "right", 1e-9, &right, &nr, NULL), KIRI_OK);
     const double pull[3] = {1.5, 0, 0};
-    pd_solver *pd = physics_build(&m, physics_material_find("paper"), NULL, left, nl, right, nr,
-                                  pull, NULL, NULL, NULL);
+    pd_solver *pd = build(&m, "paper", left, nl, right, nr, pull, NULL, NULL, NULL);
     assert_non_null(pd);
     pd_report rep;
     solve_static(pd, &rep);
@@ -218,8 +285,7 @@ static void test_unanchored(void **state)
     mesh m;
     mesh_init(&m);
     assert_int_equal(mesh_gen_hex(&m, 3, NULL), KIRI_OK);
-    pd_solver *pd = physics_build(&m, physics_material_find("rubber"), NULL, NULL, 0, NULL, 0,
-                                  NULL, NULL, NULL, NULL);
+    pd_solver *pd = build(&m, "rubber", NULL, 0, NULL, 0, NULL, NULL, NULL, NULL);
     assert_non_null(pd);
     pd_report rep;
     solve_static(pd, &rep);
@@ -240,6 +306,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_materials),
         cmocka_unit_test(test_counts_and_sides),
+        cmocka_unit_test(test_scene_select),
         cmocka_unit_test(test_slit_opens),
         cmocka_unit_test(test_rotating_squares_auxetic),
         cmocka_unit_test(test_unanchored),

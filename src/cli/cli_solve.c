@@ -12,14 +12,6 @@
 #include <stdlib.h>
 #include <string.h>
 
-#define MAX_SELECTORS 16
-
-/* One --fix / --handle selector: a side of the rest plane, or a disc. */
-struct selector {
-    const char *side; /* NULL for a disc */
-    double u, v, r;
-};
-
 static void solve_usage_line(FILE *f)
 {
     fprintf(f, "usage: kiri solve IN.obj -o OUT.obj [--material NAME] [--fix SIDE]...\n"
@@ -76,33 +68,11 @@ static int parse_side(const char *s)
     return !strcmp(s, "left") || !strcmp(s, "right") || !strcmp(s, "bottom") || !strcmp(s, "top");
 }
 
-/* Append the vertices a selector picks to *list (kept a set by mark). */
-static int add_selection(const mesh *m, const struct selector *sel, unsigned char *mark,
-                         uint32_t *list, size_t *n, kiri_error *err)
-{
-    uint32_t *pick;
-    size_t np;
-    double tol = 1e-9 * (1 + mesh_mean_edge_rest_length(m));
-    int rc = sel->side ? physics_select_side(m, sel->side, tol, &pick, &np, err)
-                       : physics_select_disc(m, sel->u, sel->v, sel->r, &pick, &np, err);
-    if (rc)
-        return rc;
-    for (size_t k = 0; k < np; k++)
-        if (!mark[pick[k]]) {
-            mark[pick[k]] = 1;
-            list[(*n)++] = pick[k];
-        }
-    kiri_free(pick);
-    return KIRI_OK;
-}
-
 int cli_solve(int argc, char **argv)
 {
     const char *in = NULL, *out = NULL, *mat_name = "paper";
-    struct selector fix_sel[MAX_SELECTORS], handle_sel[MAX_SELECTORS];
-    int nfix = 0, nhandle = 0, iters = -1, accel = -1, dyn_steps = 0;
-    double pull[3] = {0, 0, 0}, gravity = 0, dt = 0.01, damping = 0.02, perturb = 0;
-    pd_preset preset = PD_PRESET_NORMAL;
+    physics_scene sc;
+    physics_scene_init(&sc);
 
     for (int i = 0; i < argc; i++) {
         const char *a = argv[i];
@@ -121,7 +91,7 @@ int cli_solve(int argc, char **argv)
         } else if (!strcmp(a, "--fix") || !strcmp(a, "--handle") || !strcmp(a, "--fix-disc") ||
                    !strcmp(a, "--handle-disc")) {
             int fix = a[2] == 'f', disc = strstr(a, "-disc") != NULL;
-            struct selector sl = {NULL, 0, 0, 0};
+            physics_selector sl = {"", 0, 0, 0};
             if (disc) {
                 if (more < 3 || cli_parse_double(argv[i + 1], &sl.u) ||
                     cli_parse_double(argv[i + 2], &sl.v) || cli_parse_double(argv[i + 3], &sl.r) ||
@@ -131,17 +101,17 @@ int cli_solve(int argc, char **argv)
             } else {
                 if (more < 1 || !parse_side(argv[i + 1]))
                     return solve_usage_error("expected left, right, bottom or top after", a);
-                sl.side = argv[++i];
+                snprintf(sl.side, sizeof sl.side, "%s", argv[++i]);
             }
-            if ((fix ? nfix : nhandle) == MAX_SELECTORS)
+            if ((fix ? sc.n_fix_sel : sc.n_handle_sel) == PHYSICS_MAX_SELECTORS)
                 return solve_usage_error("too many", a);
             if (fix)
-                fix_sel[nfix++] = sl;
+                sc.fix_sel[sc.n_fix_sel++] = sl;
             else
-                handle_sel[nhandle++] = sl;
+                sc.handle_sel[sc.n_handle_sel++] = sl;
         } else if (!strcmp(a, "--pull")) {
-            if (more < 3 || cli_parse_double(argv[i + 1], &pull[0]) ||
-                cli_parse_double(argv[i + 2], &pull[1]) || cli_parse_double(argv[i + 3], &pull[2]))
+            if (more < 3 || cli_parse_double(argv[i + 1], &sc.pull[0]) ||
+                cli_parse_double(argv[i + 2], &sc.pull[1]) || cli_parse_double(argv[i + 3], &sc.pull[2]))
                 return solve_usage_error("expected three numbers after", a);
             i += 3;
         } else if (!strcmp(a, "--gravity") || !strcmp(a, "--dt") || !strcmp(a, "--damping") ||
@@ -150,13 +120,13 @@ int cli_solve(int argc, char **argv)
             if (more < 1 || cli_parse_double(argv[i + 1], &v))
                 return solve_usage_error("expected a number after", a);
             if (!strcmp(a, "--gravity"))
-                gravity = v;
+                sc.gravity = v;
             else if (!strcmp(a, "--dt"))
-                dt = v;
+                sc.dt = v;
             else if (!strcmp(a, "--perturb"))
-                perturb = v;
+                sc.perturb = v;
             else
-                damping = v;
+                sc.damping = v;
             i++;
         } else if (!strcmp(a, "--iters") || !strcmp(a, "--dynamic")) {
             char *end;
@@ -164,22 +134,22 @@ int cli_solve(int argc, char **argv)
             if (!more || *end || v < 1 || v > 100000000)
                 return solve_usage_error("expected a positive count after", a);
             if (a[2] == 'i')
-                iters = (int)v;
+                sc.max_iters = (int)v;
             else
-                dyn_steps = (int)v;
+                sc.dynamic_steps = (int)v;
             i++;
         } else if (!strcmp(a, "--accel")) {
             if (more < 1 || (strcmp(argv[i + 1], "on") && strcmp(argv[i + 1], "off")))
                 return solve_usage_error("expected on or off after", a);
-            accel = !strcmp(argv[++i], "on");
+            sc.accel = !strcmp(argv[++i], "on");
         } else if (!strcmp(a, "--preset")) {
             const char *p = more ? argv[i + 1] : "";
             if (!strcmp(p, "draft"))
-                preset = PD_PRESET_DRAFT;
+                sc.preset = PD_PRESET_DRAFT;
             else if (!strcmp(p, "normal"))
-                preset = PD_PRESET_NORMAL;
+                sc.preset = PD_PRESET_NORMAL;
             else if (!strcmp(p, "exact"))
-                preset = PD_PRESET_EXACT;
+                sc.preset = PD_PRESET_EXACT;
             else
                 return solve_usage_error("expected draft, normal or exact after", a);
             i++;
@@ -195,10 +165,10 @@ int cli_solve(int argc, char **argv)
         return solve_usage_error("missing input OBJ", NULL);
     if (!out)
         return solve_usage_error("missing -o OUT.obj", NULL);
-    const physics_material *mat = physics_material_find(mat_name);
-    if (!mat)
+    sc.material = physics_material_find(mat_name);
+    if (!sc.material)
         return solve_usage_error("unknown material", mat_name);
-    if (!(dt > 0) || damping < 0 || damping > 1)
+    if (!(sc.dt > 0) || sc.damping < 0 || sc.damping > 1)
         return solve_usage_error("--dt must be > 0 and --damping in [0, 1]", NULL);
 
     int rc = CLI_BAD_INPUT;
@@ -206,10 +176,6 @@ int cli_solve(int argc, char **argv)
     mesh m;
     mesh_init(&m);
     pd_solver *pd = NULL;
-    unsigned char *mark = NULL;
-    uint32_t *fixed = NULL, *handles = NULL;
-    size_t n_fixed = 0, n_handles = 0;
-    physics_counts counts;
     pd_report rep;
     memset(&rep, 0, sizeof rep);
 
@@ -221,45 +187,18 @@ int cli_solve(int argc, char **argv)
         kiri_error_set(&err, KIRI_ERR_INVALID, in, 0, 0, "the mesh has no vertices");
         goto fail;
     }
-    mark = kiri_calloc(m.nv, 2);
-    fixed = kiri_malloc(m.nv * sizeof *fixed);
-    handles = kiri_malloc(m.nv * sizeof *handles);
-    if (!mark || !fixed || !handles) {
-        kiri_fail(&err, KIRI_ERR_NOMEM, "out of memory");
+    sc.mesh = &m;
+    if (physics_scene_select(&sc, &err))
         goto fail;
-    }
-    for (int s = 0; s < nfix; s++)
-        if (add_selection(&m, &fix_sel[s], mark, fixed, &n_fixed, &err))
-            goto fail;
-    for (int s = 0; s < nhandle; s++)
-        if (add_selection(&m, &handle_sel[s], mark + m.nv, handles, &n_handles, &err))
-            goto fail;
-
-    /* A flat sheet pulled in its plane stays in it by symmetry; a small
-     * smooth ripple lets it find the out-of-plane shape real paper takes. */
-    if (perturb != 0)
-        for (size_t v = 0; v < m.nv; v++)
-            m.x[3 * v + 2] += perturb * sin(1.3 * m.rest[2 * v]) * cos(1.7 * m.rest[2 * v + 1]);
-    pd = physics_build(&m, mat, NULL, fixed, n_fixed, handles, n_handles, pull, NULL, &counts, &err);
+    pd = physics_build(&sc, NULL, NULL, &err);
     if (!pd)
         goto fail;
     pd_settings set;
-    pd_settings_default(&set);
-    pd_settings_preset(&set, preset);
-    if (iters > 0)
-        set.max_iters = iters;
-    set.accel = accel;
-    if (gravity != 0) {
-        const double g[3] = {0, 0, -gravity};
-        if (pd_set_gravity(pd, g, &err))
-            goto fail;
-    }
+    physics_scene_settings(&sc, &set);
     double seconds = 0;
     int total_iters = 0;
-    if (dyn_steps > 0) {
-        if (pd_set_mode(pd, PD_DYNAMIC, dt, damping, &err))
-            goto fail;
-        for (int s = 0; s < dyn_steps; s++) {
+    if (sc.dynamic_steps > 0) {
+        for (int s = 0; s < sc.dynamic_steps; s++) {
             if (pd_solve(pd, &set, &rep, &err))
                 goto fail;
             seconds += rep.t_total;
@@ -279,12 +218,12 @@ int cli_solve(int argc, char **argv)
 
     FILE *rf = strcmp(out, "-") ? stdout : stderr;
     fprintf(rf, "vertices: %zu\nfaces: %zu\nmaterial: %s\n", mesh_n_vertices(&m), mesh_n_faces(&m),
-            mat->name);
-    fprintf(rf, "constraints: %d\nfixed: %zu\nhandles: %zu\n", pd_constraint_count(pd), n_fixed,
-            n_handles);
-    fprintf(rf, "mode: %s\n", dyn_steps > 0 ? "dynamic" : "static");
-    if (dyn_steps > 0)
-        fprintf(rf, "steps: %d\n", dyn_steps);
+            sc.material->name);
+    fprintf(rf, "constraints: %d\nfixed: %zu\nhandles: %zu\n", pd_constraint_count(pd), sc.n_fixed,
+            sc.n_handles);
+    fprintf(rf, "mode: %s\n", sc.dynamic_steps > 0 ? "dynamic" : "static");
+    if (sc.dynamic_steps > 0)
+        fprintf(rf, "steps: %d\n", sc.dynamic_steps);
     fprintf(rf, "iterations: %d\nstop: %s\n", total_iters, pd_stop_name(rep.stop));
     fprintf(rf, "energy: %.9g\nenergy_start: %.9g\n", rep.energy, rep.energy_start);
     fprintf(rf, "max_violation: %.6g\nmax_edge_error: %.6g\n", rep.max_violation,
@@ -299,9 +238,7 @@ fail:
     cli_print_error(&err);
 done:
     pd_free(&pd);
-    kiri_free(mark);
-    kiri_free(fixed);
-    kiri_free(handles);
+    physics_scene_free(&sc);
     mesh_free(&m);
     return rc;
 }

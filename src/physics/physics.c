@@ -38,37 +38,107 @@ const physics_material *physics_material_find(const char *name)
     return NULL;
 }
 
-/* Add one constraint; negative ids are errors. */
+void physics_scene_init(physics_scene *sc)
+{
+    memset(sc, 0, sizeof *sc);
+    sc->material = physics_material_find("paper");
+    sc->anchor.fix_w = 1e3;
+    sc->anchor.handle_w = 1e2;
+    sc->preset = PD_PRESET_NORMAL;
+    sc->accel = -1;
+    sc->dt = 0.01;
+    sc->damping = 0.02;
+}
+
+void physics_scene_free(physics_scene *sc)
+{
+    if (!sc)
+        return;
+    kiri_free(sc->fixed);
+    kiri_free(sc->handles);
+    sc->fixed = sc->handles = NULL;
+    sc->n_fixed = sc->n_handles = 0;
+}
+
+/* Append the vertices one selector picks to list[*n], skipping those mark
+ * already holds (mark keeps the list a set). */
+static int select_one(const mesh *m, const physics_selector *sel, double tol, unsigned char *mark,
+                      uint32_t *list, size_t *n, kiri_error *err)
+{
+    uint32_t *pick;
+    size_t np;
+    int rc = sel->side[0] ? physics_select_side(m, sel->side, tol, &pick, &np, err)
+                          : physics_select_disc(m, sel->u, sel->v, sel->r, &pick, &np, err);
+    if (rc)
+        return rc;
+    for (size_t k = 0; k < np; k++)
+        if (!mark[pick[k]]) {
+            mark[pick[k]] = 1;
+            list[(*n)++] = pick[k];
+        }
+    kiri_free(pick);
+    return KIRI_OK;
+}
+
+int physics_scene_select(physics_scene *sc, kiri_error *err)
+{
+    kiri_error_clear(err);
+    physics_scene_free(sc);
+    const mesh *m = sc->mesh;
+    if (!m || m->nv == 0)
+        return kiri_fail(err, KIRI_ERR_INVALID, "selecting vertices needs a mesh with vertices");
+    int rc = KIRI_OK;
+    /* One mark per vertex and set: a vertex may be both fixed and a handle. */
+    unsigned char *mark = kiri_calloc(m->nv, 2);
+    sc->fixed = kiri_malloc(m->nv * sizeof *sc->fixed);
+    sc->handles = kiri_malloc(m->nv * sizeof *sc->handles);
+    if (!mark || !sc->fixed || !sc->handles) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
+        goto out;
+    }
+    double tol = 1e-9 * (1 + mesh_mean_edge_rest_length(m));
+    for (size_t s = 0; s < sc->n_fix_sel && !rc; s++)
+        rc = select_one(m, &sc->fix_sel[s], tol, mark, sc->fixed, &sc->n_fixed, err);
+    for (size_t s = 0; s < sc->n_handle_sel && !rc; s++)
+        rc = select_one(m, &sc->handle_sel[s], tol, mark + m->nv, sc->handles, &sc->n_handles, err);
+out:
+    kiri_free(mark);
+    if (rc)
+        physics_scene_free(sc);
+    return rc;
+}
+
+void physics_scene_settings(const physics_scene *sc, pd_settings *set)
+{
+    pd_settings_default(set);
+    pd_settings_preset(set, sc->preset);
+    if (sc->max_iters > 0)
+        set->max_iters = sc->max_iters;
+    set->accel = sc->accel;
+}
+
+/* Add one constraint and count it; a negative id is the solver's error
+ * status (err holds its message), which the adding function returns. */
 #define ADD(call, counter)                                                                         \
     do {                                                                                           \
         pd_id id_ = (call);                                                                        \
         if (id_ < 0)                                                                               \
-            goto fail;                                                                             \
+            return id_;                                                                            \
         counter++;                                                                                 \
     } while (0)
 
-pd_solver *physics_build(const mesh *m, const physics_material *mat, const physics_anchor *anchor,
-                         const uint32_t *fixed, size_t n_fixed, const uint32_t *handles,
-                         size_t n_handles, const double pull[3], pd_id *handle_ids,
-                         physics_counts *counts, kiri_error *err)
+/* A new solver for m's rest plane (z = 0), started at x. */
+static pd_solver *build_solver(const mesh *m, const double *x, kiri_error *err)
 {
-    physics_counts c;
-    memset(&c, 0, sizeof c);
-    pd_solver *pd = NULL;
-    double *rest = NULL;
-    physics_anchor an = {1e3, 1e2};
-    if (anchor)
-        an = *anchor;
     if (!mesh_is_compact(m)) {
         kiri_fail(err, KIRI_ERR_INVALID, "physics needs a compact mesh (call mesh_compact first)");
         return NULL;
     }
     if (m->nv == 0 || m->nv > (size_t)INT32_MAX) {
-        kiri_fail(err, KIRI_ERR_INVALID, "physics needs 1 to %d vertices, got %zu",
-                       INT32_MAX, m->nv);
+        kiri_fail(err, KIRI_ERR_INVALID, "physics needs 1 to %d vertices, got %zu", INT32_MAX, m->nv);
         return NULL;
     }
-    rest = kiri_malloc(3 * m->nv * sizeof *rest);
+    double *rest = kiri_malloc(3 * m->nv * sizeof *rest);
     if (!rest) {
         kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
         return NULL;
@@ -78,17 +148,22 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
         rest[3 * v + 1] = m->rest[2 * v + 1];
         rest[3 * v + 2] = 0;
     }
-    pd = pd_new((int)m->nv, rest, err);
+    pd_solver *pd = pd_new((int)m->nv, rest, err);
     kiri_free(rest);
-    if (!pd)
-        return NULL;
-    if (pd_set_positions(pd, m->x, err))
-        goto fail;
+    if (pd && pd_set_positions(pd, x, err))
+        pd_free(&pd);
+    return pd;
+}
 
+/* The material's constraints on every edge: strain, and bending (or the
+ * crease weight) across each interior edge. */
+static int add_edges(pd_solver *pd, const mesh *m, const physics_material *mat, physics_counts *c,
+                     kiri_error *err)
+{
     for (uint32_t e = 0; e < m->nh / 2; e++) {
         int i = (int)m->he_to[2 * e + 1], j = (int)m->he_to[2 * e];
         if (mat->edge_w > 0)
-            ADD(pd_add_edge_strain(pd, i, j, mat->edge_w, mat->edge_min, mat->edge_max, err), c.edges);
+            ADD(pd_add_edge_strain(pd, i, j, mat->edge_w, mat->edge_min, mat->edge_max, err), c->edges);
         /* Bending across an interior edge between two faces. For polygons the
          * opposite corners are those next to the edge, as ShapeOp takes them
          * for triangles. */
@@ -98,12 +173,20 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
         if (bw > 0 && m->he_face[h] != MESH_NONE && m->he_face[o] != MESH_NONE) {
             int k = (int)m->he_to[m->he_next[h]], l = (int)m->he_to[m->he_next[o]];
             if (k != l) {
-                ADD(pd_add_bending(pd, i, j, k, l, bw, mat->bend_min, mat->bend_max, err), c.bends);
+                ADD(pd_add_bending(pd, i, j, k, l, bw, mat->bend_min, mat->bend_max, err), c->bends);
                 if (crease)
-                    c.creases++;
+                    c->creases++;
             }
         }
     }
+    return KIRI_OK;
+}
+
+/* The material's constraints on every face: strain and area on each fan
+ * triangle, the rectangle on each quad. */
+static int add_faces(pd_solver *pd, const mesh *m, const physics_material *mat, physics_counts *c,
+                     kiri_error *err)
+{
     for (uint32_t f = 0; f < m->nf; f++) {
         int corner[64];
         size_t deg = 0;
@@ -116,7 +199,7 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
         /* Degenerate rest triangles are the solver's to disable (relative to
          * the sheet's size); only faces too large to fan here are skipped. */
         if (deg > 64) {
-            c.skipped++;
+            c->skipped++;
             continue;
         }
         /* Fan triangles from the first corner. */
@@ -124,43 +207,93 @@ pd_solver *physics_build(const mesh *m, const physics_material *mat, const physi
             int a = corner[0], b = corner[t], d = corner[t + 1];
             if (mat->tri_w > 0)
                 ADD(pd_add_triangle_strain(pd, a, b, d, mat->tri_w, mat->tri_min, mat->tri_max, err),
-                    c.triangles);
+                    c->triangles);
             if (mat->area_w > 0)
-                ADD(pd_add_area(pd, a, b, d, mat->area_w, mat->area_min, mat->area_max, err), c.areas);
+                ADD(pd_add_area(pd, a, b, d, mat->area_w, mat->area_min, mat->area_max, err), c->areas);
         }
         if (deg == 4 && mat->rect_w > 0)
-            ADD(pd_add_rectangle(pd, corner, mat->rect_w, err), c.rects);
+            ADD(pd_add_rectangle(pd, corner, mat->rect_w, err), c->rects);
     }
-    for (size_t k = 0; k < n_fixed; k++) {
-        uint32_t v = fixed[k];
-        if (v >= m->nv) {
-            kiri_fail(err, KIRI_ERR_INVALID, "fixed vertex %u out of range", v);
-            goto fail;
-        }
-        ADD(pd_add_closeness(pd, (int)v, an.fix_w, &m->x[3 * (size_t)v], err), c.fixed);
+    return KIRI_OK;
+}
+
+/* Closeness constraints: the fixed vertices to where they start, the
+ * handles to there plus the pull. */
+static int add_anchors(pd_solver *pd, const physics_scene *sc, const double *x, pd_id *handle_ids,
+                       physics_counts *c, kiri_error *err)
+{
+    size_t nv = sc->mesh->nv;
+    for (size_t k = 0; k < sc->n_fixed; k++) {
+        uint32_t v = sc->fixed[k];
+        if (v >= nv)
+            return kiri_fail(err, KIRI_ERR_INVALID, "fixed vertex %u out of range", v);
+        ADD(pd_add_closeness(pd, (int)v, sc->anchor.fix_w, &x[3 * (size_t)v], err), c->fixed);
     }
-    for (size_t k = 0; k < n_handles; k++) {
-        uint32_t v = handles[k];
-        if (v >= m->nv) {
-            kiri_fail(err, KIRI_ERR_INVALID, "handle vertex %u out of range", v);
-            goto fail;
-        }
+    for (size_t k = 0; k < sc->n_handles; k++) {
+        uint32_t v = sc->handles[k];
+        if (v >= nv)
+            return kiri_fail(err, KIRI_ERR_INVALID, "handle vertex %u out of range", v);
         double t[3];
         for (int a = 0; a < 3; a++)
-            t[a] = m->x[3 * (size_t)v + a] + (pull ? pull[a] : 0);
-        pd_id id = pd_add_closeness(pd, (int)v, an.handle_w, t, err);
+            t[a] = x[3 * (size_t)v + a] + sc->pull[a];
+        pd_id id = pd_add_closeness(pd, (int)v, sc->anchor.handle_w, t, err);
         if (id < 0)
-            goto fail;
+            return id;
         if (handle_ids)
             handle_ids[k] = id;
-        c.handles++;
+        c->handles++;
     }
+    return KIRI_OK;
+}
+
+#undef ADD
+
+pd_solver *physics_build(const physics_scene *sc, pd_id *handle_ids, physics_counts *counts,
+                         kiri_error *err)
+{
+    kiri_error_clear(err);
+    const mesh *m = sc->mesh;
+    physics_counts c;
+    memset(&c, 0, sizeof c);
+    pd_solver *pd = NULL;
+    double *lifted = NULL;
+    const double *x = m->x;
+    /* A flat sheet pulled in its plane stays in it by symmetry; a small
+     * smooth ripple lets it find the out-of-plane shape real paper takes.
+     * The ripple is in the start positions (and so in the anchors' targets),
+     * never in the caller's mesh. */
+    if (sc->perturb != 0 && mesh_is_compact(m) && m->nv > 0) {
+        lifted = kiri_malloc(3 * m->nv * sizeof *lifted);
+        if (!lifted) {
+            kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
+            return NULL;
+        }
+        memcpy(lifted, m->x, 3 * m->nv * sizeof *lifted);
+        for (size_t v = 0; v < m->nv; v++)
+            lifted[3 * v + 2] += sc->perturb * sin(1.3 * m->rest[2 * v]) * cos(1.7 * m->rest[2 * v + 1]);
+        x = lifted;
+    }
+    pd = build_solver(m, x, err);
+    if (!pd)
+        goto out;
+    if (add_edges(pd, m, sc->material, &c, err) || add_faces(pd, m, sc->material, &c, err) ||
+        add_anchors(pd, sc, x, handle_ids, &c, err))
+        goto fail;
+    if (sc->gravity != 0) {
+        const double g[3] = {0, 0, -sc->gravity};
+        if (pd_set_gravity(pd, g, err))
+            goto fail;
+    }
+    if (sc->dynamic_steps > 0 && pd_set_mode(pd, PD_DYNAMIC, sc->dt, sc->damping, err))
+        goto fail;
     if (counts)
         *counts = c;
-    return pd;
+    goto out;
 fail:
     pd_free(&pd);
-    return NULL;
+out:
+    kiri_free(lifted);
+    return pd;
 }
 
 int physics_select_side(const mesh *m, const char *side, double tol, uint32_t **out, size_t *n,
