@@ -29,7 +29,9 @@ EOF
 
 try "info keys"
 run gen quad 10 10 -o grid.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
 run info grid.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key bbox out.txt)" "0 0 0 10 10 0"
 assert_eq "$(key rest_bbox out.txt)" "0 0 10 10"
 assert_eq "$(key total_area out.txt)" 100
@@ -37,17 +39,25 @@ assert_eq "$(key face_degrees out.txt)" "4:100"
 assert_eq "$(key hinge_vertices out.txt)" 0
 assert_eq "$(key rest_from out.txt)" vt
 run gen hinged-quad 10 10 -o hinged.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
 run info hinged.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key hinge_vertices out.txt)" 180
 assert_eq "$(key boundary_edges out.txt)" 400
 
 try "gen to stdout, info from stdin"
-"$KIRI" gen hex 2 -o - 2>err.txt | "$KIRI" info - >out.txt
+{
+    "$KIRI" gen hex 2 -o - 2>err.txt
+    echo $? >gen_rc.txt
+} | "$KIRI" info - >out.txt 2>info_err.txt
+rc=$?
+assert_eq "$(cat gen_rc.txt)" 0 "gen: $(cat err.txt)"
+assert_eq "$rc" 0 "info: $(cat info_err.txt)"
 assert_eq "$(key vertices out.txt) $(key faces out.txt) $(key file out.txt)" "19 24 <stdin>"
 
 try "gen -v"
 run gen trisquare 2 -o ts.obj -v
-assert_eq "$rc" 0
+assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key vertices out.txt) $(key edges out.txt) $(key faces out.txt)" "9 16 8"
 
 try "help"
@@ -69,7 +79,7 @@ for args in "gen" "gen nosuch 1 -o u.obj" "gen quad 1 -o u.obj" "gen quad a 2 -o
     run $args
     assert_eq "$rc" 2
     assert_has "$(cat err.txt)" "usage: kiri "
-    [ -e u.obj ] && fail "u.obj was written"
+    assert_absent u.obj
 done
 
 # ---- bad input: exit 1 with kiri: file:line: message --------------------------
@@ -77,10 +87,11 @@ try "parameter out of range"
 run gen quad 0 3 -o r.obj
 assert_eq "$rc" 1
 assert_eq "$(cat err.txt)" "kiri: quad: W must be at least 1 (got 0)"
-[ -e r.obj ] && fail "r.obj was written"
+assert_absent r.obj
 run gen hex 100000 -o r.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "kiri: hex: R gives 60000000000 faces, more than the limit"
+assert_absent r.obj
 
 try "bad OBJ: index out of range"
 printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 7\n' >bad.obj

@@ -24,7 +24,7 @@ try "kiri info agrees with kiri cut"
 run info c.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
 for k in vertices edges faces components boundary_loops; do
-    assert_eq "$(key $k out.txt)" "$(key $k cut.txt)" "$k"
+    assert_same "$(key $k out.txt)" "$(key $k cut.txt)" "$k"
 done
 assert_eq "$(key valid out.txt)" yes
 assert_eq "$(key boundary_loops out.txt)" 2
@@ -47,13 +47,12 @@ assert_eq "$(key components out.txt)" 1
 assert_eq "$(key valid out.txt)" yes
 # the left column (21 vertices), (0,10) split in two where the lateral slit leaves the border
 assert_eq "$(key fixed out.txt)" 22
-c=$(key crossings out.txt)
-[ "$c" -gt 10 ] || fail "expected more than 10 crossings, got $c"
-cr=$(key creases out.txt)
-[ "$cr" -gt 10 ] || fail "expected more than 10 creases, got $cr"
+assert_awk 'c > 10' -v c="$(key crossings out.txt)" # crossings
+assert_awk 'cr > 10' -v cr="$(key creases out.txt)" # creases
 cp out.txt cut.txt
 run info t2.obj
-assert_eq "$(key vertices out.txt)" "$(key vertices cut.txt)"
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_same "$(key vertices out.txt)" "$(key vertices cut.txt)" vertices
 assert_eq "$(key components out.txt)" 1
 
 try "a clamp curve and the options in both spellings"
@@ -89,7 +88,7 @@ printf '<svg>\n<path d="M0 0 L1 1"\n' >broken.svg
 run cut g.obj broken.svg -o new.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "kiri: broken.svg:"
-[ -e new.obj ] && fail "new.obj was written"
+assert_absent new.obj
 
 try "an open fix shape"
 cat >openfix.svg <<'EOF'
@@ -101,7 +100,7 @@ EOF
 run cut g.obj openfix.svg -o new.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "kiri: openfix.svg:3: fix shape path 'anchor' is not closed"
-[ -e new.obj ] && fail "new.obj was written"
+assert_absent new.obj
 
 try "a clamp curve jumping between pieces"
 cat >jump.svg <<'EOF'
@@ -124,19 +123,20 @@ EOF
 run cut two.obj jump.svg -o new.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "kiri: jump.svg:2: clamp path 'j': leg 1:"
-[ -e new.obj ] && fail "new.obj was written"
+assert_absent new.obj
 
 try "a pattern off the sheet"
 printf '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><path d="M200 200 L300 300"/></svg>\n' >off.svg
 run cut g.obj off.svg -o new.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "misses the sheet"
-[ -e new.obj ] && fail "new.obj was written"
+assert_absent new.obj
 
 try "a missing mesh"
 run cut nothere.obj "$pat/central-slit.svg" -o new.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "kiri: "
+assert_absent new.obj
 
 # ---- usage: exit 2 ------------------------------------------------------------
 try "usage errors"
@@ -153,6 +153,6 @@ assert_eq "$rc" 2
 run cut --help
 assert_eq "$rc" 0
 assert_has "$(cat out.txt)" "usage: kiri cut"
-[ -e x.obj ] && fail "x.obj was written"
+assert_absent x.obj
 
 sys_finish

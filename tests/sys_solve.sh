@@ -23,6 +23,7 @@ assert_eq "$(key stop slit.txt)" converged
 assert_eq "$(key regularised slit.txt)" no
 try "slit: the top row moved up by 6"
 run info s.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
 assert_awk 'y > 25.5 && y < 26.5' -v y="$(key bbox out.txt | awk '{print $5}')"
 
 try "a disc selector"
@@ -39,15 +40,27 @@ assert_eq "$(key fixed out.txt)" 8
 # it; the ripple of --perturb lets the solver find that, flat it cannot.
 try "net garland: flat and perturbed"
 run gen quad 40 20 -o n.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
 run cut n.obj "$pat/net-garland.svg" -o nc.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
 run solve nc.obj -o flat.obj --fix left --handle right --pull 15 0 0
+assert_eq "$rc" 0 "$(cat err.txt)"
 cp out.txt flat.txt
+assert_eq "$(key valid flat.txt)" yes
 run solve nc.obj -o bent.obj --fix left --handle right --pull 15 0 0 --perturb 0.01
+assert_eq "$rc" 0 "$(cat err.txt)"
 cp out.txt bent.txt
+assert_eq "$(key valid bent.txt)" yes
+# the depth of the bounding box, z max - z min; six numbers or nothing
+depth() { key bbox out.txt | awk 'NF == 6 { print $6 - $3 }'; }
+try "net garland: flat stays flat"
 run info flat.obj
-assert_awk 'z < 1e-9' -v z="$(key bbox out.txt | awk '{print $6 - $3}')"
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_awk 'z < 1e-9' -v z="$(depth)"
+try "net garland: perturbed buckles, at less than half the energy"
 run info bent.obj
-assert_awk 'z > 1' -v z="$(key bbox out.txt | awk '{print $6 - $3}')"
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_awk 'z > 1' -v z="$(depth)"
 assert_awk 'a < 0.5 * b' -v a="$(key energy bent.txt)" -v b="$(key energy flat.txt)"
 
 # ---- bad input --------------------------------------------------------------
@@ -60,7 +73,7 @@ printf 'v 0 0 0\nv 1 0 0\nf 1 2 9\n' > bad.obj
 run solve bad.obj -o s.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "bad.obj:3:"
-cmp -s s.obj keep.obj || fail "s.obj changed"
+assert_eq "$(cmp s.obj keep.obj 2>&1 && echo same)" same "s.obj changed"
 run solve
 assert_eq "$rc" 2
 run solve c.obj -o s.obj --fix middle
