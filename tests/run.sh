@@ -1,6 +1,7 @@
 #!/bin/sh
-# run.sh - run every cmocka test binary given, then the shell system tests,
-# and close with one line a CI reader understands: "N passed, N failed".
+# run.sh - run every cmocka test binary given, then the shell system tests and
+# their mutation test, and close with one line a CI reader understands:
+# "N passed, N failed".
 passed=0; failed=0; broken=""
 for t in "$@"; do
     out=$("$t" 2>&1); rc=$?
@@ -15,6 +16,11 @@ for s in tests/sys_*.sh; do
     if KIRI="${KIRI:-build/kiri}" sh "$s"; then passed=$((passed + 1)); echo "[       OK ] $s"
     else failed=$((failed + 1)); echo "[  FAILED  ] $s"; fi
 done
+# the system tests must fail when a command does nothing (tests/mutation.sh)
+if [ -f tests/mutation.sh ]; then
+    if KIRI="${KIRI:-build/kiri}" sh tests/mutation.sh; then passed=$((passed + 1)); echo "[       OK ] tests/mutation.sh"
+    else failed=$((failed + 1)); echo "[  FAILED  ] tests/mutation.sh"; fi
+fi
 [ -n "$broken" ] && echo "crashed or failed without a cmocka summary:$broken"
 echo "$passed passed, $failed failed"
 [ $failed -eq 0 ]
