@@ -301,6 +301,49 @@ static void test_unanchored(void **state)
     mesh_free(&m);
 }
 
+/* error.h's contract: a public entry point clears the record, so a reused
+ * record that still says a call failed says KIRI_OK after one that works. */
+static void stale(kiri_error *err)
+{
+    kiri_fail(err, KIRI_ERR_IO, "an earlier failure");
+}
+
+static void test_error_cleared_on_entry(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 4, 3, NULL), KIRI_OK);
+    kiri_error err;
+    uint32_t *sel;
+    size_t n;
+    stale(&err);
+    assert_int_equal(physics_select_side(&m, "left", 1e-9, &sel, &n, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.message, "");
+    kiri_free(sel);
+    stale(&err);
+    assert_int_equal(physics_select_disc(&m, 2, 1, 1, &sel, &n, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    kiri_free(sel);
+    physics_scene sc;
+    physics_scene_init(&sc);
+    sc.mesh = &m;
+    const physics_selector left = {"left", 0, 0, 0};
+    sc.fix_sel[sc.n_fix_sel++] = left;
+    stale(&err);
+    assert_int_equal(physics_scene_select(&sc, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    stale(&err);
+    pd_solver *pd = physics_build(&sc, NULL, NULL, &err);
+    assert_non_null(pd);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.message, "");
+    pd_free(&pd);
+    physics_scene_free(&sc);
+    mesh_free(&m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -310,6 +353,7 @@ int main(void)
         cmocka_unit_test(test_slit_opens),
         cmocka_unit_test(test_rotating_squares_auxetic),
         cmocka_unit_test(test_unanchored),
+        cmocka_unit_test(test_error_cleared_on_entry),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

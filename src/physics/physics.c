@@ -300,6 +300,7 @@ int physics_select_side(const mesh *m, const char *side, double tol, uint32_t **
                         kiri_error *err)
 {
     int axis, take_max;
+    kiri_error_clear(err);
     *out = NULL;
     *n = 0;
     if (!strcmp(side, "left"))
@@ -330,6 +331,7 @@ int physics_select_side(const mesh *m, const char *side, double tol, uint32_t **
 int physics_select_disc(const mesh *m, double u, double v, double r, uint32_t **out, size_t *n,
                         kiri_error *err)
 {
+    kiri_error_clear(err);
     *out = NULL;
     *n = 0;
     if (!(r >= 0) || !isfinite(u) || !isfinite(v) || !isfinite(r))
