@@ -1,5 +1,7 @@
 /* test_patterns.c - every pattern in patterns/ applied to the meshes its comment
- * names: a valid mesh, the promised shape and component counts, cut lengths. */
+ * names: a valid mesh, the promised shape and component counts, cut lengths.
+ * One cmocka test per case, named "pattern on generator", so one failure
+ * hides no other. */
 #include <setjmp.h>
 #include <stdarg.h>
 #include <stddef.h>
@@ -145,13 +147,14 @@ static void run_case(const pcase *c)
     if (!strcmp(c->file, "rotating-squares.svg"))
         check_rotating_squares(&m);
     assert_true(r.edges_cut > 0);
-    if (c->on_grid) {
+    /* on the grid the cut is the pattern; off it, chords of the flattened
+     * curves, less the pieces inside the end faces */
+    double tol = c->on_grid ? 1e-9 : 0.06;
+    if (c->on_grid)
         assert_int_equal(r.crossings, 0);
-        assert_true(fabs(r.cut_length - want_len) < 1e-9 * want_len);
-    } else {
-        /* chords of the flattened curves, less the pieces inside the end faces */
-        assert_true(fabs(r.cut_length - want_len) < 0.06 * want_len);
-    }
+    if (!(fabs(r.cut_length - want_len) < tol * want_len))
+        fail_msg("%s on %s: cut length %.12g, the pattern's %.12g, off by more than %g of it",
+                 c->file, c->gen, r.cut_length, want_len, tol);
     /* every inserted vertex lies on a placed, flattened cut shape (the
      * others from nv0 on are the cut's copies of original vertices) */
     for (uint32_t v = (uint32_t)nv0; v < m.nv; v++) {
@@ -190,11 +193,10 @@ static void run_case(const pcase *c)
     mesh_free(&m);
 }
 
-static void test_each_case(void **state)
+/* One case; its pcase comes as the test's initial state. */
+static void test_case(void **state)
 {
-    (void)state;
-    for (size_t i = 0; i < NCASES; i++)
-        run_case(&cases[i]);
+    run_case(*state);
 }
 
 /* Every file in patterns/ has a case. */
@@ -223,9 +225,16 @@ static void test_every_pattern_covered(void **state)
 
 int main(void)
 {
-    const struct CMUnitTest tests[] = {
-        cmocka_unit_test(test_every_pattern_covered),
-        cmocka_unit_test(test_each_case),
-    };
+    static char names[NCASES][64];
+    struct CMUnitTest tests[NCASES + 1] = {cmocka_unit_test(test_every_pattern_covered)};
+    for (size_t i = 0; i < NCASES; i++) {
+        const pcase *c = &cases[i];
+        if (c->np == 2)
+            snprintf(names[i], sizeof names[i], "%s on %s %ld %ld", c->file, c->gen, c->p[0], c->p[1]);
+        else
+            snprintf(names[i], sizeof names[i], "%s on %s %ld", c->file, c->gen, c->p[0]);
+        tests[i + 1] = (struct CMUnitTest){.name = names[i], .test_func = test_case,
+                                           .initial_state = (void *)c};
+    }
     return cmocka_run_group_tests(tests, NULL, NULL);
 }
