@@ -88,9 +88,8 @@ int map_read_svg(const mesh *m, const char *path, const svg_options *base,
  *     crossed together. Faces are assumed convex in the rest plane. Where
  *     snapping makes several hits within the snap distance of each other,
  *     the walk reorders or skips hits to keep the chain joined; a join that
- *     still fails inside a face is counted in res->gaps (measured: none in
- *     144,000 random cases of 1-3 crossing curves on six kinds of sheet,
- *     none on patterns/).
+ *     still fails inside a face is counted in res->gaps (expected 0; the
+ *     tests assert it on random crossing curves and on patterns/).
  *  2. clamp every clamp shape on the walked mesh: for each leg (consecutive
  *     polyline points, the closing leg too for a closed shape), the cheapest
  *     path along existing edges from the vertex nearest its start to the

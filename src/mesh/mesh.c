@@ -53,6 +53,8 @@ static int grow_group(void **arrs[], const size_t elem[], size_t narr, size_t *c
     return 0;
 }
 
+/* The attribute arrays of each element kind grow together, so that an
+ * index valid in one is valid in all (the parallel arrays stay in step). */
 static int reserve_v(mesh *m, size_t nv)
 {
     void **a[] = {(void **)&m->x, (void **)&m->rest, (void **)&m->vflags, (void **)&m->vhe};
@@ -109,6 +111,7 @@ uint32_t mesh_add_vertex(mesh *m, const double x[3], const double rest[2])
     return (uint32_t)v;
 }
 
+/* An edge is its two halfedges 2e and 2e+1, added together: nh stays even. */
 uint32_t mesh_add_edge(mesh *m)
 {
     if (m->nh + 2 > MESH_MAX_INDEX || reserve_h(m, m->nh + 2))
@@ -596,6 +599,12 @@ int mesh_copy(mesh *dst, const mesh *src, kiri_error *err)
 
 /* ---- compaction ---------------------------------------------------------- */
 
+/* Compaction renumbers in place: live elements keep their order, so an
+ * element's new index is never above its old one and moving them in
+ * ascending order never overwrites one not yet moved. An edge keeps its
+ * two halfedges together (2e, 2e+1 -> 2e', 2e'+1), so h ^ 1 stays the
+ * opposite. */
+
 static uint32_t remap_he(const uint32_t *emap, uint32_t h)
 {
     if (h == MESH_NONE)
@@ -894,6 +903,10 @@ static uint32_t uf_find(uint32_t *parent, uint32_t a)
     return a;
 }
 
+/* Union-find over the live edges; a root is always the smallest vertex of
+ * its set (unions hang the larger root under the smaller), so the ascending
+ * scan below meets every root before the rest of its set, and components
+ * are numbered in order of their smallest vertex. */
 size_t mesh_components(const mesh *m, uint32_t *comp)
 {
     uint32_t *parent = kiri_malloc((m->nv ? m->nv : 1) * sizeof *parent);
@@ -909,8 +922,6 @@ size_t mesh_components(const mesh *m, uint32_t *comp)
             parent[a < b ? b : a] = a < b ? a : b;
     }
     size_t n = 0;
-    /* Number the roots in order of their first vertex; reuse parent[] of a
-     * root to hold MESH_NONE - 1 - id so roots stay distinguishable. */
     for (size_t v = 0; v < m->nv; v++) {
         if (m->vflags[v] & MESH_DELETED) {
             if (comp)
@@ -932,6 +943,9 @@ size_t mesh_components(const mesh *m, uint32_t *comp)
 
 size_t mesh_count_components(const mesh *m) { return mesh_components(m, NULL); }
 
+/* Each loop starts at its lowest unvisited boundary halfedge and follows
+ * next; a loop that runs into a face or revisits a halfedge is reported
+ * (the mesh is then invalid). */
 int mesh_boundary_loops(const mesh *m, mesh_loops *out, kiri_error *err)
 {
     int rc = KIRI_OK;

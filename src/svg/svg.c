@@ -126,7 +126,9 @@ typedef struct paint {
     uint32_t rgb;
 } paint;
 
-/* What an element inherits from its ancestors. */
+/* What an element inherits from its ancestors: the transform to user
+ * space (the ancestors' composed), stroke and fill, and a mode set by
+ * data-kiri or a class. Each element works on its own copy. */
 typedef struct inh {
     double m[6];
     paint stroke, fill;
@@ -140,6 +142,9 @@ typedef struct svg_id {
     size_t order;
 } svg_id;
 
+/* One parse: the error record every step reports to, the builder all
+ * shapes are flattened through, the shapes so far, and the document-wide
+ * tables (class rules, ids) read before the drawing walk. */
 typedef struct ctx {
     const char *name;
     const svg_options *opt;
@@ -147,14 +152,14 @@ typedef struct ctx {
     svgb b;
     svg_shape *shapes;
     size_t nshapes, cap;
-    size_t nelem;
+    size_t nelem; /* elements drawn so far: the next shape's elem */
     double ref_w, ref_h; /* what percentages of lengths refer to */
     xmlParserCtxtPtr pc;
     svgc_sheet css; /* class rules of every <style> element */
     svg_id *ids;    /* every element id, sorted */
     size_t nids, capids;
-    int use_depth;
-    long visits;
+    int use_depth; /* <use> nesting now (a cycle shows as depth) */
+    long visits;   /* elements drawn, counted against SVG_MAX_VISITS */
 } ctx;
 
 static char *dup_str(const char *s)
@@ -182,7 +187,10 @@ static long node_line(const ctx *c, xmlNode *n)
     return xmlGetLineNo(n);
 }
 
-/* Append the builder's finished polylines as shapes of element n. */
+/* Append the builder's finished polylines as shapes of element n: one shape
+ * per subpath, all with the same elem, which is how map selects with a
+ * path's subpaths together (an inner one makes a hole). A SKIP shape or an
+ * element that drew nothing takes no elem number. */
 static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode)
 {
     int st = KIRI_OK;
@@ -282,6 +290,12 @@ static int class_mode(const char *cls, svg_mode *mode)
 
 /* Fold element n's attributes into its inherited state. *hidden = 1 when it
  * has display:none. */
+/* Fold element n's own attributes into me (a copy of what it inherits):
+ * display:none hides it and all it contains (*hidden; nothing else is
+ * read); stroke and fill by the cascade of prop_get; its transform is
+ * applied before the inherited one (me->m = inherited * own, as SVG nests
+ * coordinate systems); a mode from data-kiri, which must name one, else
+ * from the first class that names one. */
 static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
 {
     int st = KIRI_OK;
@@ -345,6 +359,10 @@ out:
     return st;
 }
 
+/* A shape's mode, the first that applies: a mode set on it or an ancestor
+ * (data-kiri, class), its stroke colour, its fill colour when it has no
+ * stroke (a filled outline), else the options' unmatched_mode. Colours go
+ * through the options' colour table. */
 static svg_mode shape_mode(const ctx *c, const inh *me)
 {
     if (me->has_mode)
@@ -460,6 +478,10 @@ out:
     return st;
 }
 
+/* polyline and polygon: points is a list of numbers separated by
+ * whitespace and at most one comma, taken in pairs; an odd count is an
+ * error (a cut must not silently lose a point). A missing attribute draws
+ * nothing. */
 static int do_points(ctx *c, xmlNode *n, int closed)
 {
     int st = KIRI_OK;
@@ -502,6 +524,8 @@ out:
     return st;
 }
 
+/* rect, rounded corners included (SVG 2, 10.2): a non-positive width or
+ * height draws nothing; radii are clamped to half the sides. */
 static int do_rect(ctx *c, xmlNode *n)
 {
     double x, y, w, h, rx, ry;
@@ -545,6 +569,8 @@ static int do_rect(ctx *c, xmlNode *n)
     return KIRI_OK;
 }
 
+/* circle and ellipse, one closed arc from the rightmost point. A circle's
+ * r in percent refers to the viewport's normalised diagonal (SVG 1.1, 7.10). */
 static int do_ellipse(ctx *c, xmlNode *n, int circle)
 {
     double cx, cy, rx, ry;
@@ -592,6 +618,9 @@ static int do_line(ctx *c, xmlNode *n)
 static const char *const shape_tags[] = {"path", "rect", "circle", "ellipse", "line", "polyline",
                                          "polygon"};
 
+/* Draw one shape element (kind indexes shape_tags) under me's transform.
+ * The subpath in progress is ended after every element, so no polyline
+ * ever runs from one element into the next. */
 static int do_shape(ctx *c, xmlNode *n, int kind, const inh *me)
 {
     int st;
@@ -612,6 +641,8 @@ static int do_shape(ctx *c, xmlNode *n, int kind, const inh *me)
     return add_shapes(c, n, shape_tags[kind], shape_mode(c, me));
 }
 
+/* An element in the SVG namespace, or in none (hand-written files often
+ * omit xmlns); sodipodi:, inkscape: and other editors' elements are not. */
 static int is_svg_element(xmlNode *n)
 {
     return n->type == XML_ELEMENT_NODE &&
@@ -629,7 +660,9 @@ static int id_cmp(const void *a, const void *b)
     return x->order < y->order ? -1 : x->order > y->order;
 }
 
-/* Index every SVG element's id (libxml2 registers none without a DTD). */
+/* Index every SVG element's id (libxml2 registers none without a DTD). The
+ * index is sorted once collected (id_cmp breaks ties by document order),
+ * so find_id gives the first element of a repeated id, as browsers do. */
 static int collect_ids(ctx *c, xmlNode *parent)
 {
     int st = KIRI_OK;
@@ -740,6 +773,7 @@ out:
     return st;
 }
 
+/* Visit the SVG children of parent in document order (the shapes' order). */
 static int walk(ctx *c, xmlNode *parent, const inh *pin)
 {
     int st = KIRI_OK;
@@ -778,6 +812,11 @@ static int collect_css(ctx *c, xmlNode *parent)
 
 /* ---- the root viewport ------------------------------------------------ */
 
+/* The root's viewBox (x y w h, w and h > 0) and its width and height.
+ * Without a viewBox, absolute width and height stand in for one. The
+ * physical size (mm) needs both absolute, or one and the viewBox's aspect.
+ * Percent lengths in the document refer to the viewBox's sides, or to 100
+ * user units without one. */
 static int read_viewport(ctx *c, xmlNode *root, svg_doc *doc)
 {
     int st = KIRI_OK;
@@ -831,6 +870,8 @@ out:
     return st;
 }
 
+/* Stand-in viewBox for a document without one: its shapes' bounding box
+ * (left as it is when there are no points). */
 static void bounding_box(svg_doc *doc)
 {
     double x0 = INFINITY, y0 = INFINITY, x1 = -INFINITY, y1 = -INFINITY;
@@ -846,6 +887,9 @@ static void bounding_box(svg_doc *doc)
 
 /* ---- parsing ---------------------------------------------------------- */
 
+/* The first error libxml2 reports (warnings are ignored): its message and
+ * line become the parse error, not the last one, which is often a
+ * consequence of the first. */
 typedef struct xml_capture {
     int have;
     long line;
@@ -972,11 +1016,14 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
         st = kiri_error_set(err, KIRI_ERR_NOMEM, name, 0, 0, "out of memory");
         goto out;
     }
+    /* Document-wide tables before the drawing walk: a class rule applies
+     * to elements before its <style>, and a <use> may refer forward. */
     if ((st = read_viewport(&c, root, doc)) || (st = collect_css(&c, root)) ||
         (st = collect_ids(&c, root)))
         goto out;
     if (c.nids)
         qsort(c.ids, c.nids, sizeof *c.ids, id_cmp);
+    /* SVG's initial values: no stroke, black fill, identity transform */
     inh top;
     memset(&top, 0, sizeof top);
     top.m[0] = top.m[3] = 1.0;
