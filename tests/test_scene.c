@@ -12,6 +12,7 @@
 #include "base/alloc.h"
 #include "scene/scene.h"
 
+#include <dirent.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
@@ -820,6 +821,36 @@ static void test_not_nul_terminated(void **state)
     scene_free(&d);
 }
 
+/* The fuzzer's seeds are scenes that load (as if they sat in tests/scenes/,
+ * where the fuzz target names its input), so it starts past the checks. */
+static void test_corpus_seeds_load(void **state)
+{
+    (void)state;
+    DIR *dir = opendir("tests/scene_corpus");
+    assert_non_null(dir);
+    struct dirent *e;
+    int seen = 0;
+    while ((e = readdir(dir))) {
+        if (e->d_name[0] == '.')
+            continue;
+        char path[512], name[512], text[8192];
+        snprintf(path, sizeof path, "tests/scene_corpus/%s", e->d_name);
+        snprintf(name, sizeof name, SCENES "%s", e->d_name);
+        FILE *f = fopen(path, "rb");
+        assert_non_null(f);
+        size_t len = fread(text, 1, sizeof text, f);
+        fclose(f);
+        scene_desc *d;
+        kiri_error err;
+        if (scene_load_string(text, len, name, &d, &err))
+            fail_msg("%s:%ld:%ld: %s", path, err.line, err.column, err.message);
+        scene_free(&d);
+        seen++;
+    }
+    closedir(dir);
+    assert_true(seen >= 4);
+}
+
 /* Every allocation of a load, failed in turn: NOMEM each time, never a leak
  * (the sanitized build checks the leaks), then success. */
 static void test_alloc_failures(void **state)
@@ -884,6 +915,7 @@ int main(void)
         cmocka_unit_test(test_err_nesting_and_aliases),
         cmocka_unit_test(test_err_record_cleared_on_success),
         cmocka_unit_test(test_not_nul_terminated),
+        cmocka_unit_test(test_corpus_seeds_load),
         cmocka_unit_test(test_alloc_failures),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);

@@ -52,7 +52,7 @@ void scene_suggest_text(const char *word, scene_name_fn name, const void *list, 
 const char *scene_name_in_array(const void *list, size_t i);
 
 /* Check the keys of map n against names[0..count-1] (every key a known,
- * unrepeated scalar; at most 32 names) and give each name's key and value
+ * unrepeated scalar) and give each name's key and value
  * nodes (NULL when absent). */
 int scene_map(scene_ctx *c, yaml_node_t *n, const char *const *names, size_t count,
               yaml_node_t **keys, yaml_node_t **vals);

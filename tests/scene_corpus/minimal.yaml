@@ -1,0 +1,1 @@
+mesh: {generate: [quad, 4, 4]}
