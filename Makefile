@@ -6,6 +6,9 @@ BUILD   ?= build
 PREFIX  ?= /usr/local
 DEBUG   ?= 0
 SAN     ?= 0
+# OPENMP=0 builds without OpenMP: every #pragma omp is then ignored and
+# every omp_* call sits under #ifdef _OPENMP (the serial branches).
+OPENMP  ?= 1
 
 PKG_CONFIG ?= pkg-config
 NCURSES_PC := $(shell $(PKG_CONFIG) --exists ncursesw 2>/dev/null && echo ncursesw || echo ncurses)
@@ -34,9 +37,15 @@ endif
 # -std=c11 turns contraction off, so no FMA was ever emitted: on again.
 FPFLAGS := -fno-math-errno -fno-trapping-math -ffp-contract=fast
 
+ifeq ($(OPENMP),1)
+OMPFLAGS := -fopenmp
+else
+OMPFLAGS := -Wno-unknown-pragmas
+endif
+
 CPPFLAGS += -D_POSIX_C_SOURCE=200809L -D_DEFAULT_SOURCE -Isrc -I. $(CHOLMOD_CFLAGS) $(PKG_CFLAGS)
-CFLAGS   += -std=c11 $(WARN) $(OPT) $(FPFLAGS) $(SANFLAGS) -pthread -fopenmp -MMD -MP
-LDFLAGS  += $(SANFLAGS) -pthread -fopenmp
+CFLAGS   += -std=c11 $(WARN) $(OPT) $(FPFLAGS) $(SANFLAGS) -pthread $(OMPFLAGS) -MMD -MP
+LDFLAGS  += $(SANFLAGS) -pthread $(filter -fopenmp,$(OMPFLAGS))
 LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -llapack -lblas -lm
 
 # The library is every .c under src/ but the command-line front end

@@ -24,6 +24,17 @@
 
 /* ---- helpers ---- */
 
+/* The backend the solver tests run under: main runs them once as the
+ * defaults are (kiri's backend) and once more with CHOLMOD's, the oracle.
+ * A test that names a backend keeps it. */
+static pd_backend backend_under_test = PD_SOLVE_AUTO;
+static void settings_for_test(pd_settings *s)
+{
+    pd_settings_default(s);
+    s->backend = backend_under_test;
+}
+#define pd_settings_default settings_for_test
+
 static uint64_t rng_state = 88172645463325252ull;
 static double urand(void) { return fixture_urand(&rng_state); }
 static double srand1(void) { return 2 * urand() - 1; }
@@ -1152,12 +1163,17 @@ static void test_nested_threads(void **state)
         }
     }
 #ifdef _OPENMP
-    for (int t = 0; t < 2; t++) {
+    const int teams = 2;
+#else
+    const int teams = 1; /* the region is one thread: thread 1 never ran */
+    assert_false(ok[1]);
+#endif
+    for (int t = 0; t < teams; t++) {
         assert_true(ok[t]);
         for (int i = 0; i < 3 * 3600; i++)
-            assert_true(fabs(got[t][i] - ref[i]) < 1e-9);
+            if (!(fabs(got[t][i] - ref[i]) < 1e-9))
+                fail_msg("thread %d, coordinate %d: %.17g against %.17g alone", t, i, got[t][i], ref[i]);
     }
-#endif
 }
 
 /* The iteration stores the constraints in the solve's order of the points
@@ -1511,6 +1527,55 @@ static void test_static_forces_and_planes(void **state)
     free(g.x);
 }
 
+/* The same scenes, the same iterations, under each backend: the energies
+ * agree to a relative 1e-9 (both solve in double; they differ by rounding). */
+static void test_backend_energies(void **state)
+{
+    (void)state;
+    const pd_backend be[3] = {PD_SOLVE_KIRI, PD_SOLVE_CHOLMOD_SUPER, PD_SOLVE_CHOLMOD_SIMPLICIAL};
+    for (int scene = 0; scene < 4; scene++) {
+        double e[3], e0[3];
+        for (int b = 0; b < 3; b++) {
+            pd_solver *pd = pulled_sheet(scene < 2 ? 12 : 9, scene % 2);
+            if (scene == 3)
+                assert_int_equal(pd_set_mode(pd, PD_DYNAMIC, 0.05, 0.01, NULL), KIRI_OK);
+            pd_settings s;
+            pd_settings_default(&s);
+            s.backend = be[b];
+            s.precision = PD_PREC_DOUBLE;
+            s.accel = scene == 2;
+            s.max_iters = 40;
+            s.tol_x = s.tol_e = 0;
+            s.threads = 1 + (scene & 1);
+            pd_report rep;
+            kiri_error err = {0};
+            assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_OK);
+            assert_int_equal(rep.backend, be[b]);
+            e[b] = rep.energy;
+            e0[b] = rep.energy_start;
+            pd_free(&pd);
+        }
+        for (int b = 1; b < 3; b++)
+            if (!(fabs(e[b] - e[0]) <= 1e-9 * fabs(e[0])) || !(fabs(e0[b] - e0[0]) <= 1e-9 * fabs(e0[0])))
+                fail_msg("scene %d, %s: energy %.17g (start %.17g) against kiri's %.17g (%.17g)", scene,
+                         pd_backend_name(be[b]), e[b], e0[b], e[0], e0[0]);
+    }
+}
+
+static int under_kiri(void **state)
+{
+    (void)state;
+    backend_under_test = PD_SOLVE_AUTO;
+    return 0;
+}
+
+static int under_cholmod(void **state)
+{
+    (void)state;
+    backend_under_test = PD_SOLVE_CHOLMOD_SUPER;
+    return 0;
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -1546,10 +1611,39 @@ int main(void)
         cmocka_unit_test(test_prepare_then_solve_allocates_nothing),
         cmocka_unit_test(test_cholmod_out_of_memory),
         cmocka_unit_test(test_static_forces_and_planes),
+        cmocka_unit_test(test_backend_energies),
+    };
+    /* the tests of the solver's behaviour, again with CHOLMOD's backend */
+    const struct CMUnitTest with_cholmod[] = {
+        cmocka_unit_test(test_energy_monotone),
+        cmocka_unit_test(test_single_edge_handle),
+        cmocka_unit_test(test_closeness_only),
+        cmocka_unit_test(test_bending_flattens),
+        cmocka_unit_test(test_hanging_strip),
+        cmocka_unit_test(test_extreme_weights),
+        cmocka_unit_test(test_degenerate_rest),
+        cmocka_unit_test(test_collinear_current),
+        cmocka_unit_test(test_scaled_coordinates),
+        cmocka_unit_test(test_single_triangle),
+        cmocka_unit_test(test_all_fixed_none_fixed),
+        cmocka_unit_test(test_rejects_bad_input),
+        cmocka_unit_test(test_accel_same_answer),
+        cmocka_unit_test(test_accel_dynamic),
+        cmocka_unit_test(test_nested_threads),
+        cmocka_unit_test(test_live_changes),
+        cmocka_unit_test(test_bending_violation_reported),
+        cmocka_unit_test(test_progress_positions),
+        cmocka_unit_test(test_cancel_and_limits),
+        /* (not test_out_of_memory: Debian 12's cholmod_solve2 on a
+         * supernodal factor crashes when its own workspace allocation
+         * fails; test_cholmod_out_of_memory covers CHOLMOD's simplicial) */
+        cmocka_unit_test(test_static_forces_and_planes),
     };
     /* KIRI_TEST_FILTER=pattern runs some (e.g. under valgrind) */
     const char *filter = getenv("KIRI_TEST_FILTER");
     if (filter)
         cmocka_set_test_filter(filter);
-    return cmocka_run_group_tests(tests, NULL, NULL);
+    int failed = cmocka_run_group_tests_name("kiri backend", tests, under_kiri, NULL);
+    failed += cmocka_run_group_tests_name("cholmod backend", with_cholmod, under_cholmod, under_kiri);
+    return failed;
 }

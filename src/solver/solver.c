@@ -6,6 +6,7 @@
 #include "base/alloc.h"
 #include "base/vec3.h"
 
+#include <assert.h>
 #include <math.h>
 #include <stdlib.h>
 #include <string.h>
@@ -577,6 +578,174 @@ static void adapt_note(pd_adapt *a, double t)
         a->best = a->t[1] < a->t[0];
 }
 
+/* Dynamic mode: the prediction s = x + h v + h^2 a (gravity and forces
+ * over the masses), the iteration's start (all in its order). */
+static void predict(pd_solver *pd, double *x)
+{
+    double h = pd->h;
+    const int *sp = pd->sperm;
+    for (int k = 0; k < pd->n; k++) {
+        int i = sp ? sp[k] : k;
+        double im = 1 / (pd->mass ? pd->mass[i] : 1.0);
+        for (int c = 0; c < 3; c++) {
+            size_t q = 3 * (size_t)k + c, qi = 3 * (size_t)i + c;
+            double acc = pd->gravity[c] + (pd->force ? pd->force[qi] * im : 0);
+            pd->s[q] = x[q] + h * pd->v[qi] + h * h * acc;
+            x[q] = pd->s[q];
+        }
+    }
+}
+
+/* What one solve's iterations share. */
+typedef struct iter_ctx {
+    pd_solver *pd;
+    const pd_settings *s;
+    pd_report *rep;
+    int T, accel, adapt;
+    double *x, *r;
+    double E;       /* the energy at x */
+    pd_local_out lo;
+    aa_state st;
+} iter_ctx;
+
+/* The local step at x, timed for the automatic threads: E(x) and r. */
+static double timed_evaluate(iter_ctx *c, int zeroed, pd_local_out *lo)
+{
+    double t0 = pd_now();
+    int Tl = adapt_pick(&c->pd->adapt_local, c->T, c->adapt);
+    double e = evaluate(c->pd, c->x, c->r, zeroed, Tl, lo);
+    adapt_note(&c->pd->adapt_local, pd_now() - t0);
+    c->rep->t_local += pd_now() - t0;
+    return e;
+}
+
+/* The new point after the global step: the accelerated candidate if the
+ * energy did not rise, else the plain step x + d (g). Its energy in *Enew,
+ * its local step in lon. */
+static int new_point(iter_ctx *c, const double *g, int *used_acc, double *Enew, pd_local_out *lon, kiri_error *err)
+{
+    pd_solver *pd = c->pd;
+    pd_report *rep = c->rep;
+    if (*used_acc) {
+        *Enew = timed_evaluate(c, 0, lon);
+        /* the safeguard (Peng et al.): keep it only if the energy did not
+         * rise, else take the plain step, which never raises it, and
+         * restart the history (half the refusals, no worse energies than
+         * keeping it) */
+        if (!(*Enew <= c->E) || !isfinite(*Enew)) {
+            rep->accel_rejected++;
+            *used_acc = 0;
+            c->st.count = 0;
+            c->st.have_prev = 0;
+        }
+    }
+    if (*used_acc)
+        return KIRI_OK;
+    if (c->accel)
+        memcpy(c->x, g, 3 * (size_t)pd->n * sizeof(double)); /* (plain: the solve took the step) */
+    *Enew = timed_evaluate(c, !c->accel, lon);
+    /* a plain step never raises the energy but by rounding; when a float
+     * factor's step does, go back to double (numeric refactor) */
+    if (*Enew > c->E + 1e-9 * fabs(c->E) && pd_global_is_float(pd)) {
+        pd_global_float_failed(pd);
+        rep->precision_fallback = 1;
+        pd_report rp;
+        int rc = pd_global_prepare(pd, c->s, &rp, err);
+        if (rc)
+            return rc;
+        rep->t_factorize += rp.t_factorize;
+        rep->factorized = 1;
+    }
+    return KIRI_OK;
+}
+
+/* Converged: the plain step's largest move and the energy's change below
+ * tolerance, and an accelerated point as close to the fixed point x_k. */
+static int converged(const iter_ctx *c, int used_acc)
+{
+    const pd_solver *pd = c->pd;
+    const pd_settings *s = c->s;
+    const pd_report *rep = c->rep;
+    /* The energy test is relative; at an energy that is rounding noise (a
+     * sheet already at rest) its relative change is noise too, so a step
+     * that moves nothing measurable (a thousandth of tol_x) passes. */
+    if (!(rep->rel_dx <= s->tol_x && (rep->rel_de <= s->tol_e || rep->rel_dx <= 1e-3 * s->tol_x)))
+        return 0;
+    /* x_k was a fixed point to tolerance; an accelerated x_k+1 must also
+     * lie that close to it (x_k = g - f of the pair just kept) */
+    double away = 0;
+    if (used_acc) {
+        const double *gk = pd->aa_g[c->st.prev], *fk = pd->aa_f[c->st.prev];
+        for (size_t i = 0; i < 3 * (size_t)pd->n; i++) {
+            double d = fabs(c->x[i] - (gk[i] - fk[i]));
+            away = d > away ? d : away;
+        }
+    }
+    return away <= s->tol_x * pd->scale;
+}
+
+/* One iteration: the global step, the acceleration, the new point and its
+ * energy. *stop is set when a stop criterion is met (rep->stop says which). */
+static int iterate(iter_ctx *c, int it, double t_start, int *stop, kiri_error *err)
+{
+    pd_solver *pd = c->pd;
+    const pd_settings *s = c->s;
+    pd_report *rep = c->rep;
+    /* global step: r becomes the plain step d = K^-1 r, g = x + d */
+    double t0 = pd_now();
+    int Tg = adapt_pick(&pd->adapt_global, c->T, c->adapt);
+    double dmax = 0; /* the plain step's largest move: it measures convergence
+                        (an accelerated step can be short without the iterate
+                        being a fixed point) */
+    /* without acceleration the solve takes the step itself: x += d, r = 0 */
+    int rc = c->accel ? pd_global_solve(pd, c->r, Tg, &dmax, err) : pd_global_step(pd, c->r, c->x, Tg, &dmax, err);
+    if (rc)
+        return rc;
+    adapt_note(&pd->adapt_global, pd_now() - t0);
+    rep->t_global += pd_now() - t0;
+    double *g = NULL;
+    int used_acc = 0;
+    if (c->accel) {
+        t0 = pd_now();
+        /* g = x + d kept aside; x becomes the accelerated point when there is one */
+        g = aa_step(pd, &c->st, c->x, c->r, pd->adapt_local.best || !c->adapt ? c->T : 1, &used_acc);
+        rep->t_accel += pd_now() - t0;
+    }
+    double Enew = 0;
+    pd_local_out lon;
+    if ((rc = new_point(c, g, &used_acc, &Enew, &lon, err)))
+        return rc;
+    if (!isfinite(Enew))
+        return kiri_fail(err, KIRI_ERR_NUMERIC, "the solve diverged (non-finite energy at iteration %d)", it + 1);
+    rep->iterations++;
+    pd->n_iterations++;
+    rep->rel_dx = dmax / pd->scale;
+    double den = fabs(c->E) > 1e-300 ? fabs(c->E) : 1e-300;
+    rep->rel_de = Enew == 0 && c->E == 0 ? 0 : fabs(c->E - Enew) / den;
+    c->E = Enew;
+    c->lo = lon;
+    if (s->progress && s->progress(s->progress_data, rep->iterations, c->E, pd_now() - t_start)) {
+        rep->stop = PD_STOP_CANCELLED;
+        *stop = 1;
+    } else if (converged(c, used_acc)) {
+        rep->stop = PD_STOP_CONVERGED;
+        *stop = 1;
+    }
+    return KIRI_OK;
+}
+
+/* Why the loop stops before iteration it, or PD_STOP_NONE. */
+static pd_stop stop_before(const pd_settings *s, int it, double t_start)
+{
+    if (it >= s->max_iters)
+        return PD_STOP_MAX_ITERS;
+    if (s->cancel && atomic_load(s->cancel))
+        return PD_STOP_CANCELLED;
+    if (s->max_seconds > 0 && pd_now() - t_start >= s->max_seconds)
+        return PD_STOP_TIME;
+    return PD_STOP_NONE;
+}
+
 int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_error *err)
 {
     pd_settings s;
@@ -588,176 +757,58 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     memset(&rep, 0, sizeof rep);
     rep.max_violation_id = -1;
     double t_start = pd_now();
-    int T, accel, m;
-    iter_shape(pd, &s, &T, &accel, &m);
-    int adapt = s.threads == 0; /* automatic: measured per stage */
-    rep.threads = T;
-    rep.accel = accel;
+    iter_ctx c = {.pd = pd, .s = &s, .rep = &rep};
+    int m;
+    iter_shape(pd, &s, &c.T, &c.accel, &m);
+    c.adapt = s.threads == 0; /* automatic: measured per stage */
+    rep.threads = c.T;
+    rep.accel = c.accel;
     size_t n3 = 3 * (size_t)pd->n;
     int rc;
     if (s.max_iters < 0 || !(s.tol_x >= 0) || !(s.tol_e >= 0) || !(s.max_seconds >= 0)) {
-        rc = kiri_fail(err, KIRI_ERR_RANGE, "solver settings out of range (max_iters %d, tol_x %g, tol_e %g)", s.max_iters,
-                            s.tol_x, s.tol_e);
+        rc = kiri_fail(err, KIRI_ERR_RANGE, "solver settings out of range (max_iters %d, tol_x %g, tol_e %g)",
+                       s.max_iters, s.tol_x, s.tol_e);
         goto fail;
     }
     /* factor first: the iteration's scratch (and Anderson's history) then
      * never coexists with the factorization's own peak (its update stacks
      * and front buffers, freed when it ends) */
-    if ((rc = pd_global_prepare(pd, &s, &rep, err)))
-        goto fail;
-    if ((rc = iteration_ready(pd, T, accel, m, err)))
+    if ((rc = pd_global_prepare(pd, &s, &rep, err)) || (rc = iteration_ready(pd, c.T, c.accel, m, err)))
         goto fail;
     /* the iterate lives in the iteration's order (xs) until the end */
-    double *x = pd->xs, *r = pd->r, *xp = pd->xprev;
-    memcpy(xp, pd->x, n3 * sizeof(double)); /* to restore on error, and for velocities */
-    pd_to_order(pd, pd->x, x);
+    c.x = pd->xs, c.r = pd->r;
+    memcpy(pd->xprev, pd->x, n3 * sizeof(double)); /* to restore on error, and for velocities */
+    pd_to_order(pd, pd->x, c.x);
     pd->x_stale = 1;
-    if (pd->mode == PD_DYNAMIC) {
-        double h = pd->h;
-        const int *sp = pd->sperm;
-        for (int k = 0; k < pd->n; k++) {
-            int i = sp ? sp[k] : k;
-            double im = 1 / (pd->mass ? pd->mass[i] : 1.0);
-            for (int c = 0; c < 3; c++) {
-                size_t q = 3 * (size_t)k + c, qi = 3 * (size_t)i + c;
-                double acc = pd->gravity[c] + (pd->force ? pd->force[qi] * im : 0);
-                pd->s[q] = x[q] + h * pd->v[qi] + h * h * acc;
-                x[q] = pd->s[q];
-            }
-        }
-    }
-    pd_local_out lo;
-    double t0 = pd_now();
-    int Tl = adapt_pick(&pd->adapt_local, T, adapt);
-    double E = evaluate(pd, x, r, 0, Tl, &lo);
-    adapt_note(&pd->adapt_local, pd_now() - t0);
-    rep.t_local += pd_now() - t0;
-    rep.energy_start = E;
-    aa_state st = {0};
-    st.m = m;
+    if (pd->mode == PD_DYNAMIC)
+        predict(pd, c.x);
+    c.E = rep.energy_start = timed_evaluate(&c, 0, &c.lo);
+    c.st.m = m;
     rep.stop = PD_STOP_MAX_ITERS;
-    for (int it = 0;; it++) {
-        if (it >= s.max_iters) {
-            rep.stop = PD_STOP_MAX_ITERS;
+    for (int it = 0, stop = 0; !stop; it++) {
+        pd_stop why = stop_before(&s, it, t_start);
+        if (why != PD_STOP_NONE) {
+            rep.stop = why;
             break;
         }
-        if (s.cancel && atomic_load(s.cancel)) {
-            rep.stop = PD_STOP_CANCELLED;
-            break;
-        }
-        if (s.max_seconds > 0 && pd_now() - t_start >= s.max_seconds) {
-            rep.stop = PD_STOP_TIME;
-            break;
-        }
-        /* global step: r becomes the plain step d = K^-1 r, g = x + d */
-        t0 = pd_now();
-        int Tg = adapt_pick(&pd->adapt_global, T, adapt);
-        double dmax = 0; /* the plain step's largest move */
-        /* without acceleration the solve takes the step itself: x += d, r = 0 */
-        if ((rc = accel ? pd_global_solve(pd, r, Tg, &dmax, err) : pd_global_step(pd, r, x, Tg, &dmax, err)))
+        if ((rc = iterate(&c, it, t_start, &stop, err)))
             goto fail_restore;
-        adapt_note(&pd->adapt_global, pd_now() - t0);
-        rep.t_global += pd_now() - t0;
-        /* the plain step's largest move measures convergence (an accelerated
-         * step can be short without the iterate being a fixed point) */
-        double *g = NULL;
-        int used_acc = 0;
-        if (accel) {
-            t0 = pd_now();
-            /* g = x + d kept aside; x becomes the accelerated point when there is one */
-            g = aa_step(pd, &st, x, r, pd->adapt_local.best || !adapt ? T : 1, &used_acc);
-            rep.t_accel += pd_now() - t0;
-        }
-        /* the new point: the accelerated candidate, or x + d */
-        double Enew = 0;
-        pd_local_out lon;
-        if (used_acc) {
-            t0 = pd_now();
-            Tl = adapt_pick(&pd->adapt_local, T, adapt);
-            Enew = evaluate(pd, x, r, 0, Tl, &lon);
-            adapt_note(&pd->adapt_local, pd_now() - t0);
-            rep.t_local += pd_now() - t0;
-            /* the safeguard (Peng et al.): keep it only if the energy did not
-             * rise, else take the plain step, which never raises it, and
-             * restart the history (measured: half the refusals, no worse
-             * energies than keeping it) */
-            if (!(Enew <= E) || !isfinite(Enew)) {
-                rep.accel_rejected++;
-                used_acc = 0;
-                st.count = 0;
-                st.have_prev = 0;
-            }
-        }
-        if (!used_acc) {
-            if (accel)
-                memcpy(x, g, n3 * sizeof(double)); /* (plain: the solve took the step) */
-            t0 = pd_now();
-            Tl = adapt_pick(&pd->adapt_local, T, adapt);
-            Enew = evaluate(pd, x, r, !accel, Tl, &lon);
-            adapt_note(&pd->adapt_local, pd_now() - t0);
-            rep.t_local += pd_now() - t0;
-            /* a plain step never raises the energy but by rounding; when a
-             * float factor's step does, go back to double (numeric refactor) */
-            if (Enew > E + 1e-9 * fabs(E) && pd_global_is_float(pd)) {
-                pd_global_float_failed(pd);
-                rep.precision_fallback = 1;
-                pd_report rp;
-                if ((rc = pd_global_prepare(pd, &s, &rp, err)))
-                    goto fail_restore;
-                rep.t_factorize += rp.t_factorize;
-                rep.factorized = 1;
-            }
-        }
-        double mv = dmax;
-        if (!isfinite(Enew)) {
-            rc = kiri_fail(err, KIRI_ERR_NUMERIC, "the solve diverged (non-finite energy at iteration %d)", it + 1);
-            goto fail_restore;
-        }
-        rep.iterations++;
-        pd->n_iterations++;
-        rep.rel_dx = mv / pd->scale;
-        double den = fabs(E) > 1e-300 ? fabs(E) : 1e-300;
-        rep.rel_de = fabs(E - Enew) / den;
-        if (Enew == 0 && E == 0)
-            rep.rel_de = 0;
-        E = Enew;
-        lo = lon;
-        if (s.progress && s.progress(s.progress_data, rep.iterations, E, pd_now() - t_start)) {
-            rep.stop = PD_STOP_CANCELLED;
-            break;
-        }
-        /* The energy test is relative; at an energy that is rounding noise
-         * (a sheet already at rest) its relative change is noise too, so a
-         * step that moves nothing measurable (a thousandth of tol_x) passes. */
-        if (rep.rel_dx <= s.tol_x && (rep.rel_de <= s.tol_e || rep.rel_dx <= 1e-3 * s.tol_x)) {
-            /* x_k was a fixed point to tolerance; an accelerated x_k+1 must
-             * also lie that close to it (x_k = g - f of the pair just kept) */
-            double away = 0;
-            if (used_acc) {
-                const double *gk = pd->aa_g[st.prev], *fk = pd->aa_f[st.prev];
-                for (size_t i = 0; i < n3; i++) {
-                    double d = fabs(x[i] - (gk[i] - fk[i]));
-                    if (d > away)
-                        away = d;
-                }
-            }
-            if (away <= s.tol_x * pd->scale) {
-                rep.stop = PD_STOP_CONVERGED;
-                break;
-            }
-        }
+#ifdef KIRI_DEBUG
+        for (size_t i = 0; i < n3; i++)
+            assert(isfinite(c.x[i]));
+#endif
     }
-    pd_from_order(pd, x, pd->x);
+    pd_from_order(pd, c.x, pd->x);
     pd->x_stale = 0;
     if (pd->mode == PD_DYNAMIC) {
         double k = (1 - pd->damping) / pd->h;
         for (size_t i = 0; i < n3; i++)
-            pd->v[i] = k * (pd->x[i] - xp[i]);
+            pd->v[i] = k * (pd->x[i] - pd->xprev[i]);
     }
-    rep.energy = E;
-    rep.threads_local = adapt && T > 1 ? (pd->adapt_local.best ? T : 1) : T;
-    rep.threads_global = adapt && T > 1 ? (pd->adapt_global.best ? T : 1) : T;
-    fill_report_common(pd, &rep, &lo);
+    rep.energy = c.E;
+    rep.threads_local = c.adapt && c.T > 1 ? (pd->adapt_local.best ? c.T : 1) : c.T;
+    rep.threads_global = c.adapt && c.T > 1 ? (pd->adapt_global.best ? c.T : 1) : c.T;
+    fill_report_common(pd, &rep, &c.lo);
     rep.t_total = pd_now() - t_start;
     if (rep_out)
         *rep_out = rep;

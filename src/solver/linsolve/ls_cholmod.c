@@ -270,6 +270,8 @@ static void cm_free_numeric(cm_backend *b)
     cholmod_free_dense(&b->E, &b->c);
 }
 
+static int cm_solve2(cm_backend *b, const double *r, kiri_error *err);
+
 static int cm_analyse(pd_ls *ls, const pd_csc *K, const pd_ls_analysis *a, pd_ls_times *t, kiri_error *err)
 {
     cm_backend *b = (cm_backend *)ls;
@@ -296,14 +298,15 @@ static int cm_factorize(pd_ls *ls, const pd_csc *K, int threads, pd_precision pr
     out->precision = PD_PREC_DOUBLE;
     out->minor = L->minor < L->n ? ((const int *)L->Perm)[L->minor] : -1;
     out->min_pivot = out->minor < 0 ? pd_cm_min_pivot(L, L->x, K) : 0;
-    return KIRI_OK;
+    /* the solve's workspace now, so that the iterations allocate nothing */
+    return out->minor < 0 ? cm_solve2(b, NULL, err) : KIRI_OK;
 }
 
-static int cm_solve(pd_ls *ls, double *r, int threads, double *dmax, kiri_error *err)
+/* B = r (n x 3, by columns) and X = K^-1 B through cholmod_solve2, whose
+ * workspace (X, Y, E) is kept from one call to the next. */
+static int cm_solve2(cm_backend *b, const double *r, kiri_error *err)
 {
-    cm_backend *b = (cm_backend *)ls;
-    int n = ls->n;
-    (void)threads;
+    int n = b->base.n;
     if (!b->B) {
         b->B = cholmod_allocate_dense((size_t)n, 3, (size_t)n, CHOLMOD_REAL, &b->c);
         int rc = pd_cm_status(&b->c, b->B != NULL, "right-hand side", err);
@@ -313,9 +316,17 @@ static int cm_solve(pd_ls *ls, double *r, int threads, double *dmax, kiri_error 
     double *rhs = b->B->x;
     for (int i = 0; i < n; i++)
         for (int c = 0; c < 3; c++)
-            rhs[(size_t)c * n + i] = r[3 * (size_t)i + c];
+            rhs[(size_t)c * n + i] = r ? r[3 * (size_t)i + c] : 0;
     int ok = cholmod_solve2(CHOLMOD_A, b->L, b->B, NULL, &b->X, NULL, &b->Y, &b->E, &b->c);
-    int rc = pd_cm_status(&b->c, ok, "solve", err);
+    return pd_cm_status(&b->c, ok, "solve", err);
+}
+
+static int cm_solve(pd_ls *ls, double *r, int threads, double *dmax, kiri_error *err)
+{
+    cm_backend *b = (cm_backend *)ls;
+    int n = ls->n;
+    (void)threads;
+    int rc = cm_solve2(b, r, err);
     if (rc)
         return rc;
     const double *x = b->X->x;

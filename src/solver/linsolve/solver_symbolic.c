@@ -57,35 +57,34 @@ static int row_leaf(int i, int j, const int *first, int *maxfirst, int *prevleaf
     return q;
 }
 
-cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_common *c, kiri_error *err)
-{
-    int n = g->n;
-    const int *adjp = g->p, *adj = g->i;
-    cholmod_factor *L = NULL;
-    size_t nn = (size_t)n + 1;
-    /* int workspace: iperm, parent, post/head, next, colcount, first,
-     * maxfirst, prevleaf, anc, supernode of each column, perm; per
-     * supernode data below */
-    int *w = kiri_malloc(11 * nn * sizeof *w);
-    int *sfirst = NULL, *snrow = NULL, *sparent = NULL, *mark = NULL;
-    double *snz = NULL;
-    if (!w)
-        goto nomem;
-    int *iperm = w, *parent = w + nn, *head = w + 2 * nn, *next = w + 3 * nn;
-    int *cc = w + 4 * nn, *first = w + 5 * nn, *maxfirst = w + 6 * nn, *prevleaf = w + 7 * nn;
-    int *anc = w + 8 * nn, *col_super = w + 9 * nn, *perm = w + 10 * nn;
+/* The analysis's int workspace: one array of n + 1 each, some reused by
+ * later steps under other names (said where). */
+typedef struct sym_ws {
+    int n;
+    const int *adjp, *adj; /* the graph */
+    int *iperm, *parent, *head, *next, *cc, *first, *maxfirst, *prevleaf, *anc, *col_super, *perm;
+} sym_ws;
 
-    /* 1. the elimination tree in the given order (Liu): for each column k,
-     * every neighbour i < k climbs the tree built so far to its root and
-     * hangs it below k */
+/* The per-supernode data: first column, rows, parent, entries. */
+typedef struct sym_super {
+    int *sfirst, *snrow, *sparent;
+    double *snz;
+} sym_super;
+
+/* 1. The elimination tree in the given order (Liu): for each column k,
+ * every neighbour i < k climbs the tree built so far to its root and hangs
+ * it below k. */
+static void sym_etree(sym_ws *w, const int *perm_in)
+{
+    int n = w->n, *iperm = w->iperm, *parent = w->parent, *anc = w->anc;
     for (int k = 0; k < n; k++)
         iperm[perm_in[k]] = k;
     for (int k = 0; k < n; k++)
-        parent[k] = -1, anc[k] = -1, head[k] = -1;
+        parent[k] = -1, anc[k] = -1, w->head[k] = -1;
     for (int k = 0; k < n; k++) {
         int v = perm_in[k];
-        for (int q = adjp[v]; q < adjp[v + 1]; q++) {
-            int i = iperm[adj[q]];
+        for (int q = w->adjp[v]; q < w->adjp[v + 1]; q++) {
+            int i = iperm[w->adj[q]];
             while (i != -1 && i < k) {
                 int up = anc[i];
                 anc[i] = k;
@@ -95,47 +94,54 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
             }
         }
     }
+}
 
-    /* 2. postorder it (children in ascending order), and relabel */
+/* 2. Postorder the tree (children in ascending order) and relabel it: perm
+ * becomes perm_in postordered, parent the postordered tree. */
+static void sym_postorder(sym_ws *w, const int *perm_in)
+{
+    int n = w->n, *parent = w->parent, *head = w->head, *next = w->next;
     for (int j = n - 1; j >= 0; j--)
         if (parent[j] >= 0) {
             next[j] = head[parent[j]];
             head[parent[j]] = j;
         }
-    {
-        int *stack = cc, *post = first, k = 0; /* both free until step 3 */
-        for (int r = 0; r < n; r++) {
-            if (parent[r] != -1)
-                continue;
-            int top = 0;
-            stack[top++] = r;
-            while (top) {
-                int p = stack[top - 1], ch = head[p];
-                if (ch == -1) {
-                    top--;
-                    post[k++] = p;
-                } else {
-                    head[p] = next[ch];
-                    stack[top++] = ch;
-                }
+    int *stack = w->cc, *post = w->first, k = 0; /* both free until step 3 */
+    for (int r = 0; r < n; r++) {
+        if (parent[r] != -1)
+            continue;
+        int top = 0;
+        stack[top++] = r;
+        while (top) {
+            int p = stack[top - 1], ch = head[p];
+            if (ch == -1) {
+                top--;
+                post[k++] = p;
+            } else {
+                head[p] = next[ch];
+                stack[top++] = ch;
             }
         }
-        /* new label of old node post[k] is k */
-        for (int k2 = 0; k2 < n; k2++)
-            anc[post[k2]] = k2;
-        for (int k2 = 0; k2 < n; k2++) {
-            int p = parent[post[k2]];
-            head[k2] = p < 0 ? -1 : anc[p]; /* head: the new parent array */
-            perm[k2] = perm_in[post[k2]];
-        }
-        memcpy(parent, head, (size_t)n * sizeof *parent);
     }
-    for (int k = 0; k < n; k++)
-        iperm[perm[k]] = k;
+    /* new label of old node post[k] is k */
+    for (int k2 = 0; k2 < n; k2++)
+        w->anc[post[k2]] = k2;
+    for (int k2 = 0; k2 < n; k2++) {
+        int p = parent[post[k2]];
+        head[k2] = p < 0 ? -1 : w->anc[p]; /* head: the new parent array */
+        w->perm[k2] = perm_in[post[k2]];
+    }
+    memcpy(parent, head, (size_t)n * sizeof *parent);
+    for (int k2 = 0; k2 < n; k2++)
+        w->iperm[w->perm[k2]] = k2;
+}
 
-    /* 3. column counts (the tree is now postordered: post = identity) */
+/* 3. Column counts into cc (the tree is postordered: post = identity). */
+static void sym_counts(sym_ws *w)
+{
+    int n = w->n, *parent = w->parent, *cc = w->cc, *first = w->first;
     for (int k = 0; k < n; k++)
-        first[k] = -1, maxfirst[k] = -1, prevleaf[k] = -1, anc[k] = k;
+        first[k] = -1, w->maxfirst[k] = -1, w->prevleaf[k] = -1, w->anc[k] = k;
     for (int k = 0; k < n; k++) {
         cc[k] = first[k] == -1; /* a leaf */
         for (int j = k; j != -1 && first[j] == -1; j = parent[j])
@@ -144,93 +150,102 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
     for (int j = 0; j < n; j++) {
         if (parent[j] != -1)
             cc[parent[j]]--;
-        int v = perm[j]; /* the rows below j of column j: its later neighbours */
-        for (int q = adjp[v]; q < adjp[v + 1]; q++) {
-            int kind, m = row_leaf(iperm[adj[q]], j, first, maxfirst, prevleaf, anc, &kind);
+        int v = w->perm[j]; /* the rows below j of column j: its later neighbours */
+        for (int q = w->adjp[v]; q < w->adjp[v + 1]; q++) {
+            int kind, m = row_leaf(w->iperm[w->adj[q]], j, first, w->maxfirst, w->prevleaf, w->anc, &kind);
             if (kind >= 1)
                 cc[j]++;
             if (kind == 2)
                 cc[m]--;
         }
         if (parent[j] != -1)
-            anc[j] = parent[j];
+            w->anc[j] = parent[j];
     }
     for (int j = 0; j < n; j++)
         if (parent[j] != -1)
             cc[parent[j]] += cc[j];
+}
 
-    /* 4. fundamental supernodes: j + 1 continues j's when it is j's parent,
-     * its only child, and one row shorter */
+/* 4. Fundamental supernodes: j + 1 continues j's when it is j's parent, its
+ * only child, and one row shorter. Returns their count. */
+static int sym_fundamental(sym_ws *w, sym_super *sp)
+{
+    int n = w->n, *parent = w->parent, *head = w->head, *cc = w->cc, *col_super = w->col_super;
     for (int j = 0; j < n; j++)
         head[j] = 0; /* children counts */
     for (int j = 0; j < n; j++)
         if (parent[j] != -1)
             head[parent[j]]++;
     int nf = 0;
-    sfirst = kiri_malloc(nn * sizeof *sfirst);
-    snrow = kiri_malloc(nn * sizeof *snrow);
-    sparent = kiri_malloc(nn * sizeof *sparent);
-    snz = kiri_malloc(nn * sizeof *snz);
-    if (!sfirst || !snrow || !sparent || !snz)
-        goto nomem;
     for (int j = 0; j < n; j++) {
         if (j > 0 && parent[j - 1] == j && head[j] == 1 && cc[j - 1] == cc[j] + 1) {
             col_super[j] = nf - 1;
             continue;
         }
         col_super[j] = nf;
-        sfirst[nf] = j;
-        snrow[nf] = cc[j];
+        sp->sfirst[nf] = j;
+        sp->snrow[nf] = cc[j];
         nf++;
     }
-    sfirst[nf] = n;
+    sp->sfirst[nf] = n;
     for (int s = 0; s < nf; s++) {
-        int last = sfirst[s + 1] - 1;
-        sparent[s] = parent[last] == -1 ? -1 : col_super[parent[last]];
-        double ncol = sfirst[s + 1] - sfirst[s];
-        snz[s] = ncol * snrow[s] - ncol * (ncol - 1) / 2; /* exact: no zeros yet */
+        int last = sp->sfirst[s + 1] - 1;
+        sp->sparent[s] = parent[last] == -1 ? -1 : col_super[parent[last]];
+        double ncol = sp->sfirst[s + 1] - sp->sfirst[s];
+        sp->snz[s] = ncol * sp->snrow[s] - ncol * (ncol - 1) / 2; /* exact: no zeros yet */
     }
+    return nf;
+}
 
-    /* 5. relaxed amalgamation: a child whose columns end where its parent's
-     * begin is merged into it, from the top of the tree down */
-    int *grp = next, *gfirst = prevleaf; /* merged representative; its first fundamental */
+/* 5. Relaxed amalgamation: a child whose columns end where its parent's
+ * begin is merged into it, from the top of the tree down. grp (in next)
+ * holds each fundamental supernode's representative, gfirst (in prevleaf)
+ * a representative's first fundamental. Returns the supernodes left. */
+static int sym_amalgamate(sym_ws *w, int nf, sym_super *sp)
+{
+    int *grp = w->next, *gfirst = w->prevleaf;
+    const int *sfirst = sp->sfirst;
     for (int s = 0; s < nf; s++)
         grp[s] = s, gfirst[s] = s;
     for (int s = nf - 2; s >= 0; s--) {
         /* only into the next one (s + 1, whose group starts there), as
          * CHOLMOD does: a child further down the parent's group would also
          * be contiguous, but measured a larger factor */
-        if (sparent[s] != s + 1)
+        if (sp->sparent[s] != s + 1)
             continue;
         int p = s + 1;
         while (grp[p] != p)
             p = grp[p];
         double c1 = sfirst[s + 1] - sfirst[s], c2 = sfirst[p + 1] - sfirst[gfirst[p]];
-        double cols = c1 + c2, rows = c1 + snrow[p];
+        double cols = c1 + c2, rows = c1 + sp->snrow[p];
         double size = cols * rows - cols * (cols - 1) / 2;
-        double z = (size - snz[s] - snz[p]) / size;
+        double z = (size - sp->snz[s] - sp->snz[p]) / size;
         int merge = cols <= 4 || (cols <= 16 && z < 0.8) || (cols <= 48 && z < 0.1) || z < 0.05;
         if (!merge)
             continue;
         grp[s] = p;
         gfirst[p] = gfirst[s];
-        snrow[p] = (int)rows;
-        snz[p] += snz[s];
+        sp->snrow[p] = (int)rows;
+        sp->snz[p] += sp->snz[s];
     }
-    /* the final supernodes: the representatives, in column order */
     int ns = 0;
     for (int s = 0; s < nf; s++)
-        if (grp[s] == s)
-            ns++;
-    L = cholmod_allocate_factor((size_t)n, c);
-    if (!L)
-        goto cholmod_fail;
+        ns += grp[s] == s;
+    return ns;
+}
+
+/* The factor's supernodes (the representatives, in column order) and its
+ * sizes; L->s allocated, not filled. Returns KIRI_OK or a failure. */
+static int sym_layout(const sym_ws *w, int nf, int ns, const sym_super *sp, cholmod_factor *L, cholmod_common *c,
+                      kiri_error *err)
+{
+    const int *grp = w->next, *gfirst = w->prevleaf;
     L->nsuper = (size_t)ns; /* before the arrays: cholmod_free_factor frees by these sizes */
     L->super = cholmod_malloc((size_t)ns + 1, sizeof(int), c);
     L->pi = cholmod_malloc((size_t)ns + 1, sizeof(int), c);
     L->px = cholmod_malloc((size_t)ns + 1, sizeof(int), c);
     if (!L->super || !L->pi || !L->px)
-        goto cholmod_fail;
+        return pd_cm_status(c, 0, "symbolic factor", err);
     L->is_super = 1;
     L->is_ll = 1;
     int *super = L->super, *pi = L->pi, *px = L->px;
@@ -239,24 +254,20 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
     for (int s = 0; s < nf; s++) {
         if (grp[s] != s)
             continue;
-        super[q] = sfirst[gfirst[s]];
-        int nc = sfirst[s + 1] - super[q], nr = snrow[s];
+        super[q] = sp->sfirst[gfirst[s]];
+        int nc = sp->sfirst[s + 1] - super[q], nr = sp->snrow[s];
         pi[q] = (int)ssize;
         px[q] = (int)xsize;
         ssize += (size_t)nr;
         xsize += (size_t)nr * (size_t)nc;
-        if (ssize > (size_t)2147483647 || xsize > (size_t)2147483647) {
-            kiri_fail(err, KIRI_ERR_RANGE, "factor too large for 32-bit indices");
-            goto fail;
-        }
+        if (ssize > (size_t)2147483647 || xsize > (size_t)2147483647)
+            return kiri_fail(err, KIRI_ERR_RANGE, "factor too large for 32-bit indices");
         size_t m = (size_t)(nr - nc);
-        if (m > maxesize)
-            maxesize = m;
-        if (m * m > maxcsize)
-            maxcsize = m * m;
+        maxesize = m > maxesize ? m : maxesize;
+        maxcsize = m * m > maxcsize ? m * m : maxcsize;
         q++;
     }
-    super[ns] = n;
+    super[ns] = w->n;
     pi[ns] = (int)ssize;
     px[ns] = (int)xsize;
     L->ssize = ssize ? ssize : 1;
@@ -264,15 +275,17 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
     L->maxcsize = maxcsize;
     L->maxesize = maxesize;
     L->s = cholmod_malloc(L->ssize, sizeof(int), c);
-    if (!L->s)
-        goto cholmod_fail;
+    return L->s ? KIRI_OK : pd_cm_status(c, 0, "symbolic factor", err);
+}
 
-    /* 6. the rows of each supernode: its own columns, then every row i whose
-     * row subtree passes through it, appended in increasing i */
-    int *Ls = L->s, *fill = first, *sup_of = col_super, *sp = sparent;
-    mark = kiri_malloc(((size_t)ns + 1) * sizeof *mark);
-    if (!mark)
-        goto nomem;
+/* 6. The rows of each supernode: its own columns, then every row i whose
+ * row subtree passes through it, appended in increasing i. mark is ns + 1
+ * ints of scratch. */
+static int sym_rows(sym_ws *w, cholmod_factor *L, int *mark, kiri_error *err)
+{
+    int n = w->n, ns = (int)L->nsuper;
+    const int *super = L->super, *pi = L->pi, *parent = w->parent;
+    int *Ls = L->s, *fill = w->first, *sup_of = w->col_super, *sp = w->next;
     for (int s = 0; s < ns; s++) {
         for (int j = super[s]; j < super[s + 1]; j++) {
             sup_of[j] = s;
@@ -287,9 +300,9 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
     }
     /* row i's entries k < i: its earlier neighbours */
     for (int i = 0; i < n; i++) {
-        int si = sup_of[i], v = perm[i];
-        for (int t = adjp[v]; t < adjp[v + 1]; t++) {
-            int k = iperm[adj[t]];
+        int si = sup_of[i], v = w->perm[i];
+        for (int t = w->adjp[v]; t < w->adjp[v + 1]; t++) {
+            int k = w->iperm[w->adj[t]];
             if (k >= i)
                 continue;
             for (int s = sup_of[k]; s != -1 && s != si && mark[s] != i; s = sp[s]) {
@@ -299,15 +312,45 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
         }
     }
     for (int s = 0; s < ns; s++)
-        if (fill[s] != pi[s + 1]) {
-            kiri_fail(err, KIRI_ERR_NUMERIC, "symbolic analysis: supernode %d has %d rows, %d expected", s, fill[s] - pi[s],
-                           pi[s + 1] - pi[s]);
-            goto fail;
-        }
+        if (fill[s] != pi[s + 1])
+            return kiri_fail(err, KIRI_ERR_NUMERIC, "symbolic analysis: supernode %d has %d rows, %d expected", s,
+                             fill[s] - pi[s], pi[s + 1] - pi[s]);
+    return KIRI_OK;
+}
+
+cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_common *c, kiri_error *err)
+{
+    int n = g->n;
+    cholmod_factor *L = NULL;
+    size_t nn = (size_t)n + 1;
+    int *wb = kiri_malloc(11 * nn * sizeof *wb), *mark = NULL;
+    sym_super sp = {kiri_malloc(nn * sizeof(int)), kiri_malloc(nn * sizeof(int)), kiri_malloc(nn * sizeof(int)),
+                    kiri_malloc(nn * sizeof(double))};
+    if (!wb || !sp.sfirst || !sp.snrow || !sp.sparent || !sp.snz)
+        goto nomem;
+    sym_ws w = {n, g->p, g->i, wb, wb + nn, wb + 2 * nn, wb + 3 * nn, wb + 4 * nn, wb + 5 * nn, wb + 6 * nn,
+                wb + 7 * nn, wb + 8 * nn, wb + 9 * nn, wb + 10 * nn};
+    sym_etree(&w, perm_in);
+    sym_postorder(&w, perm_in);
+    sym_counts(&w);
+    int nf = sym_fundamental(&w, &sp);
+    int ns = sym_amalgamate(&w, nf, &sp);
+    L = cholmod_allocate_factor((size_t)n, c);
+    if (!L) {
+        pd_cm_status(c, 0, "symbolic factor", err);
+        goto out;
+    }
+    if (sym_layout(&w, nf, ns, &sp, L, c, err))
+        goto fail;
+    if (!(mark = kiri_malloc(((size_t)ns + 1) * sizeof *mark)))
+        goto nomem;
+    if (sym_rows(&w, L, mark, err))
+        goto fail;
     /* the permutation and the column counts in CHOLMOD's terms */
     int *Perm = L->Perm, *ColCount = L->ColCount;
+    const int *super = L->super, *pi = L->pi;
     for (int k = 0; k < n; k++)
-        Perm[k] = perm[k];
+        Perm[k] = w.perm[k];
     for (int s = 0; s < ns; s++)
         for (int j = super[s]; j < super[s + 1]; j++)
             ColCount[j] = (pi[s + 1] - pi[s]) - (j - super[s]);
@@ -315,20 +358,16 @@ cholmod_factor *pd_symbolic(const pd_graph *g, const int *perm_in, cholmod_commo
     L->is_monotonic = 1;
     L->minor = (size_t)n;
     goto out;
-
 nomem:
     kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (symbolic analysis)");
-    goto fail;
-cholmod_fail:
-    pd_cm_status(c, 0, "symbolic factor", err);
 fail:
     cholmod_free_factor(&L, c);
 out:
-    kiri_free(w);
-    kiri_free(sfirst);
-    kiri_free(snrow);
-    kiri_free(sparent);
-    kiri_free(snz);
+    kiri_free(wb);
+    kiri_free(sp.sfirst);
+    kiri_free(sp.snrow);
+    kiri_free(sp.sparent);
+    kiri_free(sp.snz);
     kiri_free(mark);
     return L;
 }
