@@ -1121,9 +1121,47 @@ static void test_walk_many_segments(void **state)
     mesh_free(&m);
 }
 
+/* The error contract (base/error.h): a public function clears err on entry,
+ * so a reused record that held a failure reads KIRI_OK after a success. */
+static void test_error_cleared_on_success(void **state)
+{
+    (void)state;
+    mesh m;
+    quad(&m, 4, 4);
+    kiri_error err;
+    double t[6];
+    tdoc d;
+    td_init(&d);
+    kiri_error_set(&err, KIRI_ERR_RANGE, "old.svg", 7, 3, "an earlier failure");
+    assert_int_equal(map_fit(&m, &d.doc, NULL, t, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.file, "");
+
+    td_seg(&d, SVG_MODE_CUT, 0.5, 2.5, 3.5, 2.5);
+    map_options o = ident();
+    map_result r;
+    map_result_init(&r);
+    kiri_error_set(&err, KIRI_ERR_RANGE, "old.svg", 7, 3, "an earlier failure");
+    assert_int_equal(apply1(&m, &d, &o, &r, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.message, "");
+    map_result_free(&r);
+
+    const double p[4] = {0, 0, 4, 0};
+    uint32_t *e = NULL;
+    size_t n = 0;
+    kiri_error_set(&err, KIRI_ERR_RANGE, "old.svg", 7, 3, "an earlier failure");
+    assert_int_equal(map_clamp_polyline(&m, p, 2, 0, 1.0, &e, &n, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_int_equal(n, 4);
+    kiri_free(e);
+    mesh_free(&m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_error_cleared_on_success),
         cmocka_unit_test(test_walk_interior),
         cmocka_unit_test(test_walk_through_vertices),
         cmocka_unit_test(test_walk_along_edges),

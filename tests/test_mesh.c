@@ -8,6 +8,9 @@
 
 #include "base/alloc.h"
 #include "mesh/mesh.h"
+#include "mesh/mesh_edit.h"
+#include "mesh/mesh_gen.h"
+#include "mesh/mesh_obj.h"
 
 #include <math.h>
 #include <string.h>
@@ -334,9 +337,87 @@ static void test_build_out_of_memory(void **state)
     assert_true(ok);
 }
 
+/* A record filled by an earlier failure, to hand to a call that succeeds. */
+static void stale_error(kiri_error *err)
+{
+    kiri_error_set(err, KIRI_ERR_TOPOLOGY, "old.obj", 7, 3, "an earlier failure");
+}
+
+/* The error contract (base/error.h): a public function clears err on entry,
+ * so a reused record that held a failure reads KIRI_OK after a success. */
+static void test_error_cleared_on_success(void **state)
+{
+    (void)state;
+    double x[27];
+    grid_2x2(x);
+    mesh m, c;
+    kiri_error err;
+    stale_error(&err);
+    assert_int_equal(build(&m, 9, x, 4, 4, grid_2x2_faces, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.message, "");
+    assert_string_equal(err.file, "");
+
+    stale_error(&err);
+    assert_int_equal(mesh_validate(&m, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+
+    mesh_init(&c);
+    stale_error(&err);
+    assert_int_equal(mesh_copy(&c, &m, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+
+    mesh_loops l;
+    stale_error(&err);
+    assert_int_equal(mesh_boundary_loops(&m, &l, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    mesh_loops_free(&l);
+
+    stale_error(&err);
+    assert_int_equal(mesh_compact(&c, NULL, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+
+    stale_error(&err);
+    uint32_t out[8];
+    size_t n = 0;
+    MESH_FOR_VERTEX_OUT(&m, 4, h)
+    {
+        assert_true(n < 8);
+        out[n++] = h;
+    }
+    assert_int_equal(mesh_relink_vertex(&m, 4, out, n, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    mesh_free(&c);
+
+    /* the edits, the generators and the OBJ reader keep the same contract */
+    stale_error(&err);
+    assert_int_equal(mesh_split_edge(&m, 0, 0.5, NULL, NULL, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    uint32_t e4 = mesh_he_edge(m.vhe[4]);
+    stale_error(&err);
+    assert_int_equal(mesh_cut_along(&m, &e4, 1, NULL, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    mesh_free(&m);
+
+    mesh_init(&m);
+    stale_error(&err);
+    assert_int_equal(mesh_gen_quad(&m, 2, 2, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    mesh_free(&m);
+
+    static const char obj[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+    mesh_init(&m);
+    stale_error(&err);
+    assert_int_equal(mesh_obj_read_memory(obj, sizeof obj - 1, "t.obj", &m, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.file, "");
+    mesh_free(&m);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_error_cleared_on_success),
         cmocka_unit_test(test_single_triangle),   cmocka_unit_test(test_quad_grid),
         cmocka_unit_test(test_hinge_vertices),    cmocka_unit_test(test_closed_and_annulus),
         cmocka_unit_test(test_build_rejects),     cmocka_unit_test(test_validate_names_invariant),

@@ -1188,9 +1188,42 @@ static void test_regressions(void **state)
     assert_true(count > 0);
 }
 
+/* The error contract (base/error.h): a public function clears err on entry,
+ * so a reused record that held a failure reads KIRI_OK after a success. */
+static void test_error_cleared_on_success(void **state)
+{
+    (void)state;
+    static const char xml[] = "<svg xmlns='http://www.w3.org/2000/svg' viewBox='0 0 10 10'>"
+                              "<path d='M 1 1 L 9 9'/></svg>";
+    kiri_error err;
+    svg_doc *d = NULL;
+    kiri_error_set(&err, KIRI_ERR_PARSE, "old.svg", 7, 3, "an earlier failure");
+    assert_int_equal(svg_parse_memory(xml, sizeof xml - 1, "t.svg", NULL, &d, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.message, "");
+    svg_doc_free(&d);
+
+    kiri_error_set(&err, KIRI_ERR_PARSE, "old.svg", 7, 3, "an earlier failure");
+    assert_int_equal(svg_parse_path_data("M 0 0 L 1 1", 0.1, 0, &d, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    svg_doc_free(&d);
+
+    double m[6];
+    kiri_error_set(&err, KIRI_ERR_PARSE, "old.svg", 7, 3, "an earlier failure");
+    assert_int_equal(svg_parse_transform("translate(1 2)", m, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_int_equal(err.column, 0);
+
+    /* a file that cannot be opened fails; the record then holds only that */
+    assert_int_equal(svg_parse_file("/nonexistent/kiri-test.svg", NULL, &d, &err), KIRI_ERR_IO);
+    assert_int_equal(err.status, KIRI_ERR_IO);
+    assert_int_equal(err.line, 0);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_error_cleared_on_success),
         cmocka_unit_test(test_path_lines),      cmocka_unit_test(test_path_cubic),
         cmocka_unit_test(test_path_quadratic),  cmocka_unit_test(test_path_arc),
         cmocka_unit_test(test_path_errors),     cmocka_unit_test(test_bad_documents),

@@ -36,6 +36,7 @@ void map_result_free(map_result *r)
 int map_fit(const mesh *m, const svg_doc *doc, const map_options *opt, double t[6],
             kiri_error *err)
 {
+    kiri_error_clear(err);
     map_options o = opt ? *opt : map_options_default();
     if (o.has_transform) {
         const double *a = o.transform;

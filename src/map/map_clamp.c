@@ -188,6 +188,7 @@ out:
 int map_clamp_polyline(const mesh *m, const double *pts, size_t n, int closed, double weight,
                        uint32_t **edges, size_t *nedges, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc;
     map_grid g;
     map_clamp_ws ws;

@@ -11,6 +11,7 @@ static double fit_scale(const double t[6]) { return sqrt(fabs(t[0] * t[3] - t[1]
 int map_read_svg(const mesh *m, const char *path, const svg_options *base,
                  const map_options *opt, svg_doc **out, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc;
     map_options o = opt ? *opt : map_options_default();
     svg_options so = base ? *base : svg_options_default();

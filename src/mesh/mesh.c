@@ -571,6 +571,7 @@ out:
 
 int mesh_copy(mesh *dst, const mesh *src, kiri_error *err)
 {
+    kiri_error_clear(err);
     if (dst->nv || dst->nh || dst->nf)
         return kiri_fail(err, KIRI_ERR_INVALID, "mesh_copy needs an empty mesh");
     if (mesh_reserve(dst, src->nv, src->nh / 2, src->nf)) {
@@ -615,6 +616,7 @@ static uint32_t remap_he(const uint32_t *emap, uint32_t h)
 
 int mesh_compact(mesh *m, mesh_remap *map, kiri_error *err)
 {
+    kiri_error_clear(err);
     size_t ne = m->nh / 2;
     uint32_t *vmap = kiri_malloc((m->nv ? m->nv : 1) * sizeof *vmap);
     uint32_t *emap = kiri_malloc((ne ? ne : 1) * sizeof *emap);
@@ -948,6 +950,7 @@ size_t mesh_count_components(const mesh *m) { return mesh_components(m, NULL); }
  * (the mesh is then invalid). */
 int mesh_boundary_loops(const mesh *m, mesh_loops *out, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     memset(out, 0, sizeof *out);
     unsigned char *seen = kiri_calloc(m->nh ? m->nh : 1, 1);

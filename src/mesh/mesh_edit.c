@@ -122,6 +122,7 @@ static size_t open_fans(mesh *m, uint32_t v, const uint32_t *out, size_t n, uint
 int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *new_e,
                     kiri_error *err)
 {
+    kiri_error_clear(err);
     if (!m || bad_edge(m, e))
         return kiri_fail(err, KIRI_ERR_INVALID, "split_edge: edge %u is out of range or deleted", e);
     if (!(t >= 0.0 && t <= 1.0))
@@ -167,6 +168,7 @@ int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *ne
 int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e,
                     uint32_t *new_f, kiri_error *err)
 {
+    kiri_error_clear(err);
     if (!m || bad_face(m, f))
         return kiri_fail(err, KIRI_ERR_INVALID, "split_face: face %u is out of range or deleted", f);
     if (bad_vertex(m, a) || bad_vertex(m, b))
@@ -242,6 +244,7 @@ static void cut_loops(mesh *m, uint32_t e, uint32_t g0)
 
 int mesh_cut_edge(mesh *m, uint32_t e, uint32_t *new_e, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     hvec oa = {0}, ob = {0}, sc = {0};
     if (!m || bad_edge(m, e))
@@ -276,6 +279,7 @@ out:
 int mesh_split_vertex(mesh *m, uint32_t v, uint32_t *out, size_t out_cap, size_t *n_out,
                       kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     hvec o = {0};
     if (!m || bad_vertex(m, v))
@@ -316,6 +320,7 @@ out:
 
 int mesh_merge_vertices(mesh *m, uint32_t a, uint32_t b, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     hvec o = {0}, sc = {0};
     if (!m || bad_vertex(m, a) || bad_vertex(m, b))
@@ -377,6 +382,7 @@ static size_t count_fans(const hvec *o, const mesh *m)
 
 int mesh_merge_edges(mesh *m, uint32_t ha, uint32_t hb, uint32_t *kept, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     hvec ou = {0}, ow = {0}, sc = {0};
     if (!m || bad_he(m, ha) || bad_he(m, hb))
@@ -448,6 +454,7 @@ static uint32_t shift(uint32_t i, size_t by) { return i == MESH_NONE ? i : (uint
 int mesh_combine(const mesh *const *meshes, size_t n, mesh *out, mesh_offsets *offsets,
                  kiri_error *err)
 {
+    kiri_error_clear(err);
     if (!out || (n && !meshes))
         return kiri_fail(err, KIRI_ERR_INVALID, "combine: no meshes given");
     if (out->nv || out->nh || out->nf)
@@ -534,6 +541,7 @@ static uint32_t boundary_between(const mesh *m, uint32_t p, uint32_t q, int *dir
 int mesh_glue(mesh *m, const uint32_t *path_a, const uint32_t *path_b, size_t n,
               kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     uint32_t *hs = NULL;
     mesh tmp;
@@ -639,6 +647,7 @@ static uint32_t cut_index(const uint32_t *cut, size_t k, uint32_t e)
 int mesh_cut_along(mesh *m, const uint32_t *edges, size_t n, mesh_cut_result *res,
                    kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     uint32_t *cut = NULL, *verts = NULL, *list = NULL, *origin = NULL, *twin = NULL;
     size_t *start = NULL;

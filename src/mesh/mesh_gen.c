@@ -138,6 +138,7 @@ static int gen_check_wh(const char *gen, long w, long h, unsigned long long a,
 
 int mesh_gen_quad(mesh *out, long w, long h, kiri_error *err)
 {
+    kiri_error_clear(err);
     gen_buf b;
     int rc = gen_check_wh("quad", w, h, 1, 0, err);
     if (rc)
@@ -245,6 +246,7 @@ static int gen_check_hex(const char *gen, long r, kiri_error *err)
 
 int mesh_gen_hex(mesh *out, long r, kiri_error *err)
 {
+    kiri_error_clear(err);
     gen_buf b;
     int rc = gen_check_hex("hex", r, err);
     if (rc)
@@ -261,6 +263,7 @@ int mesh_gen_hex(mesh *out, long r, kiri_error *err)
 
 int mesh_gen_trisquare(mesh *out, long n, kiri_error *err)
 {
+    kiri_error_clear(err);
     gen_buf b;
     int rc = gen_check_param("trisquare", "N", n, 1, err);
     if (!rc)
@@ -295,6 +298,7 @@ int mesh_gen_trisquare(mesh *out, long n, kiri_error *err)
 
 int mesh_gen_trirect(mesh *out, long w, long h, kiri_error *err)
 {
+    kiri_error_clear(err);
     gen_buf b;
     int rc = gen_check_wh("trirect", w, h, 2, 1, err);
     if (rc)
@@ -349,6 +353,7 @@ int mesh_gen_trirect(mesh *out, long w, long h, kiri_error *err)
 
 int mesh_gen_tube(mesh *out, long n, long m, kiri_error *err)
 {
+    kiri_error_clear(err);
     gen_buf b;
     int rc = gen_check_param("tube", "N", n, 3, err);
     if (!rc)
@@ -502,6 +507,7 @@ out:
 
 int mesh_gen_hinged_quad(mesh *out, long w, long h, kiri_error *err)
 {
+    kiri_error_clear(err);
     gen_buf base, hb;
     unsigned char *plus = NULL;
     int rc = gen_check_wh("hinged-quad", w, h, 1, 0, err);
@@ -531,6 +537,7 @@ out:
 
 int mesh_gen_hinged_hex(mesh *out, long r, kiri_error *err)
 {
+    kiri_error_clear(err);
     gen_buf base, hb;
     unsigned char *plus = NULL;
     int rc = gen_check_hex("hinged-hex", r, err);
@@ -601,6 +608,7 @@ const mesh_gen_info *mesh_gen_find(const char *name)
 int mesh_gen_by_name(const char *name, const long *params, size_t nparams, mesh *out,
                      kiri_error *err)
 {
+    kiri_error_clear(err);
     size_t i = gen_lookup(name);
     if (i == GEN_COUNT)
         return kiri_fail(err, KIRI_ERR_INVALID, "unknown generator '%s'",

@@ -46,6 +46,7 @@ static void obj_fmt_double(char *buf, size_t size, double v)
 
 int mesh_obj_write_stream(const mesh *m, FILE *f, const char *name, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK;
     uint32_t *vmap = NULL, *comp = NULL, *cmap = NULL, *order = NULL;
     size_t *cstart = NULL;
@@ -158,6 +159,7 @@ static void obj_sync_dir(const char *path)
 
 int mesh_obj_write(const mesh *m, const char *path, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc = KIRI_OK, fd = -1;
     FILE *f = NULL;
     size_t n = strlen(path);
@@ -661,6 +663,7 @@ out:
 int mesh_obj_read_memory_stats(const char *buf, size_t len, const char *name, mesh *out,
                                mesh_obj_stats *stats, kiri_error *err)
 {
+    kiri_error_clear(err);
     obj_reader r;
     int rc = KIRI_OK;
     memset(&r, 0, sizeof r);
@@ -690,12 +693,14 @@ out:
 int mesh_obj_read_memory(const char *buf, size_t len, const char *name, mesh *out,
                          kiri_error *err)
 {
+    kiri_error_clear(err);
     return mesh_obj_read_memory_stats(buf, len, name, out, NULL, err);
 }
 
 int mesh_obj_read_stream(FILE *f, const char *name, mesh *out, mesh_obj_stats *stats,
                          kiri_error *err)
 {
+    kiri_error_clear(err);
     char *buf = NULL;
     size_t len = 0, cap = 0;
     int rc = KIRI_OK;
@@ -723,6 +728,7 @@ out:
 
 int mesh_obj_read(const char *path, mesh *out, kiri_error *err)
 {
+    kiri_error_clear(err);
     FILE *f = fopen(path, "rb");
     if (!f)
         return kiri_error_set(err, KIRI_ERR_IO, path, 0, 0, "cannot open: %s", strerror(errno));

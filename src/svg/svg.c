@@ -1057,6 +1057,7 @@ out:
 
 int svg_parse_file(const char *path, const svg_options *opt, svg_doc **out, kiri_error *err)
 {
+    kiri_error_clear(err);
     int st = KIRI_OK;
     char *buf = NULL;
     size_t len = 0, cap = 0;
@@ -1156,6 +1157,7 @@ out:
 
 int svg_parse_transform(const char *s, double m[6], kiri_error *err)
 {
+    kiri_error_clear(err);
     size_t off = 0;
     char msg[200];
     int st = svgp_parse_transform(s ? s : "", m, &off, msg, sizeof msg);
