@@ -134,128 +134,188 @@ static void print_case(const bench_result *r)
     printf("  peak memory: %.1f MB\n", r->peak_rss_mb);
 }
 
-int cli_bench(int argc, char **argv)
-{
+enum {
+    OPT_N = 256,
+    OPT_BENDING,
+    OPT_ACCEL,
+    OPT_THREADS,
+    OPT_ITERS,
+    OPT_CSV,
+    OPT_NO_HEADER,
+    OPT_ORDERING,
+    OPT_BACKEND,
+    OPT_PRECISION,
+    OPT_ACCURACY,
+    OPT_SECONDS,
+    OPT_BUDGETS
+};
+
+static const struct option bench_options[] = {
+    {"help", no_argument, NULL, 'h'},
+    {"n", required_argument, NULL, OPT_N},
+    {"bending", no_argument, NULL, OPT_BENDING},
+    {"accel", required_argument, NULL, OPT_ACCEL},
+    {"threads", required_argument, NULL, OPT_THREADS},
+    {"iters", required_argument, NULL, OPT_ITERS},
+    {"csv", required_argument, NULL, OPT_CSV},
+    {"no-header", no_argument, NULL, OPT_NO_HEADER},
+    {"ordering", required_argument, NULL, OPT_ORDERING},
+    {"backend", required_argument, NULL, OPT_BACKEND},
+    {"precision", required_argument, NULL, OPT_PRECISION},
+    {"accuracy", no_argument, NULL, OPT_ACCURACY},
+    {"seconds", required_argument, NULL, OPT_SECONDS},
+    {"budgets", required_argument, NULL, OPT_BUDGETS},
+    {NULL, 0, NULL, 0},
+};
+
+/* What a kiri bench command line asks for. */
+struct bench_args {
     bench_case c;
-    bench_case_default(&c);
-    const char *csv = NULL, *budgets = NULL;
-    int have_n = 0, accuracy = 0, header = 1;
-    double seconds = 60;
-    for (int i = 0; i < argc; i++) {
-        const char *a = argv[i];
-        const char *v = i + 1 < argc ? argv[i + 1] : NULL;
-#define NEED_VALUE                                                                                 \
-    do {                                                                                           \
-        if (!v) {                                                                                  \
-            fprintf(stderr, "kiri: %s needs a value\n", a);                                       \
-            return CLI_USAGE;                                                                      \
-        }                                                                                          \
-        i++;                                                                                       \
-    } while (0)
-        if (!strcmp(a, "--help") || !strcmp(a, "-h")) {
+    const char *csv, *budgets;
+    int have_n, accuracy, header;
+    double seconds;
+};
+
+/* "kiri: MSG 'v'"-style refusal of an option's value: CLI_USAGE. */
+static int bench_bad(const char *fmt, const char *v)
+{
+    fprintf(stderr, fmt, v);
+    return CLI_USAGE;
+}
+
+/* The options that choose how the factorization runs. */
+static int bench_solver_option(int opt, const char *v, bench_case *c)
+{
+    switch (opt) {
+    case OPT_ORDERING:
+        if (!strcmp(v, "auto"))
+            c->ordering = PD_ORDER_AUTO;
+        else if (!strcmp(v, "amd"))
+            c->ordering = PD_ORDER_AMD;
+        else if (!strcmp(v, "metis"))
+            c->ordering = PD_ORDER_METIS;
+        else if (!strcmp(v, "nesdis"))
+            c->ordering = PD_ORDER_NESDIS;
+        else if (!strcmp(v, "geometric"))
+            c->ordering = PD_ORDER_GEOMETRIC;
+        else
+            return bench_bad("kiri: unknown ordering '%s' (auto, amd, metis, nesdis, geometric)\n", v);
+        return CLI_OK;
+    case OPT_BACKEND:
+        if (!strcmp(v, "kiri") || !strcmp(v, "auto"))
+            c->backend = PD_SOLVE_KIRI;
+        else if (!strcmp(v, "cholmod-super"))
+            c->backend = PD_SOLVE_CHOLMOD_SUPER;
+        else if (!strcmp(v, "cholmod-simplicial"))
+            c->backend = PD_SOLVE_CHOLMOD_SIMPLICIAL;
+        else
+            return bench_bad("kiri: unknown backend '%s' (kiri, cholmod-super, cholmod-simplicial)\n", v);
+        return CLI_OK;
+    default: /* OPT_PRECISION */
+        if (!strcmp(v, "auto"))
+            c->precision = PD_PREC_AUTO;
+        else if (!strcmp(v, "double"))
+            c->precision = PD_PREC_DOUBLE;
+        else if (!strcmp(v, "float"))
+            c->precision = PD_PREC_FLOAT;
+        else
+            return bench_bad("kiri: --precision takes auto, double or float, got '%s'\n", v);
+        return CLI_OK;
+    }
+}
+
+/* One option with its value v (never NULL here). */
+static int bench_option(int opt, const char *v, struct bench_args *b)
+{
+    char *end;
+    switch (opt) {
+    case OPT_N:
+        if (parse_int(v, 2, 20000, &b->c.n))
+            return bench_bad("kiri: --n must be an integer in 2..20000, got '%s'\n", v);
+        b->have_n = 1;
+        return CLI_OK;
+    case OPT_ACCEL:
+        if (strcmp(v, "on") && strcmp(v, "off"))
+            return bench_bad("kiri: --accel takes on or off, got '%s'\n", v);
+        b->c.accel = !strcmp(v, "on");
+        return CLI_OK;
+    case OPT_THREADS:
+        if (parse_int(v, 0, 64, &b->c.threads))
+            return bench_bad("kiri: --threads must be in 0..64, got '%s'\n", v);
+        return CLI_OK;
+    case OPT_ITERS:
+        if (parse_int(v, 1, 100000000, &b->c.iters))
+            return bench_bad("kiri: --iters must be a positive integer, got '%s'\n", v);
+        return CLI_OK;
+    case OPT_CSV:
+        b->csv = v;
+        return CLI_OK;
+    case OPT_SECONDS:
+        b->seconds = strtod(v, &end);
+        if (*end || !(b->seconds > 0))
+            return bench_bad("kiri: --seconds must be > 0, got '%s'\n", v);
+        return CLI_OK;
+    case OPT_BUDGETS:
+        b->budgets = v;
+        return CLI_OK;
+    default:
+        return bench_solver_option(opt, v, &b->c);
+    }
+}
+
+/* Read the command line into b. Returns -1 to go on, or the exit code (0
+ * after --help, CLI_USAGE after a usage error, already printed). */
+static int bench_parse(int argc, char **argv, struct bench_args *b)
+{
+    cli_args a;
+    int opt, rc = CLI_OK;
+    bench_case_default(&b->c);
+    b->csv = b->budgets = NULL;
+    b->have_n = b->accuracy = 0;
+    b->header = 1;
+    b->seconds = 60;
+    cli_args_begin(&a, argc, argv, "h", bench_options, 0);
+    while (rc == CLI_OK && (opt = cli_args_next(&a)) != CLI_ARG_END) {
+        if (opt == 'h') {
             bench_usage(stdout);
             return CLI_OK;
-        } else if (!strcmp(a, "--n")) {
-            NEED_VALUE;
-            if (parse_int(v, 2, 20000, &c.n)) {
-                fprintf(stderr, "kiri: --n must be an integer in 2..20000, got '%s'\n", v);
-                return CLI_USAGE;
-            }
-            have_n = 1;
-        } else if (!strcmp(a, "--bending")) {
-            c.bending = 1;
-        } else if (!strcmp(a, "--accel")) {
-            NEED_VALUE;
-            if (!strcmp(v, "on"))
-                c.accel = 1;
-            else if (!strcmp(v, "off"))
-                c.accel = 0;
-            else {
-                fprintf(stderr, "kiri: --accel takes on or off, got '%s'\n", v);
-                return CLI_USAGE;
-            }
-        } else if (!strcmp(a, "--threads")) {
-            NEED_VALUE;
-            if (parse_int(v, 0, 64, &c.threads)) {
-                fprintf(stderr, "kiri: --threads must be in 0..64, got '%s'\n", v);
-                return CLI_USAGE;
-            }
-        } else if (!strcmp(a, "--iters")) {
-            NEED_VALUE;
-            if (parse_int(v, 1, 100000000, &c.iters)) {
-                fprintf(stderr, "kiri: --iters must be a positive integer, got '%s'\n", v);
-                return CLI_USAGE;
-            }
-        } else if (!strcmp(a, "--csv")) {
-            NEED_VALUE;
-            csv = v;
-        } else if (!strcmp(a, "--no-header")) {
-            header = 0;
-        } else if (!strcmp(a, "--ordering")) {
-            NEED_VALUE;
-            if (!strcmp(v, "auto"))
-                c.ordering = PD_ORDER_AUTO;
-            else if (!strcmp(v, "amd"))
-                c.ordering = PD_ORDER_AMD;
-            else if (!strcmp(v, "metis"))
-                c.ordering = PD_ORDER_METIS;
-            else if (!strcmp(v, "nesdis"))
-                c.ordering = PD_ORDER_NESDIS;
-            else if (!strcmp(v, "geometric"))
-                c.ordering = PD_ORDER_GEOMETRIC;
-            else {
-                fprintf(stderr, "kiri: unknown ordering '%s' (auto, amd, metis, nesdis, geometric)\n", v);
-                return CLI_USAGE;
-            }
-        } else if (!strcmp(a, "--backend")) {
-            NEED_VALUE;
-            if (!strcmp(v, "kiri") || !strcmp(v, "auto"))
-                c.backend = PD_SOLVE_KIRI;
-            else if (!strcmp(v, "cholmod-super"))
-                c.backend = PD_SOLVE_CHOLMOD_SUPER;
-            else if (!strcmp(v, "cholmod-simplicial"))
-                c.backend = PD_SOLVE_CHOLMOD_SIMPLICIAL;
-            else {
-                fprintf(stderr, "kiri: unknown backend '%s' (kiri, cholmod-super, cholmod-simplicial)\n", v);
-                return CLI_USAGE;
-            }
-        } else if (!strcmp(a, "--precision")) {
-            NEED_VALUE;
-            if (!strcmp(v, "auto"))
-                c.precision = PD_PREC_AUTO;
-            else if (!strcmp(v, "double"))
-                c.precision = PD_PREC_DOUBLE;
-            else if (!strcmp(v, "float"))
-                c.precision = PD_PREC_FLOAT;
-            else {
-                fprintf(stderr, "kiri: --precision takes auto, double or float, got '%s'\n", v);
-                return CLI_USAGE;
-            }
-        } else if (!strcmp(a, "--accuracy")) {
-            accuracy = 1;
-        } else if (!strcmp(a, "--seconds")) {
-            NEED_VALUE;
-            char *end;
-            seconds = strtod(v, &end);
-            if (*end || !(seconds > 0)) {
-                fprintf(stderr, "kiri: --seconds must be > 0, got '%s'\n", v);
-                return CLI_USAGE;
-            }
-        } else if (!strcmp(a, "--budgets")) {
-            NEED_VALUE;
-            budgets = v;
-        } else {
-            fprintf(stderr, "kiri: unknown bench option '%s'\n", a);
+        } else if (opt == OPT_BENDING) {
+            b->c.bending = 1;
+        } else if (opt == OPT_NO_HEADER) {
+            b->header = 0;
+        } else if (opt == OPT_ACCURACY) {
+            b->accuracy = 1;
+        } else if (opt == CLI_ARG_UNKNOWN || opt == CLI_ARG_OPERAND) {
+            fprintf(stderr, "kiri: unknown bench option '%s'\n", a.typed);
             bench_usage(stderr);
             return CLI_USAGE;
+        } else if (!a.value) {
+            fprintf(stderr, "kiri: %s needs a value\n", a.typed);
+            return CLI_USAGE;
+        } else {
+            rc = bench_option(opt, a.value, b);
         }
-#undef NEED_VALUE
     }
-    if (!have_n) {
+    if (rc != CLI_OK)
+        return rc;
+    if (!b->have_n) {
         fprintf(stderr, "kiri: bench needs --n N\n");
         bench_usage(stderr);
         return CLI_USAGE;
     }
+    return -1;
+}
+
+int cli_bench(int argc, char **argv)
+{
+    struct bench_args b;
+    int prc = bench_parse(argc, argv, &b);
+    if (prc >= 0)
+        return prc;
+    bench_case c = b.c;
+    const char *csv = b.csv, *budgets = b.budgets;
+    int accuracy = b.accuracy, header = b.header;
+    double seconds = b.seconds;
     if (accuracy)
         return run_accuracy(c.n, c.bending, c.threads, seconds);
     if (budgets)

@@ -57,22 +57,31 @@ static int cut_usage_error(const char *msg, const char *arg)
 }
 
 
-/* "--name VALUE" or "--name=VALUE": 1 matched (value in *val, *i advanced),
- * 0 not this option, -1 value missing. */
-static int opt_value(int argc, char **argv, int *i, const char *name, const char **val)
+enum { OPT_SNAP = 256, OPT_CLAMP_WEIGHT, OPT_TOLERANCE };
+
+static const struct option cut_options[] = {
+    {"help", no_argument, NULL, 'h'},
+    {"output", required_argument, NULL, 'o'},
+    {"snap", required_argument, NULL, OPT_SNAP},
+    {"clamp-weight", required_argument, NULL, OPT_CLAMP_WEIGHT},
+    {"tolerance", required_argument, NULL, OPT_TOLERANCE},
+    {NULL, 0, NULL, 0},
+};
+
+/* --snap, --clamp-weight, --tolerance: a number >= 0 (the tolerance > 0). */
+static int cut_number(const cli_args *a, int c, map_options *o)
 {
-    size_t n = strlen(name);
-    const char *a = argv[*i];
-    if (!strncmp(a, name, n) && a[n] == '=') {
-        *val = a + n + 1;
-        return 1;
+    double *target = c == OPT_SNAP ? &o->snap : c == OPT_CLAMP_WEIGHT ? &o->clamp_weight : &o->tolerance;
+    const char *name = c == OPT_SNAP ? "--snap" : c == OPT_CLAMP_WEIGHT ? "--clamp-weight" : "--tolerance";
+    if (!a->value)
+        return cut_usage_error("missing number after", a->typed);
+    if (cli_parse_double(a->value, target) || *target < 0 || (c == OPT_TOLERANCE && !(*target > 0))) {
+        fprintf(stderr, "kiri cut: %s wants a number %s, not '%s'\n", name,
+                c == OPT_TOLERANCE ? "> 0" : ">= 0", a->value);
+        cut_usage_line(stderr);
+        return CLI_USAGE;
     }
-    if (strcmp(a, name))
-        return 0;
-    if (*i + 1 >= argc)
-        return -1;
-    *val = argv[++*i];
-    return 1;
+    return CLI_OK;
 }
 
 int cli_cut(int argc, char **argv)
@@ -81,11 +90,12 @@ int cli_cut(int argc, char **argv)
     const char **pats = NULL;
     size_t npats = 0;
     map_options o = map_options_default();
-    int code = CLI_OK;
+    int code = CLI_OK, c;
     mesh m;
     svg_doc **docs = NULL;
     map_result res;
     kiri_error err;
+    cli_args a;
     mesh_init(&m);
     map_result_init(&res);
     kiri_error_clear(&err);
@@ -95,57 +105,33 @@ int cli_cut(int argc, char **argv)
         fprintf(stderr, "kiri cut: out of memory\n");
         return CLI_BAD_INPUT;
     }
-    for (int i = 0; i < argc; i++) {
-        const char *a = argv[i], *val = NULL;
-        int r;
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+    /* Values may also follow an "=" (-o=FILE, --snap=0.1). */
+    cli_args_begin(&a, argc, argv, "ho:", cut_options, CLI_ARGS_LONG_EQUALS | CLI_ARGS_SHORT_EQUALS);
+    while (code == CLI_OK && (c = cli_args_next(&a)) != CLI_ARG_END) {
+        switch (c) {
+        case 'h':
             cut_help(stdout);
             goto out;
+        case 'o':
+            if (!a.value)
+                code = cut_usage_error("missing file after", a.typed);
+            out = a.value;
+            break;
+        case CLI_ARG_UNKNOWN:
+            code = cut_usage_error("unknown option", a.typed);
+            break;
+        case CLI_ARG_OPERAND:
+            if (!in)
+                in = a.value;
+            else
+                pats[npats++] = a.value;
+            break;
+        default:
+            code = cut_number(&a, c, &o);
         }
-        if ((r = opt_value(argc, argv, &i, "-o", &val)) ||
-            (r = opt_value(argc, argv, &i, "--output", &val))) {
-            if (r < 0) {
-                code = cut_usage_error("missing file after", a);
-                goto out;
-            }
-            out = val;
-            continue;
-        }
-        double *target = NULL;
-        const char *name = NULL;
-        static const char *const names[] = {"--snap", "--clamp-weight", "--tolerance"};
-        double *targets[] = {&o.snap, &o.clamp_weight, &o.tolerance};
-        for (size_t k = 0; k < 3 && !target; k++) {
-            r = opt_value(argc, argv, &i, names[k], &val);
-            if (r < 0) {
-                code = cut_usage_error("missing number after", a);
-                goto out;
-            }
-            if (r) {
-                target = targets[k];
-                name = names[k];
-            }
-        }
-        if (target) {
-            if (cli_parse_double(val, target) || *target < 0 ||
-                (target == &o.tolerance && !(*target > 0))) {
-                fprintf(stderr, "kiri cut: %s wants a number %s, not '%s'\n", name,
-                        target == &o.tolerance ? "> 0" : ">= 0", val);
-                cut_usage_line(stderr);
-                code = CLI_USAGE;
-                goto out;
-            }
-            continue;
-        }
-        if (a[0] == '-' && a[1]) {
-            code = cut_usage_error("unknown option", a);
-            goto out;
-        }
-        if (!in)
-            in = a;
-        else
-            pats[npats++] = a;
     }
+    if (code != CLI_OK)
+        goto out;
     if (!in) {
         code = cut_usage_error("which mesh? (IN.obj)", NULL);
         goto out;

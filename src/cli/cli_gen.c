@@ -78,43 +78,44 @@ static int gen_parse_long(const char *s, long *out)
     return 0;
 }
 
-static int gen_looks_numeric(const char *s)
-{
-    if (*s == '-' || *s == '+')
-        s++;
-    return *s >= '0' && *s <= '9';
-}
+static const struct option gen_options[] = {
+    {"help", no_argument, NULL, 'h'},
+    {"verbose", no_argument, NULL, 'v'},
+    {"output", required_argument, NULL, 'o'},
+    {NULL, 0, NULL, 0},
+};
 
 int cli_gen(int argc, char **argv)
 {
     const char *pos[GEN_MAX_ARGS + 1], *outpath = NULL;
     size_t npos = 0;
-    int verbose = 0, only_pos = 0;
+    int verbose = 0, c;
+    cli_args a;
 
-    for (int i = 0; i < argc; i++) {
-        const char *a = argv[i];
-        if (!only_pos && a[0] == '-' && a[1] && !gen_looks_numeric(a)) {
-            if (!strcmp(a, "--")) {
-                only_pos = 1;
-            } else if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
-                gen_help(stdout);
-                return CLI_OK;
-            } else if (!strcmp(a, "-v") || !strcmp(a, "--verbose")) {
-                verbose = 1;
-            } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-                if (i + 1 >= argc)
-                    return gen_usage_error("%s needs a file name", a);
-                outpath = argv[++i];
-            } else if (!strncmp(a, "--output=", 9)) {
-                outpath = a + 9;
-            } else {
-                return gen_usage_error("unknown option '%s'", a);
-            }
-            continue;
+    /* Negative numbers are parameters (kiri gen quad -1 1 is a range error,
+     * not an unknown option); after "--" everything is. */
+    cli_args_begin(&a, argc, argv, "hvo:", gen_options,
+                   CLI_ARGS_LONG_EQUALS | CLI_ARGS_NUMBERS | CLI_ARGS_DASHDASH);
+    while ((c = cli_args_next(&a)) != CLI_ARG_END) {
+        switch (c) {
+        case 'h':
+            gen_help(stdout);
+            return CLI_OK;
+        case 'v':
+            verbose = 1;
+            break;
+        case 'o':
+            if (!a.value)
+                return gen_usage_error("%s needs a file name", a.typed);
+            outpath = a.value;
+            break;
+        case CLI_ARG_UNKNOWN:
+            return gen_usage_error("unknown option '%s'", a.typed);
+        default: /* CLI_ARG_OPERAND */
+            if (npos > GEN_MAX_ARGS)
+                return gen_usage_error("too many arguments (at '%s')", a.value);
+            pos[npos++] = a.value;
         }
-        if (npos > GEN_MAX_ARGS)
-            return gen_usage_error("too many arguments (at '%s')", a);
-        pos[npos++] = a;
     }
     if (npos == 0)
         return gen_usage_error("%s", "which kind of mesh? (kiri gen --help lists them)");

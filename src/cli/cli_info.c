@@ -59,31 +59,50 @@ static void info_face_degrees(const mesh *m, FILE *out)
     kiri_free(deg);
 }
 
-int cli_info(int argc, char **argv)
+static const struct option info_options[] = {
+    {"help", no_argument, NULL, 'h'},
+    {NULL, 0, NULL, 0},
+};
+
+static int info_usage_error(const char *fmt, const char *arg)
 {
-    const char *path = NULL;
-    for (int i = 0; i < argc; i++) {
-        if (!strcmp(argv[i], "-h") || !strcmp(argv[i], "--help")) {
+    fprintf(stderr, "kiri info: ");
+    fprintf(stderr, fmt, arg);
+    fprintf(stderr, "\n");
+    info_usage_line(stderr);
+    return CLI_USAGE;
+}
+
+/* The one FILE.obj of the command line in *path. Returns -1 to go on, or
+ * the exit code (0 after --help, CLI_USAGE after a usage error). */
+static int info_parse(int argc, char **argv, const char **path)
+{
+    cli_args a;
+    int c;
+    *path = NULL;
+    cli_args_begin(&a, argc, argv, "h", info_options, 0);
+    while ((c = cli_args_next(&a)) != CLI_ARG_END) {
+        if (c == 'h') {
             info_help(stdout);
             return CLI_OK;
         }
-        if (argv[i][0] == '-' && argv[i][1]) {
-            fprintf(stderr, "kiri info: unknown option '%s'\n", argv[i]);
-            info_usage_line(stderr);
-            return CLI_USAGE;
-        }
-        if (path) {
-            fprintf(stderr, "kiri info: one file at a time\n");
-            info_usage_line(stderr);
-            return CLI_USAGE;
-        }
-        path = argv[i];
+        if (c == CLI_ARG_UNKNOWN)
+            return info_usage_error("unknown option '%s'", a.typed);
+        if (*path)
+            return info_usage_error("%s", "one file at a time");
+        *path = a.value;
     }
-    if (!path) {
-        fprintf(stderr, "kiri info: which file?\n");
-        info_usage_line(stderr);
-        return CLI_USAGE;
-    }
+    if (!*path)
+        return info_usage_error("%s", "which file?");
+    return -1;
+}
+
+int cli_info(int argc, char **argv)
+{
+    const char *path;
+    int prc = info_parse(argc, argv, &path);
+    if (prc >= 0)
+        return prc;
 
     int code = CLI_OK;
     mesh m;

@@ -68,108 +68,196 @@ static int parse_side(const char *s)
     return !strcmp(s, "left") || !strcmp(s, "right") || !strcmp(s, "bottom") || !strcmp(s, "top");
 }
 
-int cli_solve(int argc, char **argv)
-{
-    const char *in = NULL, *out = NULL, *mat_name = "paper";
-    physics_scene sc;
-    physics_scene_init(&sc);
+enum {
+    OPT_MATERIAL = 256,
+    OPT_FIX,
+    OPT_HANDLE,
+    OPT_FIX_DISC,
+    OPT_HANDLE_DISC,
+    OPT_PULL,
+    OPT_GRAVITY,
+    OPT_DT,
+    OPT_DAMPING,
+    OPT_PERTURB,
+    OPT_ITERS,
+    OPT_DYNAMIC,
+    OPT_ACCEL,
+    OPT_PRESET
+};
 
-    for (int i = 0; i < argc; i++) {
-        const char *a = argv[i];
-        int more = argc - i - 1;
-        if (!strcmp(a, "-h") || !strcmp(a, "--help")) {
+static const struct option solve_options[] = {
+    {"help", no_argument, NULL, 'h'},
+    {"output", required_argument, NULL, 'o'},
+    {"material", required_argument, NULL, OPT_MATERIAL},
+    {"fix", required_argument, NULL, OPT_FIX},
+    {"handle", required_argument, NULL, OPT_HANDLE},
+    {"fix-disc", required_argument, NULL, OPT_FIX_DISC},
+    {"handle-disc", required_argument, NULL, OPT_HANDLE_DISC},
+    {"pull", required_argument, NULL, OPT_PULL},
+    {"gravity", required_argument, NULL, OPT_GRAVITY},
+    {"dt", required_argument, NULL, OPT_DT},
+    {"damping", required_argument, NULL, OPT_DAMPING},
+    {"perturb", required_argument, NULL, OPT_PERTURB},
+    {"iters", required_argument, NULL, OPT_ITERS},
+    {"dynamic", required_argument, NULL, OPT_DYNAMIC},
+    {"accel", required_argument, NULL, OPT_ACCEL},
+    {"preset", required_argument, NULL, OPT_PRESET},
+    {NULL, 0, NULL, 0},
+};
+
+/* What a kiri solve command line says: where to read and write, and the
+ * scene (mesh still to be read). */
+struct solve_args {
+    const char *in, *out, *material;
+    physics_scene sc;
+};
+
+/* --fix SIDE, --handle SIDE, --fix-disc U V R, --handle-disc U V R: one more
+ * selector (its values after the option are consumed). */
+static int solve_selector(cli_args *a, int c, struct solve_args *sa)
+{
+    int fix = c == OPT_FIX || c == OPT_FIX_DISC;
+    physics_selector sl = {"", 0, 0, 0};
+    if (c == OPT_FIX_DISC || c == OPT_HANDLE_DISC) {
+        const char *v = cli_args_extra(a, 0), *r = cli_args_extra(a, 1);
+        if (!a->value || !r || cli_parse_double(a->value, &sl.u) || cli_parse_double(v, &sl.v) ||
+            cli_parse_double(r, &sl.r) || sl.r < 0)
+            return solve_usage_error("expected U V R (R >= 0) after", a->typed);
+        cli_args_skip(a, 2);
+    } else {
+        if (!a->value || !parse_side(a->value))
+            return solve_usage_error("expected left, right, bottom or top after", a->typed);
+        snprintf(sl.side, sizeof sl.side, "%s", a->value);
+    }
+    physics_scene *sc = &sa->sc;
+    if ((fix ? sc->n_fix_sel : sc->n_handle_sel) == PHYSICS_MAX_SELECTORS)
+        return solve_usage_error("too many", a->typed);
+    if (fix)
+        sc->fix_sel[sc->n_fix_sel++] = sl;
+    else
+        sc->handle_sel[sc->n_handle_sel++] = sl;
+    return CLI_OK;
+}
+
+/* One option that sets a number, a count or a choice of the scene. */
+static int solve_setting(cli_args *a, int c, physics_scene *sc)
+{
+    const char *v = a->value;
+    switch (c) {
+    case OPT_PULL: {
+        const char *y = cli_args_extra(a, 0), *z = cli_args_extra(a, 1);
+        if (!v || !z || cli_parse_double(v, &sc->pull[0]) || cli_parse_double(y, &sc->pull[1]) ||
+            cli_parse_double(z, &sc->pull[2]))
+            return solve_usage_error("expected three numbers after", a->typed);
+        cli_args_skip(a, 2);
+        return CLI_OK;
+    }
+    case OPT_GRAVITY:
+    case OPT_DT:
+    case OPT_DAMPING:
+    case OPT_PERTURB: {
+        double d;
+        if (!v || cli_parse_double(v, &d))
+            return solve_usage_error("expected a number after", a->typed);
+        *(c == OPT_GRAVITY ? &sc->gravity
+          : c == OPT_DT    ? &sc->dt
+          : c == OPT_PERTURB ? &sc->perturb
+                             : &sc->damping) = d;
+        return CLI_OK;
+    }
+    case OPT_ITERS:
+    case OPT_DYNAMIC: {
+        char *end;
+        long n = v ? strtol(v, &end, 10) : -1;
+        if (!v || *end || n < 1 || n > 100000000)
+            return solve_usage_error("expected a positive count after", a->typed);
+        *(c == OPT_ITERS ? &sc->max_iters : &sc->dynamic_steps) = (int)n;
+        return CLI_OK;
+    }
+    case OPT_ACCEL:
+        if (!v || (strcmp(v, "on") && strcmp(v, "off")))
+            return solve_usage_error("expected on or off after", a->typed);
+        sc->accel = !strcmp(v, "on");
+        return CLI_OK;
+    default: /* OPT_PRESET */
+        if (v && !strcmp(v, "draft"))
+            sc->preset = PD_PRESET_DRAFT;
+        else if (v && !strcmp(v, "normal"))
+            sc->preset = PD_PRESET_NORMAL;
+        else if (v && !strcmp(v, "exact"))
+            sc->preset = PD_PRESET_EXACT;
+        else
+            return solve_usage_error("expected draft, normal or exact after", a->typed);
+        return CLI_OK;
+    }
+}
+
+/* Read the command line into sa, in the order typed, then check what only
+ * the whole line can say (both paths given, a known material, dt and
+ * damping in range). Returns -1 to go on, or the exit code: 0 after --help,
+ * CLI_USAGE after a usage error (already printed). */
+static int solve_parse(int argc, char **argv, struct solve_args *sa)
+{
+    cli_args a;
+    int c, rc = CLI_OK;
+    sa->in = sa->out = NULL;
+    sa->material = "paper";
+    physics_scene_init(&sa->sc);
+    cli_args_begin(&a, argc, argv, "ho:", solve_options, 0);
+    while (rc == CLI_OK && (c = cli_args_next(&a)) != CLI_ARG_END) {
+        switch (c) {
+        case 'h':
             solve_help(stdout);
             return CLI_OK;
-        } else if (!strcmp(a, "-o") || !strcmp(a, "--output")) {
-            if (more < 1)
-                return solve_usage_error("missing file after", a);
-            out = argv[++i];
-        } else if (!strcmp(a, "--material")) {
-            if (more < 1)
-                return solve_usage_error("missing name after", a);
-            mat_name = argv[++i];
-        } else if (!strcmp(a, "--fix") || !strcmp(a, "--handle") || !strcmp(a, "--fix-disc") ||
-                   !strcmp(a, "--handle-disc")) {
-            int fix = a[2] == 'f', disc = strstr(a, "-disc") != NULL;
-            physics_selector sl = {"", 0, 0, 0};
-            if (disc) {
-                if (more < 3 || cli_parse_double(argv[i + 1], &sl.u) ||
-                    cli_parse_double(argv[i + 2], &sl.v) || cli_parse_double(argv[i + 3], &sl.r) ||
-                    sl.r < 0)
-                    return solve_usage_error("expected U V R (R >= 0) after", a);
-                i += 3;
-            } else {
-                if (more < 1 || !parse_side(argv[i + 1]))
-                    return solve_usage_error("expected left, right, bottom or top after", a);
-                snprintf(sl.side, sizeof sl.side, "%s", argv[++i]);
-            }
-            if ((fix ? sc.n_fix_sel : sc.n_handle_sel) == PHYSICS_MAX_SELECTORS)
-                return solve_usage_error("too many", a);
-            if (fix)
-                sc.fix_sel[sc.n_fix_sel++] = sl;
-            else
-                sc.handle_sel[sc.n_handle_sel++] = sl;
-        } else if (!strcmp(a, "--pull")) {
-            if (more < 3 || cli_parse_double(argv[i + 1], &sc.pull[0]) ||
-                cli_parse_double(argv[i + 2], &sc.pull[1]) || cli_parse_double(argv[i + 3], &sc.pull[2]))
-                return solve_usage_error("expected three numbers after", a);
-            i += 3;
-        } else if (!strcmp(a, "--gravity") || !strcmp(a, "--dt") || !strcmp(a, "--damping") ||
-                   !strcmp(a, "--perturb")) {
-            double v;
-            if (more < 1 || cli_parse_double(argv[i + 1], &v))
-                return solve_usage_error("expected a number after", a);
-            if (!strcmp(a, "--gravity"))
-                sc.gravity = v;
-            else if (!strcmp(a, "--dt"))
-                sc.dt = v;
-            else if (!strcmp(a, "--perturb"))
-                sc.perturb = v;
-            else
-                sc.damping = v;
-            i++;
-        } else if (!strcmp(a, "--iters") || !strcmp(a, "--dynamic")) {
-            char *end;
-            long v = more ? strtol(argv[i + 1], &end, 10) : -1;
-            if (!more || *end || v < 1 || v > 100000000)
-                return solve_usage_error("expected a positive count after", a);
-            if (a[2] == 'i')
-                sc.max_iters = (int)v;
-            else
-                sc.dynamic_steps = (int)v;
-            i++;
-        } else if (!strcmp(a, "--accel")) {
-            if (more < 1 || (strcmp(argv[i + 1], "on") && strcmp(argv[i + 1], "off")))
-                return solve_usage_error("expected on or off after", a);
-            sc.accel = !strcmp(argv[++i], "on");
-        } else if (!strcmp(a, "--preset")) {
-            const char *p = more ? argv[i + 1] : "";
-            if (!strcmp(p, "draft"))
-                sc.preset = PD_PRESET_DRAFT;
-            else if (!strcmp(p, "normal"))
-                sc.preset = PD_PRESET_NORMAL;
-            else if (!strcmp(p, "exact"))
-                sc.preset = PD_PRESET_EXACT;
-            else
-                return solve_usage_error("expected draft, normal or exact after", a);
-            i++;
-        } else if (a[0] == '-' && a[1]) {
-            return solve_usage_error("unknown option", a);
-        } else if (!in) {
-            in = a;
-        } else {
-            return solve_usage_error("unexpected argument", a);
+        case 'o':
+            if (!a.value)
+                return solve_usage_error("missing file after", a.typed);
+            sa->out = a.value;
+            break;
+        case OPT_MATERIAL:
+            if (!a.value)
+                return solve_usage_error("missing name after", a.typed);
+            sa->material = a.value;
+            break;
+        case OPT_FIX:
+        case OPT_HANDLE:
+        case OPT_FIX_DISC:
+        case OPT_HANDLE_DISC:
+            rc = solve_selector(&a, c, sa);
+            break;
+        case CLI_ARG_UNKNOWN:
+            return solve_usage_error("unknown option", a.typed);
+        case CLI_ARG_OPERAND:
+            if (sa->in)
+                return solve_usage_error("unexpected argument", a.typed);
+            sa->in = a.value;
+            break;
+        default:
+            rc = solve_setting(&a, c, &sa->sc);
         }
     }
-    if (!in)
+    if (rc != CLI_OK)
+        return rc;
+    if (!sa->in)
         return solve_usage_error("missing input OBJ", NULL);
-    if (!out)
+    if (!sa->out)
         return solve_usage_error("missing -o OUT.obj", NULL);
-    sc.material = physics_material_find(mat_name);
-    if (!sc.material)
-        return solve_usage_error("unknown material", mat_name);
-    if (!(sc.dt > 0) || sc.damping < 0 || sc.damping > 1)
+    sa->sc.material = physics_material_find(sa->material);
+    if (!sa->sc.material)
+        return solve_usage_error("unknown material", sa->material);
+    if (!(sa->sc.dt > 0) || sa->sc.damping < 0 || sa->sc.damping > 1)
         return solve_usage_error("--dt must be > 0 and --damping in [0, 1]", NULL);
+    return -1;
+}
+
+int cli_solve(int argc, char **argv)
+{
+    struct solve_args sa;
+    int prc = solve_parse(argc, argv, &sa);
+    if (prc >= 0)
+        return prc;
+    const char *in = sa.in, *out = sa.out;
+    physics_scene sc = sa.sc;
 
     int rc = CLI_BAD_INPUT;
     kiri_error err = {0};

@@ -2,7 +2,6 @@
  * Every subcommand lives in its own cli_<name>.c. */
 #include "cli/cli.h"
 
-#include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <malloc.h>
@@ -25,30 +24,6 @@ static const struct command commands[] = {
      "give a sheet a material, hold and pull it, solve"},
     {"bench", cli_bench, "bench --n N [--bending] ...", "one case of the solver benchmark"},
 };
-
-int cli_parse_double(const char *s, double *out)
-{
-    char *end;
-    double d = strtod(s, &end);
-    if (end == s || *end || !isfinite(d))
-        return -1;
-    *out = d;
-    return 0;
-}
-
-int cli_usage_error(const char *cmd, void (*usage_line)(FILE *), const char *msg, const char *arg)
-{
-    fprintf(stderr, "kiri %s: %s%s%s\n", cmd, msg, arg ? " " : "", arg ? arg : "");
-    usage_line(stderr);
-    return CLI_USAGE;
-}
-
-void cli_print_error(const kiri_error *err)
-{
-    char buf[1200];
-    kiri_error_format(err, buf, sizeof buf);
-    fprintf(stderr, "kiri: %s\n", buf);
-}
 
 static void usage(FILE *f)
 {
@@ -88,7 +63,7 @@ int main(int argc, char **argv)
     }
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name))
-            return commands[i].run(argc - 2, argv + 2);
+            return commands[i].run(argc - 1, argv + 1);
     fprintf(stderr, "kiri: unknown command '%s' (try kiri --help)\n", argv[1]);
     return CLI_USAGE;
 }
