@@ -856,25 +856,30 @@ static void test_corpus_seeds_load(void **state)
 static void test_alloc_failures(void **state)
 {
     (void)state;
-    int failed = 0;
-    for (long n = 0;; n++) {
-        scene_desc *d = (scene_desc *)1;
-        kiri_error err;
-        kiri_alloc_fail_after(n);
-        int st = scene_load(SCENES "example.yaml", &d, &err);
-        kiri_alloc_fail_after(-1);
-        if (st == KIRI_OK) {
-            assert_int_equal(d->nconstraints, 3);
-            scene_free(&d);
-            break;
+    const char *files[] = {SCENES "example.yaml", "tests/scene_corpus/selectors.yaml"};
+    size_t sets[] = {3, 6};
+    for (int f = 0; f < 2; f++) {
+        int failed = 0;
+        for (long n = 0;; n++) {
+            scene_desc *d = (scene_desc *)1;
+            kiri_error err;
+            kiri_alloc_fail_after(n);
+            int st = scene_load(files[f], &d, &err);
+            kiri_alloc_fail_after(-1);
+            if (st == KIRI_OK) {
+                assert_int_equal(d->nconstraints, sets[f]);
+                scene_free(&d);
+                break;
+            }
+            if (st != KIRI_ERR_NOMEM || err.status != KIRI_ERR_NOMEM)
+                fail_msg("%s n=%ld: status %d (%s), not out of memory", files[f], n, st,
+                         err.message);
+            assert_null(d);
+            failed++;
+            assert_true(n < 10000);
         }
-        if (st != KIRI_ERR_NOMEM || err.status != KIRI_ERR_NOMEM)
-            fail_msg("n=%ld: status %d (%s), not out of memory", n, st, err.message);
-        assert_null(d);
-        failed++;
-        assert_true(n < 10000);
+        assert_true(failed > 20);
     }
-    assert_true(failed > 20);
 }
 
 int main(void)
