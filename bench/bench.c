@@ -170,6 +170,7 @@ double bench_bandwidth_gbs(int threads, int mb)
         T = omp_get_num_procs();
 #else
     T = 1;
+    (void)T; /* (read only by the pragmas, which are off) */
 #endif
 #pragma omp parallel for num_threads(T)
     for (size_t i = 0; i < n; i++)

@@ -219,10 +219,9 @@ int pd_set_positions(pd_solver *pd, const double *x, kiri_error *err)
 /* ------------------------------------------------------------------------ */
 /* The iteration. */
 
-/* A block of scratch, written once through: on this VM a page's first touch
- * costs about 11 us, and pd_prepare allocates the iteration's scratch so
- * that pd_solve's clock (and a wall-clock budget) starts with none of that
- * left (N=316, accelerated: 22 MB, 12-54 ms in the first iterations). */
+/* A block of scratch, written once through: a page's first touch is
+ * costly, and pd_prepare allocates the iteration's scratch so that
+ * pd_solve's clock (and a wall-clock budget) starts with none of that left. */
 static void *scratch_block(size_t bytes)
 {
     void *p = kiri_malloc(bytes);
@@ -419,6 +418,9 @@ typedef struct aa_state {
  * inner product, a second the new point. */
 static double *aa_step(pd_solver *pd, aa_state *st, double *x, const double *f, int threads, int *acc)
 {
+#ifndef _OPENMP
+    (void)threads; /* (read only by the pragmas) */
+#endif
     size_t n3 = 3 * (size_t)pd->n;
     int m = st->m;
     int cur = 1 - st->prev;
@@ -545,8 +547,7 @@ double pd_energy(pd_solver *pd)
  * with other work make threads cost more than they save (one parallel
  * region can wait a scheduler quantum when a core is taken). A trial's
  * first call pays for the switch (threads asleep, rows in the other core's
- * cache): with trials of one call, N=100 settled on one thread in 3 of 8
- * runs, at 0.43-0.49 ms an iteration against 0.35-0.38 on two. */
+ * cache), so a trial of one call misjudges the choice. */
 #define ADAPT_TRIAL 4
 static int adapt_pick(pd_adapt *a, int T, int on)
 {
@@ -569,8 +570,7 @@ static void adapt_note(pd_adapt *a, double t)
         return;
     /* On a shared machine noise only ever adds time: a new low is believed
      * at once, a rise only slowly, so one disturbed step does not send a
-     * stage to the slower choice (N=100, 2 cores: 0.72-0.78 ms an iteration
-     * with a plain average, 0.62 with both cores fixed). */
+     * stage to the slower choice. */
     a->t[idx] = !a->seen[idx] || t < a->t[idx] ? t : 0.95 * a->t[idx] + 0.05 * t;
     if (a->seen[idx] < ADAPT_TRIAL)
         a->seen[idx]++;

@@ -13,24 +13,17 @@
 
 /* From this many factor entries the automatic precision is float: the solve
  * then reads half the bytes, and the first factorization faults in half the
- * fresh memory. N=100 sheet (426k entries), float against double:
- * initialisation 4.4 against 4.8 ms (median of 21 fresh processes), an
- * iteration 0.41 against 0.49 ms, the energy after 1000 iterations equal
- * to 1.3e-7; with bending, the speed-versus-accuracy presets end at the
- * same gaps to a converged reference (normal, accelerated: 1.4e-5 against
- * 0.9e-5). The exact preset stays in double. (It was 2M entries before
- * these measurements.) */
+ * fresh memory, while the presets end at the same gaps to a converged
+ * reference. The exact preset stays in double. */
 #define PD_FLOAT_MIN_FACTOR 300000
 
 /* Below this many factor entries the solve stays serial: waking threads costs
  * more than the work (tens of microseconds a parallel region here). */
 #define PD_PAR_MIN_FACTOR 100000
 
-/* Below this many flops the factorization stays serial (N=100 sheet, 2e7
- * flops, in a fresh process: median 2.7 ms on one thread, 5.8 on two; N=316,
- * 5.8e8: 45 ms on one, 31-52 on two). On this VM a team whose worker is not
- * already spinning takes milliseconds to start (a trivial first omp
- * parallel: 5-8 ms), so only work that large pays for it. */
+/* Below this many flops the factorization stays serial: a team whose
+ * worker is not already spinning can take milliseconds to start, so only
+ * work this large pays for it. */
 #define PD_PAR_MIN_FLOPS 1e8
 
 /* A subtree of the supernodal elimination tree solved by one thread. */
@@ -150,18 +143,15 @@ int pd_chol_analyse(pd_kfactor *f, const pd_csc *K, kiri_error *err);
  * positive (as dpotrf's info). pd_dense_syrk: U (m x m, lower triangle)
  * -= B B^T, B m x k with ld. */
 /* Fronts of up to this many rows use these, larger ones LAPACK and the
- * BLAS, whose packing pays from about there (a front of 300 x 100: 1.3x
- * faster here, 500 x 200: 0.9x; scratch benchmark against OpenBLAS 0.3.21
- * on this machine). A variable so that tests reach both paths. */
+ * BLAS, whose packing pays from about there. A variable so that tests
+ * reach both paths. */
 extern int pd_dense_max_rows;
 int pd_dense_panel(double *X, int nr, int nc);
 void pd_dense_syrk(double *U, int m, const double *B, int ld, int k);
 /* The float factor's diagonal blocks of up to PD_INV_MAX_COLS columns hold
  * their inverses: the solves multiply by them (independent rows) instead of
  * substituting (a chain of nc dependent steps, the larger part of a small
- * supernode's time). The N=100 sheet: 1166 of its 1198 supernodes have up
- * to 16 columns, 25 more up to 32; its global step 0.263 -> 0.231 ms
- * (median of 5 alternating runs), the factorization 1.85 -> 2.0 ms. Wider
+ * supernode's time); most supernodes of a sheet are that small. Wider
  * blocks' rows no longer fit in registers, and their substitution's chains
  * are long enough to overlap. */
 #define PD_INV_MAX_COLS 32

@@ -4,8 +4,7 @@
  * LAPACK/BLAS (dpotrf, dtrsm, dsyrk), written into CHOLMOD's own layout so
  * every solve (kiri's, or cholmod_solve2) reads it unchanged.
  *
- * Why not cholmod_factorize: on these sheets it measured 0.5 GFlop/s here
- * (N=100: 1.7e7 flops in 27-43 ms; N=316: 5.8e8 in 0.32-0.50 s), most of it
+ * Why not cholmod_factorize: on these sheets most of its time is
  * per-supernode overhead, not arithmetic; the front of a 2D nested
  * dissection is a few dense blocks a BLAS does at full speed. The method is
  * the textbook multifrontal one (Duff & Reid 1983; Liu 1992, "The

@@ -3,15 +3,11 @@
  * with the rows below them (LAPACK's dpotrf, then dtrsm), and the update
  * matrix its parent receives (dsyrk).
  *
- * Why not the BLAS for these: the N=100 sheet has 1200 fronts, 1000 of them
- * under 32 x 32, where OpenBLAS's fixed cost per call (packing into its
- * buffers, a lock around them) is as large as the arithmetic, and in a
- * fresh process its kernels and buffers are first touched there. Measured
- * against OpenBLAS 0.3.21 on this machine (scratch benchmark, a front's
- * potrf + trsm + syrk, columns x rows): 3x faster at 4 x 16, 1x at 16 x 46,
- * 2x at 32 x 96, 1.3x at 100 x 300, 0.9x at 200 x 500; the N=100 factorization in a fresh
- * process 3.5 -> 2.5 ms (warm, again in the same process, unchanged at
- * 2.0). Larger fronts, where the BLAS's packing pays, still go to it.
+ * Why not the BLAS for these: most fronts of a sheet are under 32 x 32,
+ * where OpenBLAS's fixed cost per call (packing into its buffers, a lock
+ * around them) is as large as the arithmetic, and in a fresh process its
+ * kernels and buffers are first touched there. Larger fronts, where the
+ * BLAS's packing pays, still go to it (pd_dense_max_rows).
  *
  * Everything is one register-blocked product, C -= A B^T over k columns of
  * one column-major matrix (ld apart), in blocks of 8 rows by 4 columns whose

@@ -343,6 +343,9 @@ void pd_graph_free(pd_graph *g)
 int pd_order_geometric(const pd_graph *g, const double *x, int threads, int *perm, kiri_error *err)
 {
     int n = g->n;
+#ifndef _OPENMP
+    (void)threads; /* (read only by the pragmas) */
+#endif
     if (n < 1)
         return KIRI_OK;
     /* one zeroed block, not three: each block's fresh pages are faulted in

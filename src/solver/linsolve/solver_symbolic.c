@@ -3,9 +3,8 @@
  * CHOLMOD relaxes them) and their row structure, built straight into a
  * CHOLMOD supernodal symbolic factor.
  *
- * cholmod_analyze_p does the same from a given permutation in 45-50 ms on
- * the N=316 sheet, a third of the time ShapeOp takes for its whole
- * initialisation; each step here is linear or nearly so in the entries of
+ * cholmod_analyze_p does the same from a given permutation, much more
+ * slowly on large sheets; each step here is linear or nearly so in the entries of
  * K and of the supernodal structure:
  * - the elimination tree by Liu's algorithm with path compression (Liu 1986,
  *   "A compact row storage scheme for Cholesky factors");
@@ -20,9 +19,8 @@
  * - each supernode's rows by walking, for every row in turn, its subtree in
  *   the supernodal tree, so the lists come out sorted without a sort.
  * The three passes over the matrix read it through its graph (the one the
- * ordering reads), relabelled as it is read (before, a permuted lower
- * triangle and its transpose were built for each: N=100 symbolic analysis
- * 1.65 -> 0.93 ms, repeated prepare, min of 200). */
+ * ordering reads), relabelled as it is read, rather than a permuted lower
+ * triangle and its transpose built for each. */
 #include "solver/linsolve/solver_symbolic.h"
 
 #include "base/alloc.h"
