@@ -306,44 +306,47 @@ static int bench_parse(int argc, char **argv, struct bench_args *b)
     return -1;
 }
 
+/* The case's one CSV row, after the column names unless header is 0. */
+static int bench_write_csv(const char *csv, const bench_result *r, int header)
+{
+    char line[2048];
+    FILE *f = fopen(csv, "w");
+    if (!f) {
+        fprintf(stderr, "kiri: cannot write %s: %s\n", csv, strerror(errno));
+        return CLI_BAD_INPUT;
+    }
+    if (header) {
+        bench_csv_header(line, sizeof line);
+        fputs(line, f);
+    }
+    bench_csv_row(r, line, sizeof line);
+    fputs(line, f);
+    if (fclose(f)) {
+        fprintf(stderr, "kiri: cannot write %s: %s\n", csv, strerror(errno));
+        return CLI_BAD_INPUT;
+    }
+    return CLI_OK;
+}
+
+/* kiri bench: parse; then one of three runs (--accuracy, --budgets, or the
+ * case itself), each printing its own table; the case's CSV row is written
+ * after its figures are printed. */
 int cli_bench(int argc, char **argv)
 {
     struct bench_args b;
     int prc = bench_parse(argc, argv, &b);
     if (prc >= 0)
         return prc;
-    bench_case c = b.c;
-    const char *csv = b.csv, *budgets = b.budgets;
-    int accuracy = b.accuracy, header = b.header;
-    double seconds = b.seconds;
-    if (accuracy)
-        return run_accuracy(c.n, c.bending, c.threads, seconds);
-    if (budgets)
-        return run_budgets(c.n, c.bending, c.threads, budgets);
+    if (b.accuracy)
+        return run_accuracy(b.c.n, b.c.bending, b.c.threads, b.seconds);
+    if (b.budgets)
+        return run_budgets(b.c.n, b.c.bending, b.c.threads, b.budgets);
     bench_result r;
     kiri_error err = {0};
-    if (bench_run(&c, &r, &err)) {
+    if (bench_run(&b.c, &r, &err)) {
         cli_print_error(&err);
         return CLI_BAD_INPUT;
     }
     print_case(&r);
-    if (csv) {
-        char line[2048];
-        FILE *f = fopen(csv, "w");
-        if (!f) {
-            fprintf(stderr, "kiri: cannot write %s: %s\n", csv, strerror(errno));
-            return CLI_BAD_INPUT;
-        }
-        if (header) {
-            bench_csv_header(line, sizeof line);
-            fputs(line, f);
-        }
-        bench_csv_row(&r, line, sizeof line);
-        fputs(line, f);
-        if (fclose(f)) {
-            fprintf(stderr, "kiri: cannot write %s: %s\n", csv, strerror(errno));
-            return CLI_BAD_INPUT;
-        }
-    }
-    return CLI_OK;
+    return b.csv ? bench_write_csv(b.csv, &r, b.header) : CLI_OK;
 }

@@ -84,24 +84,26 @@ static int cut_number(const cli_args *a, int c, map_options *o)
     return CLI_OK;
 }
 
-int cli_cut(int argc, char **argv)
-{
-    const char *in = NULL, *out = NULL;
-    const char **pats = NULL;
-    size_t npats = 0;
-    map_options o = map_options_default();
-    int code = CLI_OK, c;
-    mesh m;
-    svg_doc **docs = NULL;
-    map_result res;
-    kiri_error err;
-    cli_args a;
-    mesh_init(&m);
-    map_result_init(&res);
-    kiri_error_clear(&err);
+/* What a kiri cut command line says. pats points into argv; the array
+ * itself is the caller's to kiri_free, whatever cut_parse returns. */
+struct cut_args {
+    const char *in, *out;
+    const char **pats;
+    size_t npats;
+    map_options o;
+};
 
-    pats = kiri_calloc((size_t)(argc > 0 ? argc : 1), sizeof *pats);
-    if (!pats) {
+/* Read the command line into ca, in the order typed, then check that it
+ * names a mesh, patterns and an output. Returns -1 to go on, or the exit
+ * code (0 after --help; CLI_USAGE after a usage error, already printed). */
+static int cut_parse(int argc, char **argv, struct cut_args *ca)
+{
+    int code = CLI_OK, c;
+    cli_args a;
+    memset(ca, 0, sizeof *ca);
+    ca->o = map_options_default();
+    ca->pats = kiri_calloc((size_t)(argc > 0 ? argc : 1), sizeof *ca->pats);
+    if (!ca->pats) {
         fprintf(stderr, "kiri cut: out of memory\n");
         return CLI_BAD_INPUT;
     }
@@ -111,107 +113,120 @@ int cli_cut(int argc, char **argv)
         switch (c) {
         case 'h':
             cut_help(stdout);
-            goto out;
+            return CLI_OK;
         case 'o':
             if (!a.value)
                 code = cut_usage_error("missing file after", a.typed);
-            out = a.value;
+            ca->out = a.value;
             break;
         case CLI_ARG_UNKNOWN:
             code = cut_usage_error("unknown option", a.typed);
             break;
-        case CLI_ARG_OPERAND:
-            if (!in)
-                in = a.value;
+        case CLI_ARG_OPERAND: /* the mesh first, then the patterns */
+            if (!ca->in)
+                ca->in = a.value;
             else
-                pats[npats++] = a.value;
+                ca->pats[ca->npats++] = a.value;
             break;
         default:
-            code = cut_number(&a, c, &o);
+            code = cut_number(&a, c, &ca->o);
         }
     }
     if (code != CLI_OK)
-        goto out;
-    if (!in) {
-        code = cut_usage_error("which mesh? (IN.obj)", NULL);
-        goto out;
-    }
-    if (!npats) {
-        code = cut_usage_error("which patterns? (one or more PATTERN.svg)", NULL);
-        goto out;
-    }
-    if (!out) {
-        code = cut_usage_error("-o OUT.obj is required (-o - writes to standard output)", NULL);
-        goto out;
-    }
+        return code;
+    if (!ca->in)
+        return cut_usage_error("which mesh? (IN.obj)", NULL);
+    if (!ca->npats)
+        return cut_usage_error("which patterns? (one or more PATTERN.svg)", NULL);
+    if (!ca->out)
+        return cut_usage_error("-o OUT.obj is required (-o - writes to standard output)", NULL);
+    return -1;
+}
 
-    if (mesh_obj_read(in, &m, &err)) {
-        cli_print_error(&err);
-        code = CLI_BAD_INPUT;
-        goto out;
-    }
-    docs = kiri_calloc(npats, sizeof *docs);
-    if (!docs) {
-        kiri_fail(&err, KIRI_ERR_NOMEM, "out of memory");
-        cli_print_error(&err);
-        code = CLI_BAD_INPUT;
-        goto out;
-    }
-    for (size_t k = 0; k < npats; k++)
-        if (map_read_svg(&m, pats[k], NULL, &o, &docs[k], &err)) {
-            cli_print_error(&err);
-            code = CLI_BAD_INPUT;
-            goto out;
-        }
-    if (map_apply(&m, (const svg_doc *const *)docs, pats, npats, &o, &res, &err)) {
-        cli_print_error(&err);
-        code = CLI_BAD_INPUT;
-        goto out;
-    }
-    kiri_error verr;
+/* Read IN.obj, then each pattern, placed on the mesh's rest plane
+ * (*docs: one per pattern, the caller frees each and the array). */
+static int cut_load(const struct cut_args *ca, mesh *m, svg_doc ***docs, kiri_error *err)
+{
+    int rc = mesh_obj_read(ca->in, m, err);
+    if (rc)
+        return rc;
+    *docs = kiri_calloc(ca->npats, sizeof **docs);
+    if (!*docs)
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
+    for (size_t k = 0; k < ca->npats && !rc; k++)
+        rc = map_read_svg(m, ca->pats[k], NULL, &ca->o, &(*docs)[k], err);
+    return rc;
+}
+
+/* The key: value lines but the last (valid:), in the order help gives. */
+static void cut_report(FILE *rep, const mesh *m, const map_result *res)
+{
+    fprintf(rep, "crossings: %zu\n", res->crossings);
+    fprintf(rep, "snapped: %zu\n", res->snapped);
+    fprintf(rep, "face_splits: %zu\n", res->face_splits);
+    fprintf(rep, "edges_cut: %zu\n", res->edges_cut);
+    fprintf(rep, "cut_length: %.12g\n", res->cut_length);
+    fprintf(rep, "creases: %zu\n", res->creases);
+    fprintf(rep, "fixed: %zu\n", res->n_fixed);
+    fprintf(rep, "handles: %zu\n", res->n_handles);
+    fprintf(rep, "missed: %zu\n", res->missed);
+    fprintf(rep, "gaps: %zu\n", res->gaps);
+    fprintf(rep, "vertices: %zu\n", mesh_n_vertices(m));
+    fprintf(rep, "edges: %zu\n", mesh_n_edges(m));
+    fprintf(rep, "faces: %zu\n", mesh_n_faces(m));
+    fprintf(rep, "boundary_loops: %zu\n", mesh_count_boundary_loops(m));
+    fprintf(rep, "components: %zu\n", res->components);
+}
+
+/* kiri cut, step by step: parse; read the mesh and the patterns; cut along
+ * all of them at once (map_apply); validate; report; write. The OBJ is
+ * written last so that nothing is written unless every step before worked
+ * and the cut mesh is valid; an old OUT.obj stays intact (the write is
+ * atomic). With -o - the OBJ goes to stdout and the report to stderr. */
+int cli_cut(int argc, char **argv)
+{
+    struct cut_args ca;
+    int code = cut_parse(argc, argv, &ca);
+    mesh m;
+    svg_doc **docs = NULL;
+    map_result res;
+    kiri_error err, verr;
+    mesh_init(&m);
+    map_result_init(&res);
+    kiri_error_clear(&err);
     kiri_error_clear(&verr);
+    if (code >= 0)
+        goto out;
+    code = CLI_BAD_INPUT;
+    if (cut_load(&ca, &m, &docs, &err) ||
+        map_apply(&m, (const svg_doc *const *)docs, ca.pats, ca.npats, &ca.o, &res, &err))
+        goto fail;
     int valid = mesh_validate(&m, &verr) == KIRI_OK;
 
-    FILE *rep = strcmp(out, "-") ? stdout : stderr;
-    fprintf(rep, "crossings: %zu\n", res.crossings);
-    fprintf(rep, "snapped: %zu\n", res.snapped);
-    fprintf(rep, "face_splits: %zu\n", res.face_splits);
-    fprintf(rep, "edges_cut: %zu\n", res.edges_cut);
-    fprintf(rep, "cut_length: %.12g\n", res.cut_length);
-    fprintf(rep, "creases: %zu\n", res.creases);
-    fprintf(rep, "fixed: %zu\n", res.n_fixed);
-    fprintf(rep, "handles: %zu\n", res.n_handles);
-    fprintf(rep, "missed: %zu\n", res.missed);
-    fprintf(rep, "gaps: %zu\n", res.gaps);
-    fprintf(rep, "vertices: %zu\n", mesh_n_vertices(&m));
-    fprintf(rep, "edges: %zu\n", mesh_n_edges(&m));
-    fprintf(rep, "faces: %zu\n", mesh_n_faces(&m));
-    fprintf(rep, "boundary_loops: %zu\n", mesh_count_boundary_loops(&m));
-    fprintf(rep, "components: %zu\n", res.components);
-    if (valid) {
-        fprintf(rep, "valid: yes\n");
-    } else {
+    int to_stdout = !strcmp(ca.out, "-");
+    FILE *rep = to_stdout ? stderr : stdout;
+    cut_report(rep, &m, &res);
+    if (!valid) {
         /* a bug, not bad input: say so and write nothing */
         fprintf(rep, "valid: no %s\n", verr.message);
         kiri_fail(&err, KIRI_ERR_TOPOLOGY, "the cut mesh is not valid (%s); nothing written", verr.message);
-        cli_print_error(&err);
-        code = CLI_BAD_INPUT;
-        goto out;
+        goto fail;
     }
+    fprintf(rep, "valid: yes\n");
     fflush(rep);
-    int wrc = strcmp(out, "-") ? mesh_obj_write(&m, out, &err)
-                               : mesh_obj_write_stream(&m, stdout, "<stdout>", &err);
-    if (wrc) {
-        cli_print_error(&err);
-        code = CLI_BAD_INPUT;
-        goto out;
-    }
+    if (to_stdout ? mesh_obj_write_stream(&m, stdout, "<stdout>", &err)
+                  : mesh_obj_write(&m, ca.out, &err))
+        goto fail;
+    code = CLI_OK;
+    goto out;
+fail:
+    cli_print_error(&err);
 out:
     if (docs)
-        for (size_t k = 0; k < npats; k++)
+        for (size_t k = 0; k < ca.npats; k++)
             svg_doc_free(&docs[k]);
     kiri_free(docs);
-    kiri_free(pats);
+    kiri_free(ca.pats);
     map_result_free(&res);
     mesh_free(&m);
     return code;

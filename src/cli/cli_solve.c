@@ -250,83 +250,112 @@ static int solve_parse(int argc, char **argv, struct solve_args *sa)
     return -1;
 }
 
+/* Read IN.obj and make it what physics_build takes: compact, not empty. */
+static int solve_load(const char *in, mesh *m, kiri_error *err)
+{
+    int rc = mesh_obj_read(in, m, err);
+    if (!rc && !mesh_is_compact(m))
+        rc = mesh_compact(m, NULL, err);
+    if (rc)
+        return rc;
+    if (m->nv == 0)
+        return kiri_error_set(err, KIRI_ERR_INVALID, in, 0, 0, "the mesh has no vertices");
+    return KIRI_OK;
+}
+
+/* What the solve step did: the last solve's report, and the iterations and
+ * seconds of all of them (a dynamic run solves once per time step). */
+struct solve_result {
+    pd_report rep;
+    int iterations;
+    double seconds;
+};
+
+/* One static solve, or the scene's dynamic_steps time steps. */
+static int solve_run(pd_solver *pd, const physics_scene *sc, struct solve_result *res,
+                     kiri_error *err)
+{
+    pd_settings set;
+    physics_scene_settings(sc, &set);
+    int steps = sc->dynamic_steps > 0 ? sc->dynamic_steps : 1;
+    for (int s = 0; s < steps; s++) {
+        int rc = pd_solve(pd, &set, &res->rep, err);
+        if (rc)
+            return rc;
+        res->seconds += res->rep.t_total;
+        res->iterations += res->rep.iterations;
+    }
+    return KIRI_OK;
+}
+
+/* The key: value lines (help lists them; scripts read them by key). valid
+ * and verr are mesh_validate's verdict on the written mesh. */
+static void solve_report(FILE *rf, const mesh *m, const physics_scene *sc, const pd_solver *pd,
+                         const struct solve_result *res, int valid, const kiri_error *verr)
+{
+    const pd_report *rep = &res->rep;
+    fprintf(rf, "vertices: %zu\nfaces: %zu\nmaterial: %s\n", mesh_n_vertices(m), mesh_n_faces(m),
+            sc->material->name);
+    fprintf(rf, "constraints: %d\nfixed: %zu\nhandles: %zu\n", pd_constraint_count(pd), sc->n_fixed,
+            sc->n_handles);
+    fprintf(rf, "mode: %s\n", sc->dynamic_steps > 0 ? "dynamic" : "static");
+    if (sc->dynamic_steps > 0)
+        fprintf(rf, "steps: %d\n", sc->dynamic_steps);
+    fprintf(rf, "iterations: %d\nstop: %s\n", res->iterations, pd_stop_name(rep->stop));
+    fprintf(rf, "energy: %.9g\nenergy_start: %.9g\n", rep->energy, rep->energy_start);
+    fprintf(rf, "max_violation: %.6g\nmax_edge_error: %.6g\n", rep->max_violation,
+            rep->max_edge_error);
+    fprintf(rf, "regularised: %s\naccel: %s\n", rep->regularised ? "yes" : "no",
+            rep->accel ? "on" : "off");
+    fprintf(rf, "seconds: %.3f\n", res->seconds);
+    fprintf(rf, "valid: %s%s%s\n", valid ? "yes" : "no", valid ? "" : " ", valid ? "" : verr->message);
+}
+
+/* kiri solve, step by step: parse the command line into a scene; load the
+ * mesh; select the fixed and handle vertices; build the solver; solve; put
+ * the result into the mesh and write it; report. The report comes last, once
+ * the OBJ is in place, so its lines always describe a file that exists; any
+ * failure before prints only the error and leaves an old OUT.obj intact
+ * (mesh_obj_write replaces it atomically). */
 int cli_solve(int argc, char **argv)
 {
     struct solve_args sa;
-    int prc = solve_parse(argc, argv, &sa);
-    if (prc >= 0)
-        return prc;
-    const char *in = sa.in, *out = sa.out;
-    physics_scene sc = sa.sc;
-
-    int rc = CLI_BAD_INPUT;
-    kiri_error err = {0};
+    int rc = solve_parse(argc, argv, &sa);
+    if (rc >= 0)
+        return rc;
+    rc = CLI_BAD_INPUT;
+    physics_scene *sc = &sa.sc;
+    kiri_error err = {0}, verr = {0};
     mesh m;
     mesh_init(&m);
     pd_solver *pd = NULL;
-    pd_report rep;
-    memset(&rep, 0, sizeof rep);
+    struct solve_result res;
+    memset(&res, 0, sizeof res);
 
-    if (mesh_obj_read(in, &m, &err))
+    if (solve_load(sa.in, &m, &err))
         goto fail;
-    if (!mesh_is_compact(&m) && mesh_compact(&m, NULL, &err))
+    sc->mesh = &m;
+    if (physics_scene_select(sc, &err))
         goto fail;
-    if (m.nv == 0) {
-        kiri_error_set(&err, KIRI_ERR_INVALID, in, 0, 0, "the mesh has no vertices");
+    pd = physics_build(sc, NULL, NULL, &err);
+    if (!pd || solve_run(pd, sc, &res, &err))
         goto fail;
-    }
-    sc.mesh = &m;
-    if (physics_scene_select(&sc, &err))
-        goto fail;
-    pd = physics_build(&sc, NULL, NULL, &err);
-    if (!pd)
-        goto fail;
-    pd_settings set;
-    physics_scene_settings(&sc, &set);
-    double seconds = 0;
-    int total_iters = 0;
-    if (sc.dynamic_steps > 0) {
-        for (int s = 0; s < sc.dynamic_steps; s++) {
-            if (pd_solve(pd, &set, &rep, &err))
-                goto fail;
-            seconds += rep.t_total;
-            total_iters += rep.iterations;
-        }
-    } else {
-        if (pd_solve(pd, &set, &rep, &err))
-            goto fail;
-        seconds = rep.t_total;
-        total_iters = rep.iterations;
-    }
     memcpy(m.x, pd_positions(pd), 3 * m.nv * sizeof(double));
-    kiri_error verr = {0};
+    /* The result is written even when it fails validation; the report's
+     * valid: line says why. */
     int valid = mesh_validate(&m, &verr) == KIRI_OK;
-    if (mesh_obj_write(&m, out, &err))
+    if (mesh_obj_write(&m, sa.out, &err))
         goto fail;
-
-    FILE *rf = strcmp(out, "-") ? stdout : stderr;
-    fprintf(rf, "vertices: %zu\nfaces: %zu\nmaterial: %s\n", mesh_n_vertices(&m), mesh_n_faces(&m),
-            sc.material->name);
-    fprintf(rf, "constraints: %d\nfixed: %zu\nhandles: %zu\n", pd_constraint_count(pd), sc.n_fixed,
-            sc.n_handles);
-    fprintf(rf, "mode: %s\n", sc.dynamic_steps > 0 ? "dynamic" : "static");
-    if (sc.dynamic_steps > 0)
-        fprintf(rf, "steps: %d\n", sc.dynamic_steps);
-    fprintf(rf, "iterations: %d\nstop: %s\n", total_iters, pd_stop_name(rep.stop));
-    fprintf(rf, "energy: %.9g\nenergy_start: %.9g\n", rep.energy, rep.energy_start);
-    fprintf(rf, "max_violation: %.6g\nmax_edge_error: %.6g\n", rep.max_violation,
-            rep.max_edge_error);
-    fprintf(rf, "regularised: %s\naccel: %s\n", rep.regularised ? "yes" : "no",
-            rep.accel ? "on" : "off");
-    fprintf(rf, "seconds: %.3f\n", seconds);
-    fprintf(rf, "valid: %s%s%s\n", valid ? "yes" : "no", valid ? "" : " ", valid ? "" : verr.message);
+    /* OUT "-" sends the report to stderr, as in cut and gen; but solve
+     * writes its OBJ to a file named "-", not to standard output. */
+    solve_report(strcmp(sa.out, "-") ? stdout : stderr, &m, sc, pd, &res, valid, &verr);
     rc = CLI_OK;
     goto done;
 fail:
     cli_print_error(&err);
 done:
     pd_free(&pd);
-    physics_scene_free(&sc);
+    physics_scene_free(sc);
     mesh_free(&m);
     return rc;
 }
