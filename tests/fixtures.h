@@ -6,7 +6,21 @@
 
 #include "mesh/mesh.h"
 
+#include <math.h>
+#include <stddef.h>
 #include <stdint.h>
+
+/* assert_near_i(got, want, tol, i): |got - want| <= tol (NaN fails), for
+ * the body of a loop; a failure names the expression, index i and both
+ * values, where assert_true(fabs(got - want) < tol) says only "false".
+ * Include <cmocka.h> first. */
+#define assert_near_i(got, want, tol, i)                                                    \
+    do {                                                                                    \
+        double got_ = (double)(got), want_ = (double)(want), tol_ = (double)(tol);          \
+        if (!(fabs(got_ - want_) <= tol_))                                                  \
+            fail_msg("%s at index %zu: %.17g, expected %.17g within %g", #got, (size_t)(i), \
+                     got_, want_, tol_);                                                    \
+    } while (0)
 
 /* nx x ny unit quads over [0,nx] x [0,ny], z = 0, counter-clockwise.
  * Vertex (i,j) is j*(nx+1)+i, face (i,j) is j*nx+i. */
