@@ -290,7 +290,7 @@ nomem:
 /* What an iteration under s needs: threads, acceleration and its window. */
 static void iter_shape(const pd_solver *pd, const pd_settings *s, int *T, int *accel, int *m)
 {
-    *T = pd_threads(s->threads);
+    *T = kiri_threads(s->threads);
     /* (on by default in static mode: it measures faster to the same answer, see README) */
     *accel = s->accel < 0 ? pd->mode == PD_STATIC : s->accel != 0;
     *m = s->accel_window < 1 ? 1 : s->accel_window > PD_ACCEL_MAX ? PD_ACCEL_MAX : s->accel_window;
@@ -521,10 +521,10 @@ int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_erro
      * allocate or first touch */
     int T, accel, m;
     iter_shape(pd, &s, &T, &accel, &m);
-    double t0 = pd_now();
+    double t0 = kiri_now();
     rc = iteration_ready(pd, T, accel, m, err);
     if (rep)
-        rep->t_scratch = pd_now() - t0;
+        rep->t_scratch = kiri_now() - t0;
     return rc;
 }
 
@@ -611,11 +611,11 @@ typedef struct iter_ctx {
 /* The local step at x, timed for the automatic threads: E(x) and r. */
 static double timed_evaluate(iter_ctx *c, int zeroed, pd_local_out *lo)
 {
-    double t0 = pd_now();
+    double t0 = kiri_now();
     int Tl = adapt_pick(&c->pd->adapt_local, c->T, c->adapt);
     double e = evaluate(c->pd, c->x, c->r, zeroed, Tl, lo);
-    adapt_note(&c->pd->adapt_local, pd_now() - t0);
-    c->rep->t_local += pd_now() - t0;
+    adapt_note(&c->pd->adapt_local, kiri_now() - t0);
+    c->rep->t_local += kiri_now() - t0;
     return e;
 }
 
@@ -692,7 +692,7 @@ static int iterate(iter_ctx *c, int it, double t_start, int *stop, kiri_error *e
     const pd_settings *s = c->s;
     pd_report *rep = c->rep;
     /* global step: r becomes the plain step d = K^-1 r, g = x + d */
-    double t0 = pd_now();
+    double t0 = kiri_now();
     int Tg = adapt_pick(&pd->adapt_global, c->T, c->adapt);
     double dmax = 0; /* the plain step's largest move: it measures convergence
                         (an accelerated step can be short without the iterate
@@ -701,15 +701,15 @@ static int iterate(iter_ctx *c, int it, double t_start, int *stop, kiri_error *e
     int rc = c->accel ? pd_global_solve(pd, c->r, Tg, &dmax, err) : pd_global_step(pd, c->r, c->x, Tg, &dmax, err);
     if (rc)
         return rc;
-    adapt_note(&pd->adapt_global, pd_now() - t0);
-    rep->t_global += pd_now() - t0;
+    adapt_note(&pd->adapt_global, kiri_now() - t0);
+    rep->t_global += kiri_now() - t0;
     double *g = NULL;
     int used_acc = 0;
     if (c->accel) {
-        t0 = pd_now();
+        t0 = kiri_now();
         /* g = x + d kept aside; x becomes the accelerated point when there is one */
         g = aa_step(pd, &c->st, c->x, c->r, pd->adapt_local.best || !c->adapt ? c->T : 1, &used_acc);
-        rep->t_accel += pd_now() - t0;
+        rep->t_accel += kiri_now() - t0;
     }
     double Enew = 0;
     pd_local_out lon;
@@ -724,7 +724,7 @@ static int iterate(iter_ctx *c, int it, double t_start, int *stop, kiri_error *e
     rep->rel_de = Enew == 0 && c->E == 0 ? 0 : fabs(c->E - Enew) / den;
     c->E = Enew;
     c->lo = lon;
-    if (s->progress && s->progress(s->progress_data, rep->iterations, c->E, pd_now() - t_start)) {
+    if (s->progress && s->progress(s->progress_data, rep->iterations, c->E, kiri_now() - t_start)) {
         rep->stop = PD_STOP_CANCELLED;
         *stop = 1;
     } else if (converged(c, used_acc)) {
@@ -741,7 +741,7 @@ static pd_stop stop_before(const pd_settings *s, int it, double t_start)
         return PD_STOP_MAX_ITERS;
     if (s->cancel && atomic_load(s->cancel))
         return PD_STOP_CANCELLED;
-    if (s->max_seconds > 0 && pd_now() - t_start >= s->max_seconds)
+    if (s->max_seconds > 0 && kiri_now() - t_start >= s->max_seconds)
         return PD_STOP_TIME;
     return PD_STOP_NONE;
 }
@@ -756,7 +756,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     pd_report rep;
     memset(&rep, 0, sizeof rep);
     rep.max_violation_id = -1;
-    double t_start = pd_now();
+    double t_start = kiri_now();
     iter_ctx c = {.pd = pd, .s = &s, .rep = &rep};
     int m;
     iter_shape(pd, &s, &c.T, &c.accel, &m);
@@ -809,7 +809,7 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     rep.threads_local = c.adapt && c.T > 1 ? (pd->adapt_local.best ? c.T : 1) : c.T;
     rep.threads_global = c.adapt && c.T > 1 ? (pd->adapt_global.best ? c.T : 1) : c.T;
     fill_report_common(pd, &rep, &c.lo);
-    rep.t_total = pd_now() - t_start;
+    rep.t_total = kiri_now() - t_start;
     if (rep_out)
         *rep_out = rep;
     return KIRI_OK;
@@ -818,7 +818,7 @@ fail_restore:
     pd->x_stale = 0;
 fail:
     rep.stop = PD_STOP_ERROR;
-    rep.t_total = pd_now() - t_start;
+    rep.t_total = kiri_now() - t_start;
     if (rep_out)
         *rep_out = rep;
     return rc;

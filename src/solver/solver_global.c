@@ -28,9 +28,9 @@ static int factorize(pd_solver *pd, int threads, pd_precision prec, kiri_error *
         pd_matrix_check(pd);
 #endif
         pd_ls_fact fo;
-        double t0 = pd_now();
+        double t0 = kiri_now();
         rc = pd_ls_factorize(pd->ls, &pd->K, threads, prec, &fo, err);
-        pd->t_factorize += pd_now() - t0;
+        pd->t_factorize += kiri_now() - t0;
         pd->n_factorize++;
         if (rc)
             return rc;
@@ -83,13 +83,13 @@ int pd_global_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_
     pd->t_pattern = pd->t_ordering = pd->t_symbolic = pd->t_plan = 0;
     pd_backend be = pd_ls_choose(s->backend);
     pd_ordering ord = choose_ordering(pd, s->ordering);
-    int T = pd_threads(s->threads);
+    int T = kiri_threads(s->threads);
     if (pd->structure_dirty) {
         pd_ls_free(&pd->ls); /* its factor is of the old pattern */
-        double t0 = pd_now();
+        double t0 = kiri_now();
         if ((rc = pd_matrix_pattern(pd, err)))
             return rc;
-        pd->t_pattern = pd_now() - t0;
+        pd->t_pattern = kiri_now() - t0;
         pd->structure_dirty = 0;
         pd->values_dirty = 1;
     }

@@ -3,10 +3,10 @@
 #ifndef KIRI_SOLVER_INTERNAL_H
 #define KIRI_SOLVER_INTERNAL_H
 
+#include "base/simd.h"
+#include "base/threads.h"
 #include "solver/solver.h"
 #include "solver/linsolve/linsolve.h"
-#include "solver/linsolve/solver_simd.h"
-#include "solver/linsolve/solver_threads.h"
 
 #include <stddef.h>
 #include <stdint.h>

@@ -412,7 +412,7 @@ static void local_close(const pd_solver *pd, const int32_t *hv, const double *x,
  * first point is usually the last one's, and its sum is kept in registers
  * until the point changes). The sums stay in registers. */
 #define EDGE_BLOCK 32
-PD_CLONES static void local_edge(const pd_edges *edge, const int32_t *restrict hv, const double *restrict x,
+KIRI_CLONES static void local_edge(const pd_edges *edge, const int32_t *restrict hv, const double *restrict x,
                                  double *restrict r, size_t lo, size_t hi, acc *a)
 {
     double energy = 0, maxv = 0;
@@ -526,7 +526,7 @@ static void local_tri(const pd_tri *arr, int type, const int32_t *hv, const doub
  * then the scatter. N=100 with bending: 33 ns a hinge on each thread,
  * one at a time. */
 #define BEND_BLOCK 32
-PD_CLONES static void local_bend(const pd_solver *pd, const int32_t *restrict hv, const double *restrict x,
+KIRI_CLONES static void local_bend(const pd_solver *pd, const int32_t *restrict hv, const double *restrict x,
                                  double *restrict r, size_t lo, size_t hi, acc *a)
 {
     const pd_bend *restrict bend = pd->bend;
@@ -731,7 +731,7 @@ int pd_local_split(pd_solver *pd, int T, const unsigned char *own, kiri_error *e
     pd_local_split_free(pd);
     pd->lsplit_asked = T;
     pd->lsplit_hot = pd->hot_builds;
-    if (T < 2 || T > PD_MAX_THREADS || !pd->hidx)
+    if (T < 2 || T > KIRI_MAX_THREADS || !pd->hidx)
         return KIRI_OK;
     int n = pd->n, rc = KIRI_OK;
     if (!own)
@@ -788,9 +788,9 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
                   4 * (pd->cnt[PD_T_RECT] + pd->cnt[PD_T_PARA]) + pd->plane_v_cnt;
     if (work < 20000)
         nt = 1;
-    if (nt > PD_MAX_THREADS)
-        nt = PD_MAX_THREADS;
-    acc accs[PD_MAX_THREADS];
+    if (nt > KIRI_MAX_THREADS)
+        nt = KIRI_MAX_THREADS;
+    acc accs[KIRI_MAX_THREADS];
     for (int t = 0; t < nt; t++)
         memset(&accs[t], 0, sizeof accs[t]), accs[t].maxv_id = -1;
     int used = 1;
@@ -798,7 +798,7 @@ void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_lo
     {
         /* the team may be smaller than asked (nested, dynamic): split by its size */
         int t, nthr;
-        pd_team(&t, &nthr);
+        kiri_team(&t, &nthr);
         if (t == 0)
             used = nthr;
         int split = nthr == pd->lsplit_threads && pd->lsplit_hot == pd->hot_builds;

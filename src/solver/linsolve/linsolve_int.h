@@ -4,10 +4,10 @@
 #ifndef KIRI_LINSOLVE_INT_H
 #define KIRI_LINSOLVE_INT_H
 
+#include "base/simd.h"
+#include "base/threads.h"
 #include "solver/linsolve/linsolve.h"
-#include "solver/linsolve/solver_simd.h"
 #include "solver/linsolve/solver_split.h"
-#include "solver/linsolve/solver_threads.h"
 
 #include <cholmod.h>
 

@@ -162,7 +162,7 @@ static void set_ordering(cholmod_common *c, pd_ordering o)
 static cholmod_factor *analyse_geometric(cholmod_common *c, const pd_csc *K, const pd_ls_analysis *a,
                                          int kiri_symbolic, pd_ls_times *t, kiri_error *err)
 {
-    double t0 = pd_now();
+    double t0 = kiri_now();
     pd_graph g;
     if (pd_graph_build(K->n, K->p, K->i, &g, err))
         return NULL;
@@ -171,7 +171,7 @@ static cholmod_factor *analyse_geometric(cholmod_common *c, const pd_csc *K, con
     if (!perm)
         kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (ordering)");
     else if (!pd_order_geometric(&g, a->coords, a->threads, perm, err)) {
-        t->t_ordering = pd_now() - t0;
+        t->t_ordering = kiri_now() - t0;
         if (kiri_symbolic) {
             L = pd_symbolic(&g, perm, c, err);
         } else {
@@ -180,7 +180,7 @@ static cholmod_factor *analyse_geometric(cholmod_common *c, const pd_csc *K, con
             if (pd_cm_status(c, L != NULL, "analysis", err))
                 cholmod_free_factor(&L, c);
         }
-        t->t_symbolic = pd_now() - t0 - t->t_ordering;
+        t->t_symbolic = kiri_now() - t0 - t->t_ordering;
     }
     kiri_free(perm);
     pd_graph_free(&g);
@@ -194,12 +194,12 @@ cholmod_factor *pd_cm_analyse(cholmod_common *c, const pd_csc *K, const pd_ls_an
     c->supernodal = simplicial ? CHOLMOD_SIMPLICIAL : CHOLMOD_SUPERNODAL;
     if (a->ordering == PD_ORDER_GEOMETRIC)
         return analyse_geometric(c, K, a, kiri_symbolic, t, err);
-    double t0 = pd_now();
+    double t0 = kiri_now();
     cholmod_sparse A = pd_cm_wrap(K);
     cholmod_factor *L = cholmod_analyze(&A, c); /* ordering and symbolic in one */
     if (pd_cm_status(c, L != NULL, "analysis", err))
         cholmod_free_factor(&L, c);
-    t->t_symbolic = pd_now() - t0;
+    t->t_symbolic = kiri_now() - t0;
     return L;
 }
 

@@ -37,7 +37,7 @@ static int k_analyse(pd_ls *ls, const pd_csc *K, const pd_ls_analysis *a, pd_ls_
     f->L = pd_cm_analyse(&f->c, K, a, 0, 1, t, err);
     if (!f->L)
         return err ? err->status : KIRI_ERR_NUMERIC;
-    double t1 = pd_now();
+    double t1 = kiri_now();
     int rc = pd_ksolve_tree(f, err);
     if (!rc)
         rc = pd_chol_analyse(f, K, err);
@@ -45,7 +45,7 @@ static int k_analyse(pd_ls *ls, const pd_csc *K, const pd_ls_analysis *a, pd_ls_
         free_numeric(f); /* a half-built analysis must not be taken for done next time */
         return rc;
     }
-    t->t_plan = pd_now() - t1;
+    t->t_plan = kiri_now() - t1;
     f->analysed = 1;
     return KIRI_OK;
 }
@@ -169,7 +169,7 @@ static int k_step(pd_ls *ls, double *r, double *x, int threads, double *dmax, ki
 {
     pd_kfactor *f = (pd_kfactor *)ls;
     (void)err;
-    double mx = pd_ksolve_run(f, r, pd_threads(threads), x);
+    double mx = pd_ksolve_run(f, r, kiri_threads(threads), x);
     if (dmax && !x)
         mx = pd_take_step(r, NULL, 0, ls->n);
     if (dmax)

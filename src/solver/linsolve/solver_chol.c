@@ -243,7 +243,7 @@ static void dense_update(double *X, int nr, int nc, int m, double *U, int par)
 #pragma omp parallel num_threads(2)
     {
         int t, nthr;
-        pd_team(&t, &nthr);
+        kiri_team(&t, &nthr);
         if (nthr < 2) {
             dtrsm_("R", "L", "T", "N", &m, &nc, &one, X, &nr, B, &nr);
             dsyrk_("L", "N", &m, &nc, &mone, B, &nr, &one, U, &m);
@@ -397,7 +397,7 @@ int pd_chol_factorize(pd_kfactor *f, int threads, int want_float, kiri_error *er
 #pragma omp parallel num_threads(T) reduction(min : min_pivot)
         {
             int t, nthr;
-            pd_team(&t, &nthr);
+            kiri_team(&t, &nthr);
             int *map = f->map + (size_t)t * mapsz, *rel = map + n;
             double *xbuf = want_float ? f->fbuf + ftop + (size_t)t * fsub : NULL;
             front_out out = {INFINITY};

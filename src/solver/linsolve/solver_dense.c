@@ -160,7 +160,7 @@ __attribute__((always_inline)) static inline void upd(double *C, int ldc, const 
     }
 }
 
-PD_CLONES int pd_dense_panel(double *X, int nr, int nc)
+KIRI_CLONES int pd_dense_panel(double *X, int nr, int nc)
 {
     for (int j = 0; j < nc; j += 4) {
         int w = nc - j < 4 ? nc - j : 4;
@@ -218,7 +218,7 @@ PD_CLONES int pd_dense_panel(double *X, int nr, int nc)
     return 0;
 }
 
-PD_CLONES void pd_dense_syrk(double *U, int m, const double *B, int ld, int k)
+KIRI_CLONES void pd_dense_syrk(double *U, int m, const double *B, int ld, int k)
 {
     upd(U, m, B, ld, 0, 0, m, m, k, 1);
 }
@@ -257,7 +257,7 @@ __attribute__((always_inline)) static inline void trinv_rows(v4d (*R)[PD_INV_MAX
     }
 }
 
-PD_CLONES void pd_dense_trinv(double *X, int nr, int nc)
+KIRI_CLONES void pd_dense_trinv(double *X, int nr, int nc)
 {
     v4d R[PD_INV_MAX_COLS][PD_INV_MAX_COLS / 4];
     if (nc <= 16)

@@ -77,7 +77,7 @@ __attribute__((always_inline)) static inline void KNAME(offtmul)(const KT *off, 
         u[3 * jj] = sa, u[3 * jj + 1] = sb, u[3 * jj + 2] = sc;
     }
 }
-PD_CLONES static void KNAME(fwd)(const cholmod_factor *L, const KT *Lx, const double *dinv, int s,
+KIRI_CLONES static void KNAME(fwd)(const cholmod_factor *L, const KT *Lx, const double *dinv, int s,
                                 double *y, int lim, const int *topmap, double *acc, double *ws)
 {
     const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;
@@ -130,7 +130,7 @@ PD_CLONES static void KNAME(fwd)(const cholmod_factor *L, const KT *Lx, const do
         q[0] += t0[r], q[1] += t1[r], q[2] += t2[r];
     }
 }
-PD_CLONES static void KNAME(bwd)(const cholmod_factor *L, const KT *Lx, const double *dinv, int s,
+KIRI_CLONES static void KNAME(bwd)(const cholmod_factor *L, const KT *Lx, const double *dinv, int s,
                                 double *y, double *ws)
 {
     const int *super = L->super, *pi = L->pi, *px = L->px, *Ls = L->s;

@@ -255,7 +255,7 @@ double pd_ksolve_run(pd_kfactor *f, double *y, int T, double *x)
     {
         /* the team may be smaller than asked (nested, dynamic): tasks go round it */
         int t, nthr;
-        pd_team(&t, &nthr);
+        kiri_team(&t, &nthr);
         double *ws = f->ws + (size_t)t * wsz, *acc = f->acc + (size_t)t * 3 * (size_t)nacc;
         for (int q = 0; q < f->ntasks; q++) {
             if (f->tasks[q].thread % nthr != t)
@@ -284,7 +284,7 @@ double pd_ksolve_run(pd_kfactor *f, double *y, int T, double *x)
 #pragma omp parallel num_threads(T) reduction(max : mx)
     {
         int t, nthr;
-        pd_team(&t, &nthr);
+        kiri_team(&t, &nthr);
         double *ws = f->ws + (size_t)t * wsz;
         for (int q = 0; q < f->ntasks; q++) {
             if (f->tasks[q].thread % nthr != t)

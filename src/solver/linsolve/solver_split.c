@@ -4,7 +4,7 @@
 #include "solver/linsolve/solver_split.h"
 
 #include "base/alloc.h"
-#include "solver/linsolve/solver_threads.h"
+#include "base/threads.h"
 
 #include <stdlib.h>
 #include <string.h>
@@ -65,7 +65,7 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
         /* nor this one, with its heaviest subtree on one thread */
         int hopeless = topw + fr[0].w >= best * 0.999;
         /* fr is sorted heaviest first: LPT onto the bins */
-        double bins[PD_MAX_THREADS] = {0};
+        double bins[KIRI_MAX_THREADS] = {0};
         for (int q = 0; q < nf && !hopeless; q++) {
             int b = 0;
             for (int t = 1; t < T; t++)
@@ -111,7 +111,7 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
         goto done;
     }
     /* assign (LPT again, same result as measured) */
-    double bins[PD_MAX_THREADS] = {0}, par = 0;
+    double bins[KIRI_MAX_THREADS] = {0}, par = 0;
     for (int q = 0; q < best_nf; q++) {
         int b = 0;
         for (int t = 1; t < T; t++)

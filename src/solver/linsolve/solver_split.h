@@ -16,7 +16,7 @@ typedef struct pd_split {
 } pd_split;
 
 /* Split a postordered tree (ns nodes, parents sparent, node weights w) for T
- * threads (at most PD_MAX_THREADS); out is empty (n = 0) when serial is
+ * threads (at most KIRI_MAX_THREADS); out is empty (n = 0) when serial is
  * best. Returns KIRI_OK or KIRI_ERR_NOMEM (out empty). */
 int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *out, kiri_error *err);
 void pd_split_free(pd_split *sp);

@@ -1,16 +1,16 @@
-/* solver_simd.h - the vector helpers of the solver's hot loops (the local
- * step, the dense kernels, the triangular solves): GCC's vector extensions
- * and the per-architecture clones of the functions that use them. */
-#ifndef KIRI_SOLVER_SIMD_H
-#define KIRI_SOLVER_SIMD_H
+/* simd.h - the vector helpers of the hot loops (the solver's local step,
+ * its dense kernels and triangular solves): GCC's vector extensions and
+ * the per-architecture clones of the functions that use them. */
+#ifndef KIRI_BASE_SIMD_H
+#define KIRI_BASE_SIMD_H
 
 /* Hot kernels in three builds, picked at load time: AVX-512, AVX2 and FMA,
  * and the baseline (which build is fastest for which kernel: see
  * docs/performance.md). */
 #if defined(__x86_64__) && defined(__GNUC__) && !defined(__clang__)
-#define PD_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
+#define KIRI_CLONES __attribute__((target_clones("arch=x86-64-v4", "arch=x86-64-v3", "default")))
 #else
-#define PD_CLONES
+#define KIRI_CLONES
 #endif
 
 /* Four doubles as one vector (GCC's vector extensions): AVX registers in

@@ -1,19 +1,19 @@
-/* solver_threads.c - threads and timing (solver_threads.h). */
-#include "solver/linsolve/solver_threads.h"
+/* threads.c - threads and timing (threads.h). */
+#include "base/threads.h"
 
 #include <time.h>
 #ifdef _OPENMP
 #include <omp.h>
 #endif
 
-double pd_now(void)
+double kiri_now(void)
 {
     struct timespec t;
     clock_gettime(CLOCK_MONOTONIC, &t);
     return (double)t.tv_sec + 1e-9 * (double)t.tv_nsec;
 }
 
-int pd_threads(int requested)
+int kiri_threads(int requested)
 {
     int t = requested;
     if (t <= 0) {
@@ -25,12 +25,12 @@ int pd_threads(int requested)
     }
     if (t < 1)
         t = 1;
-    if (t > PD_MAX_THREADS)
-        t = PD_MAX_THREADS;
+    if (t > KIRI_MAX_THREADS)
+        t = KIRI_MAX_THREADS;
     return t;
 }
 
-void pd_team(int *t, int *nthr)
+void kiri_team(int *t, int *nthr)
 {
     *t = 0, *nthr = 1;
 #ifdef _OPENMP
