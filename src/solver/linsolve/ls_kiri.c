@@ -3,7 +3,7 @@
  * multifrontal factorization (solver_chol.c), the float32 factor, and the
  * supernodal solves on parallel subtrees (solver_ksolve.c). The solve takes
  * r in the factor's order, so the iteration runs in that order too. */
-#include "solver/linsolve/linsolve_int.h"
+#include "solver/linsolve/ls_kiri_int.h"
 
 #include "base/alloc.h"
 

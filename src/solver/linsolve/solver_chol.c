@@ -14,7 +14,7 @@
  * complement for its parent on a stack. Subtrees of the supernodal tree run
  * on separate threads, each with its own stack; the separators above them
  * run after, their large fronts split over two threads (dense_update). */
-#include "solver/linsolve/linsolve_int.h"
+#include "solver/linsolve/ls_kiri_int.h"
 
 #include "base/alloc.h"
 

@@ -2,7 +2,7 @@
  * elimination tree of supernodes split into subtrees for the threads (the top
  * separators serially), kernels for double or float values, 3 right-hand
  * sides interleaved. Reads the factor in CHOLMOD's layout. */
-#include "solver/linsolve/linsolve_int.h"
+#include "solver/linsolve/ls_kiri_int.h"
 
 #include "base/alloc.h"
 
