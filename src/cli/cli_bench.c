@@ -63,6 +63,7 @@ static int run_accuracy(int N, int bending, int threads, double seconds)
     return CLI_OK;
 }
 
+/* --budgets S1,S2,...: at most 32 positive numbers, comma-separated. */
 static int run_budgets(int N, int bending, int threads, const char *list)
 {
     double b[32];
@@ -101,6 +102,7 @@ static int run_budgets(int N, int bending, int threads, const char *list)
     return CLI_OK;
 }
 
+/* The case's figures, for people (the CSV row is for scripts). */
 static void print_case(const bench_result *r)
 {
     printf("case N=%d %s, accel %s: %d vertices, %d constraints, %d threads (local step %d, global %d)\n",

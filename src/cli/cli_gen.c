@@ -85,6 +85,12 @@ static const struct option gen_options[] = {
     {NULL, 0, NULL, 0},
 };
 
+/* kiri gen, step by step: read the options and the operands (KIND and its
+ * parameters); look the kind up, then check its parameters against it, so
+ * that a message can name them; generate; write; with -v, report. The report
+ * follows the write so that it describes a file that exists: a failed write
+ * prints only the error and leaves an old file intact (the write is
+ * atomic). */
 int cli_gen(int argc, char **argv)
 {
     const char *pos[GEN_MAX_ARGS + 1], *outpath = NULL;
@@ -136,6 +142,8 @@ int cli_gen(int argc, char **argv)
             fprintf(stderr, "usage: kiri gen %s %s -o OUT.obj\n", g->name, g->params);
             return CLI_USAGE;
         }
+    /* Generators check their own ranges (exit 1, not 2): "quad 0 3" is a
+     * well-formed request for an impossible sheet. */
     if (!outpath || !outpath[0])
         return gen_usage_error("%s", "-o OUT.obj is required (-o - writes to standard output)");
 
@@ -157,7 +165,7 @@ int cli_gen(int argc, char **argv)
         code = CLI_BAD_INPUT;
         goto out;
     }
-    if (verbose) {
+    if (verbose) { /* on stderr when the OBJ took stdout */
         FILE *f = to_stdout ? stderr : stdout;
         fprintf(f, "kind: %s\n", g->name);
         fprintf(f, "vertices: %zu\nedges: %zu\nfaces: %zu\n", mesh_n_vertices(&m),

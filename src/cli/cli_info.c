@@ -97,6 +97,10 @@ static int info_parse(int argc, char **argv, const char **path)
     return -1;
 }
 
+/* kiri info, step by step: parse; read the OBJ (a file, or stdin for -);
+ * measure; validate; print. A mesh that reads but breaks an invariant is
+ * still reported, with "valid: no" and exit 0: info is how one looks at a
+ * broken mesh. Only a file that cannot be read as a mesh exits 1. */
 int cli_info(int argc, char **argv)
 {
     const char *path;
@@ -128,6 +132,8 @@ int cli_info(int argc, char **argv)
         goto out;
     }
 
+    /* Hinges are vertices where two or more fans of faces meet at a single
+     * point (hinged tessellations); isolated ones belong to no face. */
     double lo[3], hi[3], rlo[2], rhi[2];
     mesh_bbox(&m, lo, hi);
     mesh_rest_bbox(&m, rlo, rhi);
@@ -151,6 +157,7 @@ int cli_info(int argc, char **argv)
     kiri_error_clear(&verr);
     int valid = mesh_validate(&m, &verr) == KIRI_OK;
 
+    /* One line per key, in help's order: scripts read them by key. */
     printf("file: %s\n", name);
     printf("vertices: %zu\n", mesh_n_vertices(&m));
     printf("edges: %zu\n", mesh_n_edges(&m));

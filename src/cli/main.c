@@ -1,5 +1,6 @@
 /* main.c - the `kiri` command: dispatch to a subcommand.
- * Every subcommand lives in its own cli_<name>.c. */
+ * Every subcommand lives in its own cli_<name>.c; what they share is in
+ * cli_args.c. */
 #include "cli/cli.h"
 
 #include <stdio.h>
@@ -39,14 +40,16 @@ static void usage(FILE *f)
 
 int main(int argc, char **argv)
 {
-    /* Keep freed memory for reuse instead of handing it back: the solver's
-     * analysis allocates and frees many small arrays, and a fresh page costs
-     * about 11 us to fault in on this kind of virtual machine (N=316 sheet:
-     * the analysis 0.045-0.055 s -> 0.041-0.043 s, `kiri bench --n 316`,
-     * three runs each, before the library had its own arena). Fresh blocks
-     * of 16 KB and more now come from the library's huge-page arena and
-     * mappings (src/base/alloc.c); this keeps the smaller ones and growing arrays
-     * on malloc's heap. */
+    /* glibc's malloc, set for the solver's way of allocating: an analysis
+     * allocates and frees many arrays, and memory handed back to the kernel
+     * has to be faulted in page by page when the next array takes it.
+     * Blocks under 2 MB come from the heap rather than a mapping of their
+     * own, and freed memory stays in the heap for reuse (trimmed only past
+     * 512 MB); fixed thresholds also stop glibc adjusting them as it runs.
+     * kiri_malloc is plain malloc, so this covers every allocation of the
+     * library but the solver's few kiri_huge_alloc arrays, which have
+     * mappings of their own. It lives here, not in the library: a program
+     * linking libkiri keeps its own allocator settings. */
     mallopt(M_MMAP_THRESHOLD, 2 << 20);
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
     if (argc < 2) {
@@ -61,6 +64,9 @@ int main(int argc, char **argv)
         printf("kiri %s\n", KIRI_VERSION);
         return CLI_OK;
     }
+    /* The first word picks the command; every option after it is the
+     * command's own (each reads them with getopt_long from its name on), so
+     * kiri's own options are only ever that first word. */
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name))
             return commands[i].run(argc - 1, argv + 1);
