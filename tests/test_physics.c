@@ -17,8 +17,13 @@
 #include <math.h>
 #include <stdio.h>
 
-/* cmocka 1.1's assert_float_equal compares in float; compare doubles. */
-#define assert_near(a, b, tol) assert_true(fabs((double)(a) - (double)(b)) <= (tol))
+/* assert_true(cond) for one element of a loop: a failure names the
+ * condition and, through fmt, which element it was and its values. */
+#define assert_at(cond, fmt, ...)                                                                  \
+    do {                                                                                           \
+        if (!(cond))                                                                               \
+            fail_msg("%s fails at " fmt, #cond, __VA_ARGS__);                                      \
+    } while (0)
 #include <string.h>
 
 /* physics_build on a scene of m made of the material named, holding fixed
@@ -75,14 +80,17 @@ static void test_counts_and_sides(void **state)
     assert_int_equal(nl, 4);
     assert_int_equal(nt, 5);
     for (size_t k = 0; k < nl; k++)
-        assert_near(m.rest[2 * left[k]], 0.0, 0);
+        assert_at(fabs(m.rest[2 * left[k]] - 0.0) <= 0, "left[%zu] (vertex %u, u = %.17g)", k, left[k],
+                  m.rest[2 * left[k]]);
     /* A disc of radius 1 around an interior grid vertex: it and 4 neighbours. */
     uint32_t *disc;
     size_t nd;
     assert_int_equal(physics_select_disc(&m, 2, 1, 1, &disc, &nd, NULL), KIRI_OK);
     assert_int_equal(nd, 5);
     for (size_t k = 0; k < nd; k++)
-        assert_true(hypot(m.rest[2 * disc[k]] - 2, m.rest[2 * disc[k] + 1] - 1) <= 1);
+        assert_at(hypot(m.rest[2 * disc[k]] - 2, m.rest[2 * disc[k] + 1] - 1) <= 1,
+                  "disc[%zu] (vertex %u at %g, %g)", k, disc[k], m.rest[2 * disc[k]],
+                  m.rest[2 * disc[k] + 1]);
     kiri_free(disc);
     kiri_error err = {0};
     assert_int_equal(physics_select_disc(&m, 2, 1, -1, &disc, &nd, &err), KIRI_ERR_INVALID);
@@ -154,7 +162,8 @@ static void test_scene_select(void **state)
     assert_int_equal(sc.n_fixed, 4 + 5);
     assert_int_equal(sc.n_handles, 5 + 3); /* the top-left corner once */
     for (size_t k = 0; k < 4; k++)
-        assert_true(m.rest[2 * sc.fixed[k]] == 0);
+        assert_at(m.rest[2 * sc.fixed[k]] == 0, "fixed[%zu] (vertex %u, u = %.17g)", k, sc.fixed[k],
+                  m.rest[2 * sc.fixed[k]]);
     physics_counts c;
     pd_solver *pd = physics_build(&sc, NULL, &c, NULL);
     assert_non_null(pd);
@@ -223,9 +232,10 @@ static void test_slit_opens(void **state)
     assert_true(gap > 0.3);
     /* The fixed side stays where it was. */
     for (size_t k = 0; k < nb; k++)
-        assert_true(fabs(x[3 * (size_t)bottom[k] + 1]) < 1e-2);
+        assert_at(fabs(x[3 * (size_t)bottom[k] + 1]) < 1e-2, "bottom[%zu] (vertex %u, y = %.17g)", k,
+                  bottom[k], x[3 * (size_t)bottom[k] + 1]);
     for (size_t i = 0; i < 3 * m.nv; i++)
-        assert_true(isfinite(x[i]));
+        assert_at(isfinite(x[i]), "x[%zu] (vertex %zu, axis %zu) = %g", i, i / 3, i % 3, x[i]);
     pd_free(&pd);
     mesh_cut_result_free(&cut);
     kiri_free(bottom);
@@ -296,7 +306,8 @@ static void test_unanchored(void **state)
     const double *x = pd_positions(pd);
     for (size_t v = 0; v < m.nv; v++)
         for (int k = 0; k < 3; k++)
-            assert_true(fabs(x[3 * v + k] - m.x[3 * v + k]) < 1e-9);
+            assert_at(fabs(x[3 * v + k] - m.x[3 * v + k]) < 1e-9, "vertex %zu axis %d: %.17g, start %.17g",
+                      v, k, x[3 * v + k], m.x[3 * v + k]);
     pd_free(&pd);
     mesh_free(&m);
 }
