@@ -176,86 +176,89 @@ static void box_add(obox *b, const float *p)
 
 static const obox box_empty = {{INFINITY, INFINITY, INFINITY}, {-INFINITY, -INFINITY, -INFINITY}};
 
-/* Orders the subset buf[side][off..off+m) with bounding box bx: writes its
- * elimination order to perm[off..off+m). Recursion depth is about log2(m):
- * the halves are near equal. */
-static void dissect(order_ctx *c, int side, int off, int m, obox bx)
+/* How a subset is cut: along axis at the value med; a point's half is
+ * (class >> shift) & 1. mode 1: ties go up, 2: down, 0: the points
+ * coincide and the halves are by index. */
+typedef struct ocut {
+    float med;
+    int axis, shift, mode;
+    int size1; /* points in half 1 */
+} ocut;
+
+/* Choose the cut of s[0..m) (box bx) and give each point its class, in
+ * slot and in its label (stamp base). Split at the median's value, not its
+ * index: points on a grid line share a coordinate, and splitting a line
+ * between the halves would make the separator zigzag along it. One pass
+ * classifies, labels and counts. */
+static ocut cut_classify(order_ctx *c, const opt *s, unsigned char *slot, int m, obox bx, unsigned base,
+                         uint32_t *scratch)
 {
-    opt *s = c->buf[side] + off;
-    int *perm = c->perm + off;
-    if (m <= ORDER_LEAF) {
-        for (int i = 0; i < m; i++)
-            perm[i] = s[i].v;
-        return;
-    }
-    int axis = 0;
+    ocut k = {0};
     for (int a = 1; a < 3; a++)
-        if (bx.hi[a] - bx.lo[a] > bx.hi[axis] - bx.lo[axis])
-            axis = a;
-    unsigned char *slot = c->slot + off;
-    unsigned base = 4 * (atomic_fetch_add_explicit(&c->stamp, 1, memory_order_relaxed) + 1);
-    /* Split at the median's value, not its index: points on a grid line
-     * share a coordinate, and splitting a line between the halves would make
-     * the separator zigzag along it. One pass classifies, labels and counts. */
+        if (bx.hi[a] - bx.lo[a] > bx.hi[k.axis] - bx.lo[k.axis])
+            k.axis = a;
     int h = m / 2, n_lo = 0, n_le = 0, n_ge = 0, n_gt = 0;
-    float med = 0;
-    int shift = 0; /* the half of a class: (class >> shift) & 1 */
-    int mode = 0;
-    if (bx.hi[axis] > bx.lo[axis]) {
-        med = select_value(s, m, h, axis, (uint32_t *)(c->buf[!side] + off));
+    if (bx.hi[k.axis] > bx.lo[k.axis]) {
+        k.med = select_value(s, m, h, k.axis, scratch);
         for (int i = 0; i < m; i++) {
-            float v = s[i].c[axis];
-            unsigned k = (v >= med ? CLS_GE : 0) | (v > med ? CLS_GT : 0);
-            n_lo += v < med;
-            n_le += v <= med;
-            n_ge += (int)(k & CLS_GE);
-            n_gt += (int)(k >> 1);
-            slot[i] = (unsigned char)k;
-            atomic_store_explicit(&c->label[s[i].v], base + k, memory_order_relaxed);
+            float v = s[i].c[k.axis];
+            unsigned cl = (v >= k.med ? CLS_GE : 0) | (v > k.med ? CLS_GT : 0);
+            n_lo += v < k.med;
+            n_le += v <= k.med;
+            n_ge += (int)(cl & CLS_GE);
+            n_gt += (int)(cl >> 1);
+            slot[i] = (unsigned char)cl;
+            atomic_store_explicit(&c->label[s[i].v], base + cl, memory_order_relaxed);
         }
         /* ties go to the side that keeps both halves non-empty and nearer
          * equal */
-        mode = n_lo > 0 && (n_le == m || h - n_lo <= n_le - h) ? 1 : n_le < m && n_le > 0 ? 2 : 0;
-        shift = mode == 2;
+        k.mode = n_lo > 0 && (n_le == m || h - n_lo <= n_le - h) ? 1 : n_le < m && n_le > 0 ? 2 : 0;
+        k.shift = k.mode == 2;
     }
-    int size1 = mode == 1 ? n_ge : n_gt;
-    if (mode == 0) {
+    k.size1 = k.mode == 1 ? n_ge : n_gt;
+    if (k.mode == 0) {
         /* coincident points have no widest coordinate: any halves will do,
          * the separator still comes from the edges */
         for (int i = 0; i < m; i++) {
-            unsigned k = i >= h ? CLS_GE | CLS_GT : 0;
-            slot[i] = (unsigned char)k;
-            atomic_store_explicit(&c->label[s[i].v], base + k, memory_order_relaxed);
+            unsigned cl = i >= h ? CLS_GE | CLS_GT : 0;
+            slot[i] = (unsigned char)cl;
+            atomic_store_explicit(&c->label[s[i].v], base + cl, memory_order_relaxed);
         }
-        size1 = m - h;
+        k.size1 = m - h;
     }
-    /* The separator: the points of one half with a neighbour in the other;
-     * of the two halves' boundaries the smaller. Only a point within the
-     * longest edge's reach of the cut can have a neighbour across it; the
-     * others are passed without reading their edges (index halves have no
-     * such bound). */
-    int nb[2] = {0, 0};
-    float reach = mode ? c->reach[axis] : INFINITY;
+    return k;
+}
+
+/* Mark CLS_TOUCH on the points of s[0..m) with a neighbour in the other
+ * half, counting them per half in nb. Only a point within the longest
+ * edge's reach of the cut can have a neighbour across it; the others are
+ * passed without reading their edges (index halves have no such bound). */
+static void cut_touching(const order_ctx *c, const opt *s, unsigned char *slot, int m, const ocut *k,
+                         unsigned base, int nb[2])
+{
+    float reach = k->mode ? c->reach[k->axis] : INFINITY;
     for (int i = 0; i < m; i++) {
-        if (!(fabsf(s[i].c[axis] - med) <= reach))
+        if (!(fabsf(s[i].c[k->axis] - k->med) <= reach))
             continue;
         int v = s[i].v;
-        unsigned sv = ((unsigned)slot[i] >> shift) & 1;
+        unsigned sv = ((unsigned)slot[i] >> k->shift) & 1;
         for (int q = c->adjp[v]; q < c->adjp[v + 1]; q++) {
             unsigned l = atomic_load_explicit(&c->label[c->adj[q]], memory_order_relaxed);
-            if ((l & ~3u) == base && ((l >> shift) & 1) != sv) {
+            if ((l & ~3u) == base && ((l >> k->shift) & 1) != sv) {
                 slot[i] |= CLS_TOUCH;
                 nb[sv]++;
                 break;
             }
         }
     }
-    /* the other buffer becomes [half 0 without separator][half 1 without
-     * separator][separator], the separator's order written out, the halves'
-     * boxes taken on the way */
-    unsigned sh = nb[0] <= nb[1] ? 0 : 1; /* the separator's half */
-    int n1 = size1 - (sh ? nb[1] : 0), n0 = m - size1 - (sh ? 0 : nb[0]);
-    opt *t = c->buf[!side] + off;
+}
+
+/* Write s[0..m) to t as [half 0 without separator (n0)][half 1 without
+ * separator (n1)], the separator (half sh's touching points) to perm after
+ * them, and take the halves' boxes on the way. */
+static void cut_scatter(const opt *s, const unsigned char *slot, int m, int shift, unsigned sh, int n0, int n1,
+                        opt *t, int *perm, obox *b0, obox *b1)
+{
     /* (the boxes in scalars: kept in registers) */
     float lx0 = INFINITY, ly0 = INFINITY, lz0 = INFINITY, hx0 = -INFINITY, hy0 = -INFINITY, hz0 = -INFINITY;
     float lx1 = INFINITY, ly1 = INFINITY, lz1 = INFINITY, hx1 = -INFINITY, hy1 = -INFINITY, hz1 = -INFINITY;
@@ -277,7 +280,35 @@ static void dissect(order_ctx *c, int side, int off, int m, obox bx)
             t[p0++] = s[i];
         }
     }
-    obox b0 = {{lx0, ly0, lz0}, {hx0, hy0, hz0}}, b1 = {{lx1, ly1, lz1}, {hx1, hy1, hz1}};
+    *b0 = (obox){{lx0, ly0, lz0}, {hx0, hy0, hz0}};
+    *b1 = (obox){{lx1, ly1, lz1}, {hx1, hy1, hz1}};
+}
+
+/* Orders the subset buf[side][off..off+m) with bounding box bx: writes its
+ * elimination order to perm[off..off+m). Recursion depth is about log2(m):
+ * the halves are near equal. */
+static void dissect(order_ctx *c, int side, int off, int m, obox bx)
+{
+    opt *s = c->buf[side] + off;
+    int *perm = c->perm + off;
+    if (m <= ORDER_LEAF) {
+        for (int i = 0; i < m; i++)
+            perm[i] = s[i].v;
+        return;
+    }
+    unsigned char *slot = c->slot + off;
+    unsigned base = 4 * (atomic_fetch_add_explicit(&c->stamp, 1, memory_order_relaxed) + 1);
+    ocut k = cut_classify(c, s, slot, m, bx, base, (uint32_t *)(c->buf[!side] + off));
+    /* The separator: the points of one half with a neighbour in the other;
+     * of the two halves' boundaries the smaller. */
+    int nb[2] = {0, 0};
+    cut_touching(c, s, slot, m, &k, base, nb);
+    /* the other buffer becomes [half 0 without separator][half 1 without
+     * separator][separator], the separator's order written out */
+    unsigned sh = nb[0] <= nb[1] ? 0 : 1; /* the separator's half */
+    int n1 = k.size1 - (sh ? nb[1] : 0), n0 = m - k.size1 - (sh ? 0 : nb[0]);
+    obox b0, b1;
+    cut_scatter(s, slot, m, k.shift, sh, n0, n1, c->buf[!side] + off, perm, &b0, &b1);
     if (n0 >= ORDER_TASK_MIN && n1 >= ORDER_TASK_MIN) {
 #pragma omp task default(none) firstprivate(c, side, off, n0, b0)
         dissect(c, !side, off, n0, b0);

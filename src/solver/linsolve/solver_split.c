@@ -20,6 +20,60 @@ static int cand_cmp(const void *a, const void *b)
     return x < y ? 1 : x > y ? -1 : 0;
 }
 
+/* Each node's subtree weight in sub, and its children as lists (head,
+ * next); returns the whole tree's weight. */
+static double tree_weights(int ns, const int *sparent, const double *w, double *sub, int *head, int *next)
+{
+    double total = 0;
+    for (int s = 0; s < ns; s++)
+        head[s] = -1, sub[s] = w[s], total += w[s];
+    for (int s = 0; s < ns; s++) {
+        int p = sparent[s];
+        if (p >= 0) {
+            sub[p] += sub[s];
+            next[s] = head[p];
+            head[p] = s;
+        }
+    }
+    return total;
+}
+
+/* The most loaded of T threads when the nf subtrees fr (heaviest first) are
+ * placed longest-processing-time first; with thread set, where each went. */
+static double lpt_place(const cand *fr, int nf, int T, int *thread)
+{
+    double bins[KIRI_MAX_THREADS] = {0}, mx = 0;
+    for (int q = 0; q < nf; q++) {
+        int b = 0;
+        for (int t = 1; t < T; t++)
+            if (bins[t] < bins[b])
+                b = t;
+        bins[b] += fr[q].w;
+        if (thread)
+            thread[q] = b;
+    }
+    for (int t = 0; t < T; t++)
+        if (bins[t] > mx)
+            mx = bins[t];
+    return mx;
+}
+
+/* Replace the heaviest subtree fr[0] (of *nf, heaviest first) by its
+ * children, each inserted at its place. */
+static void split_heaviest(cand *fr, int *nf, const double *sub, const int *head, const int *next)
+{
+    int s = fr[0].s;
+    memmove(fr, fr + 1, (size_t)(--*nf) * sizeof *fr);
+    for (int c = head[s]; c >= 0; c = next[c]) {
+        int at = (*nf)++;
+        while (at > 0 && fr[at - 1].w < sub[c]) {
+            fr[at] = fr[at - 1];
+            at--;
+        }
+        fr[at] = (cand){c, sub[c]};
+    }
+}
+
 /* Choose subtrees for T threads: split the heaviest subtree at its root
  * until the estimated time (serial top part + the most loaded thread) stops
  * improving; keep the best split seen. The tree must be postordered. */
@@ -39,17 +93,7 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (tree partition)");
         goto done;
     }
-    double total = 0;
-    for (int s = 0; s < ns; s++)
-        head[s] = -1, sub[s] = w[s], total += w[s];
-    for (int s = 0; s < ns; s++) {
-        int p = sparent[s];
-        if (p >= 0) {
-            sub[p] += sub[s];
-            next[s] = head[p];
-            head[p] = s;
-        }
-    }
+    double total = tree_weights(ns, sparent, w, sub, head, next);
     int nf = 0;
     for (int s = 0; s < ns; s++)
         if (sparent[s] < 0)
@@ -64,41 +108,18 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
             break;
         /* nor this one, with its heaviest subtree on one thread */
         int hopeless = topw + fr[0].w >= best * 0.999;
-        /* fr is sorted heaviest first: LPT onto the bins */
-        double bins[KIRI_MAX_THREADS] = {0};
-        for (int q = 0; q < nf && !hopeless; q++) {
-            int b = 0;
-            for (int t = 1; t < T; t++)
-                if (bins[t] < bins[b])
-                    b = t;
-            bins[b] += fr[q].w;
-        }
-        double mx = 0;
-        for (int t = 0; t < T; t++)
-            if (bins[t] > mx)
-                mx = bins[t];
-        double cost = topw + mx;
+        double cost = hopeless ? 0 : topw + lpt_place(fr, nf, T, NULL);
         if (!hopeless && cost < best * 0.999) {
             best = cost;
             best_nf = nf;
             best_split = it; /* the first it splits are above */
             memcpy(best_fr, fr, (size_t)nf * sizeof *fr);
         }
-        /* split the heaviest: its children go in at their places */
-        int s = fr[0].s;
-        if (head[s] < 0)
+        if (head[fr[0].s] < 0)
             break;
-        memmove(fr, fr + 1, (size_t)(--nf) * sizeof *fr);
-        split[it] = s;
-        topw += w[s];
-        for (int c = head[s]; c >= 0; c = next[c]) {
-            int at = nf++;
-            while (at > 0 && fr[at - 1].w < sub[c]) {
-                fr[at] = fr[at - 1];
-                at--;
-            }
-            fr[at] = (cand){c, sub[c]};
-        }
+        split[it] = fr[0].s;
+        topw += w[fr[0].s];
+        split_heaviest(fr, &nf, sub, head, next);
     }
     if (best_nf == 0)
         goto done; /* serial is best */
@@ -110,17 +131,12 @@ int pd_tree_split(int ns, const int *sparent, const double *w, int T, pd_split *
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (tree partition)");
         goto done;
     }
-    /* assign (LPT again, same result as measured) */
-    double bins[KIRI_MAX_THREADS] = {0}, par = 0;
+    /* assign (LPT again, the placement the cost above was for) */
+    lpt_place(best_fr, best_nf, T, out->thread);
+    double par = 0;
     for (int q = 0; q < best_nf; q++) {
-        int b = 0;
-        for (int t = 1; t < T; t++)
-            if (bins[t] < bins[b])
-                b = t;
-        bins[b] += best_fr[q].w;
         par += best_fr[q].w;
         out->root[q] = best_fr[q].s;
-        out->thread[q] = b;
     }
     out->n = best_nf;
     out->share = total > 0 ? par / total : 0;
