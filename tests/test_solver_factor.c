@@ -21,6 +21,14 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* In a loop over entries (i, j): a == b exactly, else the test fails
+ * naming the entry and both values. */
+#define assert_entry_equal(i, j, a, b)                                                                             \
+    do {                                                                                                           \
+        if (!((a) == (b)))                                                                                         \
+            fail_msg("entry (%d, %d): %.17g, expected %.17g", (int)(i), (int)(j), (double)(a), (double)(b));      \
+    } while (0)
+
 static uint64_t rng_state = 0x9E3779B97F4A7C15ull;
 static double urand(void) { return fixture_urand(&rng_state); }
 
@@ -582,7 +590,7 @@ static void test_dense_kernels(void **state)
         for (int j = 0; j < nc; j++)
             for (int i = 0; i < nr; i++) {
                 if (i < j) {
-                    assert_true(X[i + (size_t)j * nr] == 7.0);
+                    assert_entry_equal(i, j, X[i + (size_t)j * nr], 7.0);
                     continue;
                 }
                 double v = 0; /* (L L^T)_ij over the panel's columns */
@@ -593,7 +601,7 @@ static void test_dense_kernels(void **state)
         for (int j = 0; j < m; j++)
             for (int i = 0; i < m; i++) {
                 if (i < j) {
-                    assert_true(U[i + (size_t)j * m] == 7.0);
+                    assert_entry_equal(i, j, U[i + (size_t)j * m], 7.0);
                     continue;
                 }
                 double v = U[i + (size_t)j * m];
@@ -639,9 +647,9 @@ static void test_triangle_inverse(void **state)
             for (int i = 0; i < nr; i++) {
                 double xij = X[i + (size_t)j * nr];
                 if (i < j) {
-                    assert_true(xij == 0.0);
+                    assert_entry_equal(i, j, xij, 0.0);
                 } else if (i >= nc) {
-                    assert_true(xij == L[i + (size_t)j * nr]);
+                    assert_entry_equal(i, j, xij, L[i + (size_t)j * nr]);
                 } else {
                     double v = 0; /* (L11 X)_ij */
                     for (int p = j; p <= i; p++)
