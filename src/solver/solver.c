@@ -291,7 +291,7 @@ nomem:
 static void iter_shape(const pd_solver *pd, const pd_settings *s, int *T, int *accel, int *m)
 {
     *T = kiri_threads(s->threads);
-    /* (on by default in static mode: it measures faster to the same answer, see README) */
+    /* (on by default in static mode: it measures faster to the same answer, docs/performance.md) */
     *accel = s->accel < 0 ? pd->mode == PD_STATIC : s->accel != 0;
     *m = s->accel_window < 1 ? 1 : s->accel_window > PD_ACCEL_MAX ? PD_ACCEL_MAX : s->accel_window;
 }

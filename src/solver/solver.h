@@ -53,9 +53,9 @@ typedef enum pd_ordering {
 } pd_ordering;
 
 /* From this many points the automatic ordering is geometric nested
- * dissection: on the comparison sheet at N=316 its factor is METIS's size
- * (4.03M entries, AMD's 4.75M) for a tenth of METIS's analysis time; below
- * it AMD's factor is as small and its analysis as quick (see README). */
+ * dissection: on a large sheet its factor is as small as METIS's (and
+ * smaller than AMD's) for a fraction of METIS's analysis time; below it
+ * AMD's factor is as small and its analysis as quick (docs/performance.md). */
 #define PD_GEOMETRIC_MIN_N 5000
 
 typedef enum pd_backend {

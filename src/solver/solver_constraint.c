@@ -64,8 +64,8 @@ static int grow(pd_solver *pd, int t, void **arr, size_t elem, kiri_error *err)
 }
 
 /* Room for one more edge. The fields share one block (v first, then sw,
- * rest, min, max, cap of each): five blocks of their own each took a huge
- * page from 256 KB on (N=100: 6 MB more at the peak). It grows by
+ * rest, min, max, cap of each): one large allocation where five would each
+ * be rounded up and grown on their own. It grows by
  * reallocation, which leaves the spare capacity untouched (no memory), and
  * the fields move out to their new places, the last first. */
 static int grow_edge(pd_solver *pd, kiri_error *err)
@@ -523,8 +523,7 @@ static int first_point(const pd_solver *pd, int t, size_t c) { return points_of(
 
 /* Move element ord[p] of arr (cnt of elem bytes) to p, through tmp (as
  * large): independent loads, where following the permutation's cycles in
- * place chained one cache miss to the next (N=100: 0.8 ms for the edges'
- * fields against 0.1). */
+ * place chains one cache miss to the next. */
 static void permute(void *arr, size_t elem, size_t cnt, const uint32_t *ord, void *tmp)
 {
     if (elem == sizeof(uint64_t)) { /* the edges' fields: no call per element */
@@ -541,10 +540,10 @@ static void permute(void *arr, size_t elem, size_t cnt, const uint32_t *ord, voi
 
 /* Sort type t's storage by its first points' positions in the iteration's
  * order (ip: point -> position), stably, so that the local step walks the
- * points in the solve's order (N=316, the sheet: its local step took 2.3 ms
- * with the constraints in the users' order and the points in the solve's,
- * against 1.2 with both in the users'). The ids stay: cpos maps an id's
- * index to its position, cid back. */
+ * points in the solve's order: constraints left in the users' order over
+ * points in the solve's read the points scattered, slower than both in the
+ * users' order. The ids stay: cpos maps an id's index to its position, cid
+ * back. */
 static int reorder(pd_solver *pd, int t, const int *ip, kiri_error *err)
 {
     static const size_t elem[PD_T_COUNT] = {sizeof(pd_close), 0, sizeof(pd_tri), sizeof(pd_tri),
@@ -560,8 +559,8 @@ static int reorder(pd_solver *pd, int t, const int *ip, kiri_error *err)
         return KIRI_OK;
     /* the counts and the order, and the moves' buffer, in the iteration's
      * residual and iterate, free until a solve starts, when large enough
-     * (at N=1000 buffers of their own set the peak memory; at N=100 their
-     * first touches were a fifth of the reorder) */
+     * (buffers of their own would set the peak memory of a large sheet, and
+     * their first touches cost a good part of the reorder) */
     size_t big = cnt * (t == PD_T_EDGE ? sizeof(double) : elem[t]), room = 3 * n * sizeof(double);
     int fits = pd->xs && big <= room, fits_ord = pd->r && (n + 1 + cnt) * sizeof(uint32_t) <= room;
     uint32_t *own_ord = fits_ord ? NULL : kiri_malloc((n + 1 + cnt) * sizeof(uint32_t));

@@ -33,9 +33,9 @@ typedef struct pd_close {
     double t[3]; /* target */
 } pd_close;
 
-/* Edge strain, field by field: the local step reads each field as vectors
- * (N=100, one thread: 4.8 ns an edge against 5.4 from records, and records
- * read beside the points' order, hidx, spilled to 7.2). */
+/* Edge strain, field by field: the local step reads each field as vectors,
+ * faster than from records, and records read beside the points' order
+ * (hidx) run out of registers. */
 typedef struct pd_edges {
     int32_t *v;   /* 2 per edge; the start of the one block of all fields */
     double *sw;   /* sqrt(weight) */
@@ -128,8 +128,9 @@ struct pd_solver {
     double t_pattern, t_ordering, t_symbolic, t_plan;
 
     /* The iteration's order of the points: the factor's, so that the solve
-     * works in place on r with no permutation on the way in or out (N=100:
-     * the two passes were an eighth of an iteration). Position k holds point
+     * works in place on r with no permutation on the way in or out (two
+     * passes over the points that cost a fair share of an iteration).
+     * Position k holds point
      * sperm[k] (NULL: the points' own order). hidx holds every constraint's
      * points in that order, type by type from hoff[type], as the records'
      * v fields (the planes' as plane_v). Built by pd_hot_order for the

@@ -523,8 +523,7 @@ static void local_tri(const pd_tri *arr, int type, const int32_t *hv, const doub
 /* Bending, in blocks as the edges: the mean-curvature vectors of a block
  * gathered, their projections onto the lengths [min, max] x rest (or zero
  * when flat at rest, as ShapeOp drives those flat) one vectorised loop,
- * then the scatter. N=100 with bending: 33 ns a hinge on each thread,
- * one at a time. */
+ * then the scatter, rather than one hinge at a time. */
 #define BEND_BLOCK 32
 KIRI_CLONES static void local_bend(const pd_solver *pd, const int32_t *restrict hv, const double *restrict x,
                                  double *restrict r, size_t lo, size_t hi, acc *a)

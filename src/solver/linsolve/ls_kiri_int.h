@@ -12,8 +12,8 @@
  * reference. The exact preset stays in double. */
 #define PD_FLOAT_MIN_FACTOR 300000
 
-/* Below this many factor entries the solve stays serial: waking threads costs
- * more than the work (tens of microseconds a parallel region here). */
+/* Below this many factor entries the solve stays serial: waking threads
+ * (a parallel region's start and end) costs more than the work. */
 #define PD_PAR_MIN_FACTOR 100000
 
 /* Below this many flops the factorization stays serial: a team whose

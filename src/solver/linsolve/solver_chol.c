@@ -439,7 +439,7 @@ int pd_chol_factorize(pd_kfactor *f, int threads, int want_float, kiri_error *er
         L->minor = (size_t)bad;
     f->min_pivot = min_pivot;
     /* the stacks and front buffers only live through a factorization: the
-     * iterations get their memory (N=1000: 92 MB) */
+     * iterations get their memory */
     release_work(f);
     return KIRI_OK;
 fail:

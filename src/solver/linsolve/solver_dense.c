@@ -227,8 +227,8 @@ KIRI_CLONES void pd_dense_syrk(double *U, int m, const double *B, int ld, int k)
  * (e_i - sum_k<i l_ik row_k) / l_ii, each row held as 4W values in W
  * vectors that stay in registers (W a constant where it is inlined: 4 up
  * to 16 columns, 8 up to 32). (Column by column over X, as LAPACK's dtrti2
- * goes, the loops were so short that the N=100 sheet's blocks took 0.25 ms
- * to invert; so 0.14.) */
+ * goes, the loops are too short for a sheet's small blocks: rows are
+ * faster.) */
 __attribute__((always_inline)) static inline void trinv_rows(v4d (*R)[PD_INV_MAX_COLS / 4], const double *X,
                                                              int nr, int nc, int W)
 {

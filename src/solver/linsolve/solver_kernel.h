@@ -96,8 +96,8 @@ KIRI_CLONES static void KNAME(fwd)(const cholmod_factor *L, const KT *Lx, const 
             zv[jj] = (v4d){z[3 * jj], z[3 * jj + 1], z[3 * jj + 2], 0};
         /* by rows (a row of L at stride nr), four chains: each row's sum is
          * held in registers, where by columns every entry was a load and a
-         * store of the row it updates (the top separator's 100 columns took
-         * 2.5 ns an entry) */
+         * store of the row it updates (slow on the top separator's wide
+         * blocks) */
         for (int ii = 0; ii < nc; ii++) {
             const KT *row = X + ii;
             v4d a0 = zv[ii], a1 = {0, 0, 0, 0}, a2 = a1, a3 = a1;

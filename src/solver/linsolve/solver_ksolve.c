@@ -177,13 +177,13 @@ done:
  * dinv the inverse diagonal of L; rows above lim go to the accumulators
  * (interleaved too).
  *
- * Most of the factor sits in supernodes of 9-16 columns over some 30 rows
- * (N=100 sheet), where a loop per column spends more on its own overhead and
+ * On a sheet most of the factor sits in supernodes of 9-16 columns over
+ * some 30 rows, where a loop per column spends more on its own overhead and
  * on re-reading its update vector than on the factor. So the rectangular
  * part of a supernode is one register-blocked product: forward, each block
  * of 8 rows keeps its three sums in registers over all columns (one load of
  * L per three FMAs); backward, each pair of columns keeps its six sums over
- * all rows (vectors: v4d, solver_internal.h). */
+ * all rows (vectors: v4d, base/simd.h). */
 
 #define KT double
 #define KNAME(x) x##_d

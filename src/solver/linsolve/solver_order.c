@@ -9,9 +9,8 @@
  * the separator last. A sheet's constraint graph is its mesh, so a straight
  * cut across it is a separator of about sqrt(n) points, as good as a graph
  * partitioner finds, and the split costs a median and a scan of the edges
- * instead of a multilevel partition: METIS's analysis of a 316 x 316 sheet
- * takes about half a second, this about a hundredth (the medians by radix
- * selection, the halves on two threads). */
+ * instead of a multilevel partition: a small fraction of METIS's analysis
+ * time (the medians by radix selection, the halves on the threads). */
 #include "solver/linsolve/solver_order.h"
 
 #include "base/alloc.h"
