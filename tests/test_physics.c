@@ -8,6 +8,7 @@
 #include <cmocka.h>
 
 #include "base/alloc.h"
+#include "fixtures.h"
 #include "mesh/mesh.h"
 #include "mesh/mesh_edit.h"
 #include "mesh/mesh_gen.h"
@@ -17,7 +18,8 @@
 #include <math.h>
 #include <stdio.h>
 
-/* assert_true(cond) for one element of a loop: a failure names the
+/* assert_true(cond) for one element of a loop, where the check is not
+ * fixtures.h's |got - want| <= tol (assert_near_i): a failure names the
  * condition and, through fmt, which element it was and its values. */
 #define assert_at(cond, fmt, ...)                                                                  \
     do {                                                                                           \
@@ -80,8 +82,7 @@ static void test_counts_and_sides(void **state)
     assert_int_equal(nl, 4);
     assert_int_equal(nt, 5);
     for (size_t k = 0; k < nl; k++)
-        assert_at(fabs(m.rest[2 * left[k]] - 0.0) <= 0, "left[%zu] (vertex %u, u = %.17g)", k, left[k],
-                  m.rest[2 * left[k]]);
+        assert_near_i(m.rest[2 * left[k]], 0.0, 0, k);
     /* A disc of radius 1 around an interior grid vertex: it and 4 neighbours. */
     uint32_t *disc;
     size_t nd;
@@ -162,8 +163,7 @@ static void test_scene_select(void **state)
     assert_int_equal(sc.n_fixed, 4 + 5);
     assert_int_equal(sc.n_handles, 5 + 3); /* the top-left corner once */
     for (size_t k = 0; k < 4; k++)
-        assert_at(m.rest[2 * sc.fixed[k]] == 0, "fixed[%zu] (vertex %u, u = %.17g)", k, sc.fixed[k],
-                  m.rest[2 * sc.fixed[k]]);
+        assert_near_i(m.rest[2 * sc.fixed[k]], 0.0, 0, k);
     physics_counts c;
     pd_solver *pd = physics_build(&sc, NULL, &c, NULL);
     assert_non_null(pd);
@@ -232,8 +232,7 @@ static void test_slit_opens(void **state)
     assert_true(gap > 0.3);
     /* The fixed side stays where it was. */
     for (size_t k = 0; k < nb; k++)
-        assert_at(fabs(x[3 * (size_t)bottom[k] + 1]) < 1e-2, "bottom[%zu] (vertex %u, y = %.17g)", k,
-                  bottom[k], x[3 * (size_t)bottom[k] + 1]);
+        assert_near_i(x[3 * (size_t)bottom[k] + 1], 0.0, 1e-2, k);
     for (size_t i = 0; i < 3 * m.nv; i++)
         assert_at(isfinite(x[i]), "x[%zu] (vertex %zu, axis %zu) = %g", i, i / 3, i % 3, x[i]);
     pd_free(&pd);
@@ -306,8 +305,7 @@ static void test_unanchored(void **state)
     const double *x = pd_positions(pd);
     for (size_t v = 0; v < m.nv; v++)
         for (int k = 0; k < 3; k++)
-            assert_at(fabs(x[3 * v + k] - m.x[3 * v + k]) < 1e-9, "vertex %zu axis %d: %.17g, start %.17g",
-                      v, k, x[3 * v + k], m.x[3 * v + k]);
+            assert_near_i(x[3 * v + k], m.x[3 * v + k], 1e-9, 3 * v + (size_t)k);
     pd_free(&pd);
     mesh_free(&m);
 }
