@@ -684,6 +684,7 @@ int mesh_compact(mesh *m, mesh_remap *map, kiri_error *err)
     m->nv = m->live_v;
     m->nh = 2 * m->live_e;
     m->nf = m->live_f;
+    MESH_DEBUG_CHECK(m);
     return KIRI_OK;
 }
 
@@ -1223,23 +1224,88 @@ int mesh_validate(const mesh *m, kiri_error *err)
 /* The scratch comes from libc, not kiri_calloc: the check must neither
  * consume nor be hit by the tests' failure injection, nor show in
  * kiri_alloc_count. When libc has no memory the check is skipped. */
+static int debug_validate(const mesh *m, kiri_error *e)
+{
+    int rc = validate_arrays(m, e);
+    if (rc)
+        return rc;
+    uint32_t *outdeg = calloc(m->nv ? m->nv : 1, sizeof *outdeg);
+    unsigned char *seen = calloc(m->nh ? m->nh : 1, 1);
+    uint32_t *stamp = calloc(m->nv ? m->nv : 1, sizeof *stamp);
+    if (outdeg && seen && stamp)
+        rc = validate_with(m, outdeg, seen, stamp, e);
+    free(outdeg);
+    free(seen);
+    free(stamp);
+    return rc;
+}
+
 void mesh_debug_check(const mesh *m)
 {
     kiri_error e;
     kiri_error_clear(&e);
-    int rc = validate_arrays(m, &e);
-    if (rc == KIRI_OK) {
-        uint32_t *outdeg = calloc(m->nv ? m->nv : 1, sizeof *outdeg);
-        unsigned char *seen = calloc(m->nh ? m->nh : 1, 1);
-        uint32_t *stamp = calloc(m->nv ? m->nv : 1, sizeof *stamp);
-        if (outdeg && seen && stamp)
-            rc = validate_with(m, outdeg, seen, stamp, &e);
-        free(outdeg);
-        free(seen);
-        free(stamp);
-    }
+    int rc = debug_validate(m, &e);
     /* e.message names the broken invariant (read it in the debugger) */
     assert(rc == KIRI_OK && "mesh_debug_check: the edit left the mesh invalid");
+    (void)rc;
+}
+
+/* A halfedge index that names a live halfedge. */
+static int debug_live_he(const mesh *m, uint32_t h) { return h < m->nh && !(m->eflags[h / 2] & MESH_DELETED); }
+
+/* The invariants of mesh_validate that involve vertex v: its outgoing
+ * halfedges form one cycle that leaves v, starts at a boundary halfedge
+ * when v has one, and each of them and of their faces' loops is linked
+ * both ways, in range, and closes within its face. */
+static int debug_local_vertex(const mesh *m, uint32_t v)
+{
+    if (v >= m->nv || (m->vflags[v] & MESH_DELETED))
+        return 0; /* a deleted vertex (merged away) has nothing to check */
+    uint32_t h0 = m->vhe[v];
+    if (h0 == MESH_NONE)
+        return 0;
+    size_t n = 0, boundary = 0;
+    uint32_t h = h0;
+    do {
+        if (!debug_live_he(m, h) || m->he_to[h ^ 1u] != v || !debug_live_he(m, m->he_prev[h]) ||
+            !debug_live_he(m, m->he_next[h]) || m->he_next[m->he_prev[h]] != h ||
+            m->he_prev[m->he_next[h]] != h || m->he_to[h] >= m->nv || m->he_to[h] == v)
+            return -1;
+        uint32_t f = m->he_face[h];
+        if (f == MESH_NONE) {
+            boundary++;
+            if (m->he_face[h ^ 1u] == MESH_NONE)
+                return -1;
+        } else {
+            if (f >= m->nf || (m->fflags[f] & MESH_DELETED) || m->he_face[m->fhe[f]] != f)
+                return -1;
+            size_t k = 0;
+            uint32_t g = h;
+            do {
+                if (!debug_live_he(m, g) || m->he_face[g] != f || m->he_prev[m->he_next[g]] != g)
+                    return -1;
+                g = m->he_next[g];
+            } while (g != h && ++k <= m->nh);
+            if (g != h || k < 2)
+                return -1;
+        }
+        h = m->he_prev[h] ^ 1u;
+    } while (h != h0 && ++n <= m->nh);
+    if (h != h0 || (boundary && m->he_face[h0] != MESH_NONE))
+        return -1;
+    return 0;
+}
+
+void mesh_debug_check_at(const mesh *m, const uint32_t *verts, size_t n)
+{
+    int rc = 0;
+    if (m->nh <= MESH_DEBUG_FULL_MAX) {
+        mesh_debug_check(m);
+        return;
+    }
+    for (size_t i = 0; i < n && !rc; i++)
+        rc = debug_local_vertex(m, verts[i]);
+    assert(rc == 0 && "mesh_debug_check_at: the edit left the mesh invalid near its vertices");
     (void)rc;
 }
 #endif

@@ -173,14 +173,24 @@ size_t mesh_count_boundary_loops(const mesh *m);
  * the invariant and the element ("next/prev: halfedge 12 ..."). */
 int mesh_validate(const mesh *m, kiri_error *err);
 
-/* Debug builds (KIRI_DEBUG, `make DEBUG=1`; `make check` too): every edit
- * (mesh_edit.h, mesh_compact, map_apply) ends with MESH_DEBUG_CHECK, which
- * runs the mesh_validate checks and asserts they pass. Other builds: nothing. */
+/* Debug builds (KIRI_DEBUG: `make DEBUG=1`, and `make check`): every edit
+ * ends by asserting that the mesh is valid. MESH_DEBUG_CHECK runs every
+ * mesh_validate check; it ends the edits that cost O(mesh) anyway
+ * (combine, glue, cut_along, compact, map_apply). The O(1) and O(valence)
+ * edits end with MESH_DEBUG_CHECK_AT(m, verts, n), which runs the full
+ * check on a mesh of at most MESH_DEBUG_FULL_MAX halfedges and otherwise
+ * checks the invariants around the n vertices the edit touched (their
+ * cycles, halfedges and face loops), so that a walk of thousands of splits
+ * on a large sheet stays linear. Other builds: nothing. */
+#define MESH_DEBUG_FULL_MAX 8192
 #ifdef KIRI_DEBUG
 void mesh_debug_check(const mesh *m);
+void mesh_debug_check_at(const mesh *m, const uint32_t *verts, size_t n);
 #define MESH_DEBUG_CHECK(m) mesh_debug_check(m)
+#define MESH_DEBUG_CHECK_AT(m, verts, n) mesh_debug_check_at((m), (verts), (n))
 #else
 #define MESH_DEBUG_CHECK(m) ((void)0)
+#define MESH_DEBUG_CHECK_AT(m, verts, n) ((void)0)
 #endif
 
 /* Relink the boundary halfedges around vertex v so that its outgoing

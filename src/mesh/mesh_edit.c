@@ -162,6 +162,10 @@ int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *ne
         *new_v = w;
     if (new_e)
         *new_e = g0 >> 1;
+#ifdef KIRI_DEBUG
+    const uint32_t touched[3] = {a, b, w};
+    MESH_DEBUG_CHECK_AT(m, touched, 3);
+#endif
     return KIRI_OK;
 }
 
@@ -215,6 +219,10 @@ int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e
         *new_e = g0 >> 1;
     if (new_f)
         *new_f = g;
+#ifdef KIRI_DEBUG
+    const uint32_t touched[2] = {a, b};
+    MESH_DEBUG_CHECK_AT(m, touched, 2);
+#endif
     return KIRI_OK;
 }
 
@@ -267,6 +275,10 @@ int mesh_cut_edge(mesh *m, uint32_t e, uint32_t *new_e, kiri_error *err)
     link_fans(m, b, ob.a, ob.n, sc.a);
     if (new_e)
         *new_e = g0 >> 1;
+#ifdef KIRI_DEBUG
+    const uint32_t touched[2] = {a, b};
+    MESH_DEBUG_CHECK_AT(m, touched, 2);
+#endif
 out:
     hvec_free(&oa);
     hvec_free(&ob);
@@ -284,6 +296,9 @@ int mesh_split_vertex(mesh *m, uint32_t v, uint32_t *out, size_t out_cap, size_t
     hvec o = {0};
     if (!m || bad_vertex(m, v))
         return kiri_fail(err, KIRI_ERR_INVALID, "split_vertex: vertex %u is out of range or deleted", v);
+#ifdef KIRI_DEBUG
+    const size_t nv_before = m->nv; /* the new vertices come after it */
+#endif
     if (collect_out(m, v, &o)) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "split_vertex: out of memory");
         goto out;
@@ -313,6 +328,11 @@ int mesh_split_vertex(mesh *m, uint32_t v, uint32_t *out, size_t out_cap, size_t
         out[0] = v;
     if (n_out)
         *n_out = fans;
+#ifdef KIRI_DEBUG
+    MESH_DEBUG_CHECK_AT(m, &v, 1);
+    for (uint32_t w = (uint32_t)nv_before; w < m->nv; w++)
+        MESH_DEBUG_CHECK_AT(m, &w, 1);
+#endif
 out:
     hvec_free(&o);
     return rc;
@@ -365,6 +385,7 @@ int mesh_merge_vertices(mesh *m, uint32_t a, uint32_t b, kiri_error *err)
     link_fans(m, a, o.a, o.n, sc.a);
     m->vhe[b] = MESH_NONE;
     mesh_delete_vertex(m, b);
+    MESH_DEBUG_CHECK_AT(m, &a, 1);
 out:
     hvec_free(&o);
     hvec_free(&sc);
@@ -440,6 +461,10 @@ int mesh_merge_edges(mesh *m, uint32_t ha, uint32_t hb, uint32_t *kept, kiri_err
     link_fans(m, w, ow.a, ow.n, sc.a);
     if (kept)
         *kept = ha >> 1;
+#ifdef KIRI_DEBUG
+    const uint32_t touched[2] = {u, w};
+    MESH_DEBUG_CHECK_AT(m, touched, 2);
+#endif
 out:
     hvec_free(&ou);
     hvec_free(&ow);
@@ -513,6 +538,7 @@ int mesh_combine(const mesh *const *meshes, size_t n, mesh *out, mesh_offsets *o
     out->nv = tv;
     out->nh = 2 * te;
     out->nf = tf;
+    MESH_DEBUG_CHECK(out);
     return KIRI_OK;
 }
 
@@ -598,6 +624,7 @@ int mesh_glue(mesh *m, const uint32_t *path_a, const uint32_t *path_b, size_t n,
     mesh_free(m);
     *m = tmp;
     mesh_init(&tmp);
+    MESH_DEBUG_CHECK(m);
 out:
     mesh_free(&tmp);
     kiri_free(hs);
@@ -750,6 +777,7 @@ int mesh_cut_along(mesh *m, const uint32_t *edges, size_t n, mesh_cut_result *re
         res->n_ignored = nu - k;
         origin = twin = cut = NULL;
     }
+    MESH_DEBUG_CHECK(m);
     goto out;
 nomem:
     rc = kiri_fail(err, KIRI_ERR_NOMEM, "cut_along: out of memory");
