@@ -3,6 +3,7 @@
 #include "map/map_int.h"
 
 #include "base/alloc.h"
+#include "base/vec3.h"
 #include "mesh/mesh_edit.h"
 
 #include <math.h>
@@ -73,8 +74,6 @@ void map_walk_free(map_walk *w)
     map_vec_free(&w->faces);
     memset(w, 0, sizeof *w);
 }
-
-static double cross2(double ax, double ay, double bx, double by) { return ax * by - ay * bx; }
 
 static int cmp_edge_hits(const void *pa, const void *pb)
 {

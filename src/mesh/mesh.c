@@ -3,6 +3,7 @@
 #include "mesh/mesh.h"
 
 #include "base/alloc.h"
+#include "base/vec3.h"
 
 #include <assert.h>
 #include <math.h>
@@ -755,9 +756,9 @@ size_t mesh_face_degree(const mesh *m, uint32_t f)
 
 double mesh_edge_length(const mesh *m, uint32_t e)
 {
-    const double *a = &m->x[3 * m->he_to[2 * e]], *b = &m->x[3 * m->he_to[2 * e + 1]];
-    double dx = a[0] - b[0], dy = a[1] - b[1], dz = a[2] - b[2];
-    return sqrt(dx * dx + dy * dy + dz * dz);
+    double d[3];
+    sub3(&m->x[3 * m->he_to[2 * e]], &m->x[3 * m->he_to[2 * e + 1]], d);
+    return norm3(d);
 }
 
 double mesh_edge_rest_length(const mesh *m, uint32_t e)
