@@ -35,16 +35,14 @@ static void settings_for_test(pd_settings *s)
 }
 #define pd_settings_default settings_for_test
 
-/* In a loop over index i: |a - b| < tol (assert_near_at) or <= tol
- * (assert_within_at), else the test fails naming i, both values and the
- * tolerance. A NaN fails both. */
-#define assert_near_at(i, a, b, tol) check_close_at(!(fabs((a) - (b)) < (tol)), (long)(i), (a), (b), (tol), "<")
-#define assert_within_at(i, a, b, tol) check_close_at(!(fabs((a) - (b)) <= (tol)), (long)(i), (a), (b), (tol), "<=")
-#define check_close_at(bad, i, a, b, tol, op)                                                                      \
+/* In a loop over index i: |a - b| < tol, else the test fails naming i,
+ * both values and the tolerance; a NaN fails. (fixtures.h's assert_near_i
+ * is the same for <= tol.) */
+#define assert_near_at(i, a, b, tol)                                                                               \
     do {                                                                                                           \
-        if (bad)                                                                                                   \
-            fail_msg("index %ld: %.17g vs %.17g, |difference| %.3g not %s %.3g", i, (double)(a), (double)(b),     \
-                     fabs((double)(a) - (double)(b)), op, (double)(tol));                                          \
+        if (!(fabs((a) - (b)) < (tol)))                                                                            \
+            fail_msg("index %ld: %.17g vs %.17g, |difference| %.3g not < %.3g", (long)(i), (double)(a),           \
+                     (double)(b), fabs((double)(a) - (double)(b)), (double)(tol));                                 \
     } while (0)
 
 static uint64_t rng_state = 88172645463325252ull;
@@ -540,7 +538,7 @@ static void test_closeness_only(void **state)
     assert_int_equal(rep.stop, PD_STOP_CONVERGED);
     const double *p = pd_positions(pd);
     for (int i = 0; i < 150; i++)
-        assert_within_at(i, p[i], t[i], 1e-13 * (1 + fabs(t[i])));
+        assert_near_i(p[i], t[i], 1e-13 * (1 + fabs(t[i])), i);
     assert_true(rep.energy < 1e-20);
     assert_true(rep.max_closeness_dist < 1e-12);
     assert_int_equal(rep.regularised, 0);
