@@ -99,7 +99,7 @@ check:
 	$(MAKE) BUILD=build/check SAN=1 test
 
 # The same-run reference: ShapeOp 0.1's scheme restated with Eigen 3.4
-# (tests/bench_eigen_ref.cpp), built as the issue's figures were: -O3
+# (bench/eigen_ref.cpp), built as the issue's figures were: -O3
 # -march=native. Without Eigen (libeigen3-dev) and g++ the bench says so and
 # compares with the issue's figures alone.
 CXX        ?= c++

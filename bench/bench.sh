@@ -16,9 +16,9 @@ KIRI=${1:-build/kiri}
 REF=${2:-}
 [ -n "$REF" ] && [ ! -x "$REF" ] && REF=""
 # The reference once with glibc's allocator as ShapeOp gets it, once with its
-# heap on huge pages and padded (what kiri's own allocator does for itself):
-# on this VM a first touch of a 4 KB page costs about 11 us, which is most of
-# Eigen's initialisation at N=100.
+# heap on huge pages and padded (what kiri_huge_alloc gives kiri's large
+# arrays): a first touch of a fresh 4 KB page is costly on a virtual machine
+# (docs/performance.md), and it is most of Eigen's initialisation at N=100.
 REF_TUNED="glibc.malloc.hugetlb=1:glibc.malloc.top_pad=67108864"
 REF_RUNS=${KIRI_BENCH_REF_RUNS:-3}
 OUT=build/bench
