@@ -21,6 +21,19 @@
 #include <time.h>
 #include <unistd.h>
 
+/* In a loop: |a - b| < tol (assert_close_at) or <= tol (assert_within_at),
+ * else fail naming the index, both values and the tolerance. */
+#define assert_close_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 1, __FILE__, __LINE__)
+#define assert_within_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 0, __FILE__, __LINE__)
+static void check_close(size_t i, double a, double b, double tol, int strict, const char *file, int line)
+{
+    double d = fabs(a - b);
+    if (strict ? !(d < tol) : !(d <= tol)) {
+        print_error("index %zu: %.17g and %.17g differ by %g, over the tolerance %g\n", i, a, b, d, tol);
+        _fail(file, line);
+    }
+}
+
 /* ---- helpers ------------------------------------------------------------- */
 
 /* cmocka 1.1's assert_float_equal compares floats (and casts only its first
@@ -777,7 +790,7 @@ static void test_clamp_staircase(void **state)
         for (size_t i = 0; i < n; i++) {
             for (int k = 0; k < 2; k++) {
                 const double *r = &m.rest[2 * m.he_to[2 * e[i] + k]];
-                assert_true(fabs(r[0] - r[1]) <= 1.0 + 1e-12);
+                assert_within_at(i, r[0], r[1], 1.0 + 1e-12);
             }
             if (i) {
                 uint32_t a0 = m.he_to[2 * e[i - 1]], a1 = m.he_to[2 * e[i - 1] + 1];
@@ -1066,8 +1079,8 @@ static void test_read_svg_tolerance(void **state)
             const double *a = &sh->pts[2 * i], *b = &sh->pts[2 * ((i + 1) % sh->npts)];
             double ma = hypot(a[0] * scale - c, a[1] * scale - c) - R;
             double mx = 0.5 * (a[0] + b[0]) * scale - c, my = 0.5 * (a[1] + b[1]) * scale - c;
-            assert_true(fabs(ma) <= tol + 1e-9);
-            assert_true(fabs(hypot(mx, my) - R) <= tol + 1e-9);
+            assert_within_at(i, ma, 0, tol + 1e-9);
+            assert_within_at(i, hypot(mx, my), R, tol + 1e-9);
         }
         svg_doc_free(&doc);
         mesh_free(&m);

@@ -15,8 +15,24 @@
 #include <math.h>
 #include <string.h>
 
-/* cmocka 1.1's assert_float_equal compares in float; compare doubles. */
-#define assert_near(a, b, tol) assert_true(fabs((double)(a) - (double)(b)) <= (tol))
+/* cmocka 1.1's assert_float_equal compares in float; compare doubles, and
+ * say the values and the tolerance on failure. */
+#define assert_near(a, b, tol) check_near((double)(a), (double)(b), (double)(tol), __FILE__, __LINE__)
+static void check_near(double a, double b, double tol, const char *file, int line)
+{
+    if (!(fabs(a - b) <= tol)) {
+        print_error("%.17g and %.17g differ by %g, over the tolerance %g\n", a, b, fabs(a - b), tol);
+        _fail(file, line);
+    }
+}
+/* In a loop: the same, naming the index that failed. */
+#define assert_near_at(i, a, b, tol)                                                               \
+    do {                                                                                           \
+        double a_ = (double)(a), b_ = (double)(b), t_ = (double)(tol);                             \
+        if (!(fabs(a_ - b_) <= t_))                                                                \
+            print_error("index %zu:\n", (size_t)(i));                                             \
+        check_near(a_, b_, t_, __FILE__, __LINE__);                                                \
+    } while (0)
 
 /* Build from a flat list of faces of equal degree. */
 static int build(mesh *m, size_t nv, const double *x, size_t nf, size_t deg, const uint32_t *fv,

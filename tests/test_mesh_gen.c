@@ -17,6 +17,19 @@
 #include <stdlib.h>
 #include <string.h>
 
+/* In a loop: |a - b| < tol (assert_close_at) or <= tol (assert_within_at),
+ * else fail naming the index, both values and the tolerance. */
+#define assert_close_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 1, __FILE__, __LINE__)
+#define assert_within_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 0, __FILE__, __LINE__)
+static void check_close(size_t i, double a, double b, double tol, int strict, const char *file, int line)
+{
+    double d = fabs(a - b);
+    if (strict ? !(d < tol) : !(d <= tol)) {
+        print_error("index %zu: %.17g and %.17g differ by %g, over the tolerance %g\n", i, a, b, d, tol);
+        _fail(file, line);
+    }
+}
+
 #define TOL 1e-12
 
 struct expect {
@@ -49,8 +62,8 @@ static void check_mesh(const mesh *m, struct expect x)
         assert_true(mesh_face_rest_area(m, f) > 0);
     if (x.flat)
         for (size_t v = 0; v < m->nv; v++) {
-            assert_true(fabs(m->x[3 * v] - m->rest[2 * v]) < TOL);
-            assert_true(fabs(m->x[3 * v + 1] - m->rest[2 * v + 1]) < TOL);
+            assert_close_at(v, m->x[3 * v], m->rest[2 * v], TOL);
+            assert_close_at(v, m->x[3 * v + 1], m->rest[2 * v + 1], TOL);
             assert_true(m->x[3 * v + 2] == 0.0);
         }
 }
@@ -165,8 +178,8 @@ static void test_hex(void **state)
         check_mesh(&m, (struct expect){V, E, F, 1, 1, (double)F * sqrt(3.0) / 4.0, 1});
         /* every edge is a unit edge: the triangles are equilateral */
         for (uint32_t e = 0; e < mesh_edge_slots(&m); e++) {
-            assert_true(fabs(mesh_edge_length(&m, e) - 1.0) < TOL);
-            assert_true(fabs(mesh_edge_rest_length(&m, e) - 1.0) < TOL);
+            assert_close_at(e, mesh_edge_length(&m, e), 1.0, TOL);
+            assert_close_at(e, mesh_edge_rest_length(&m, e), 1.0, TOL);
         }
         if (r) {
             /* centre at the origin; the six corners R away; ring 1 starts on +x */
@@ -223,7 +236,7 @@ static void test_trisquare(void **state)
         check_mesh(&m, (struct expect){V, E, F, 1, 1, (double)(n * n), 1});
         /* right triangles with unit legs */
         for (uint32_t f = 0; f < m.nf; f++)
-            assert_true(fabs(mesh_face_rest_area(&m, f) - 0.5) < TOL);
+            assert_close_at(f, mesh_face_rest_area(&m, f), 0.5, TOL);
         assert_true(edges_symmetric(&m, mirror_diag, (double)n));
         assert_true(edges_symmetric(&m, mirror_anti, (double)n));
         /* mirror symmetric about both axes exactly when N is even */
@@ -297,23 +310,23 @@ static void test_tube(void **state)
         double radius = 0.5 / sin(pi / (double)n);
         for (size_t v = 0; v < m.nv; v++) {
             double rr = hypot(m.x[3 * v], m.x[3 * v + 1]);
-            assert_true(fabs(rr - radius) < 1e-9);
-            assert_true(fabs(m.x[3 * v + 2] - m.rest[2 * v + 1]) < TOL);
+            assert_close_at(v, rr, radius, 1e-9);
+            assert_close_at(v, m.x[3 * v + 2], m.rest[2 * v + 1], TOL);
         }
         /* isometric unrolling: each edge as long in 3D as in the strip */
         for (uint32_t e = 0; e < mesh_edge_slots(&m); e++) {
             double l = mesh_edge_length(&m, e), r = mesh_edge_rest_length(&m, e);
-            assert_true(fabs(l - r) < 1e-9);
+            assert_close_at(e, l, r, 1e-9);
             /* hypotenuses all run the same way, up and to the right */
             if (fabs(r - sqrt(2.0)) < 1e-9) {
                 uint32_t h = mesh_edge_he(e);
                 const double *p = &m.rest[2 * mesh_he_from(&m, h)], *q = &m.rest[2 * m.he_to[h]];
-                assert_true(fabs(fabs(q[0] - p[0]) - 1) < TOL);
+                assert_close_at(e, fabs(q[0] - p[0]), 1, TOL);
                 assert_true((q[0] - p[0]) * (q[1] - p[1]) > 0);
             }
         }
         for (uint32_t f = 0; f < m.nf; f++)
-            assert_true(fabs(mesh_face_area(&m, f) - mesh_face_rest_area(&m, f)) < 1e-9);
+            assert_close_at(f, mesh_face_area(&m, f), mesh_face_rest_area(&m, f), 1e-9);
         /* the seam: column N sits exactly on column 0 */
         for (size_t j = 0; j <= (size_t)mm; j++) {
             size_t a = j * (size_t)(n + 1), b = a + (size_t)n;

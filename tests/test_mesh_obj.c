@@ -20,6 +20,19 @@
 #include <sys/stat.h>
 #include <unistd.h>
 
+/* In a loop: |a - b| < tol (assert_close_at) or <= tol (assert_within_at),
+ * else fail naming the index, both values and the tolerance. */
+#define assert_close_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 1, __FILE__, __LINE__)
+#define assert_within_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 0, __FILE__, __LINE__)
+static void check_close(size_t i, double a, double b, double tol, int strict, const char *file, int line)
+{
+    double d = fabs(a - b);
+    if (strict ? !(d < tol) : !(d <= tol)) {
+        print_error("index %zu: %.17g and %.17g differ by %g, over the tolerance %g\n", i, a, b, d, tol);
+        _fail(file, line);
+    }
+}
+
 static char tmpdir[64];
 
 static int setup_dir(void **state)
@@ -120,9 +133,9 @@ static void test_round_trip_generators(void **state)
             assert_int_equal(mesh_count_components(&b), mesh_count_components(&a));
             assert_int_equal(mesh_euler(&b), mesh_euler(&a));
             for (size_t i = 0; i < 3 * a.nv; i++)
-                assert_true(fabs(a.x[i] - b.x[i]) <= 1e-12);
+                assert_within_at(i, a.x[i], b.x[i], 1e-12);
             for (size_t i = 0; i < 2 * a.nv; i++)
-                assert_true(fabs(a.rest[i] - b.rest[i]) <= 1e-12);
+                assert_within_at(i, a.rest[i], b.rest[i], 1e-12);
             /* one component each: the faces come back in order, same corners */
             for (uint32_t f = 0; f < a.nf; f++) {
                 uint32_t ha = a.fhe[f], hb = b.fhe[f];

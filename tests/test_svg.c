@@ -15,6 +15,19 @@
 #include "base/alloc.h"
 #include "svg/svg.h"
 
+/* In a loop: |a - b| < tol (assert_close_at) or <= tol (assert_within_at),
+ * else fail naming the index, both values and the tolerance. */
+#define assert_close_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 1, __FILE__, __LINE__)
+#define assert_within_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 0, __FILE__, __LINE__)
+static void check_close(size_t i, double a, double b, double tol, int strict, const char *file, int line)
+{
+    double d = fabs(a - b);
+    if (strict ? !(d < tol) : !(d <= tol)) {
+        print_error("index %zu: %.17g and %.17g differ by %g, over the tolerance %g\n", i, a, b, d, tol);
+        _fail(file, line);
+    }
+}
+
 #define PI 3.14159265358979323846
 #define HEAD "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 100 100\">"
 #define SVG(body) HEAD body "</svg>"
@@ -530,7 +543,7 @@ static void test_rounded_rect(void **state)
     /* rx auto takes ry: the same outline as the first */
     assert_int_equal(d->shapes[2].npts, d->shapes[0].npts);
     for (size_t k = 0; k < 2 * d->shapes[0].npts; k++)
-        assert_true(fabs(d->shapes[2].pts[k] - d->shapes[0].pts[k]) < 1e-12);
+        assert_close_at(k, d->shapes[2].pts[k], d->shapes[0].pts[k], 1e-12);
     const svg_shape *s = &d->shapes[0];
     assert_true(s->closed);
     assert_pt(s, 0, 4, 0);
