@@ -420,7 +420,7 @@ static void test_bad_documents(void **state)
     assert_string_equal(e.message, "bad points at offset 6: expected a number");
     assert_int_equal(e.column, 7);
     parse_err(SVG("<g data-kiri=\"cutt\"><path d=\"M0 0 L1 1\"/></g>"), KIRI_ERR_PARSE, &e);
-    assert_string_equal(e.message, "unknown data-kiri value 'cutt' (expected cut, clamp, fold, fix, handle or ignore)");
+    assert_string_equal(e.message, "unknown data-kiri value 'cutt' (expected cut, clamp, fold, fix, handle, outline or ignore)");
     parse_err("<svg viewBox=\"0 0 -1 5\"/>", KIRI_ERR_PARSE, &e);
     assert_string_equal(e.message, "bad viewBox \"0 0 -1 5\": expected x y width height, width and height > 0");
     parse_err(SVG("<circle r=\"5furlong\"/>"), KIRI_ERR_PARSE, &e);

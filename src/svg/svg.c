@@ -27,13 +27,13 @@
 
 /* ---- modes and options ----------------------------------------------- */
 
-static const char *const mode_names[] = {"cut", "clamp", "fold", "fix", "handle"};
+static const char *const mode_names[] = {"cut", "clamp", "fold", "fix", "handle", "outline"};
 
 const char *svg_mode_name(svg_mode mode)
 {
     if (mode == SVG_MODE_SKIP)
         return "ignore";
-    if (mode >= SVG_MODE_CUT && mode <= SVG_MODE_HANDLE)
+    if (mode >= SVG_MODE_CUT && mode <= SVG_MODE_OUTLINE)
         return mode_names[mode];
     return "?";
 }
@@ -42,7 +42,7 @@ int svg_mode_from_name(const char *s, svg_mode *mode)
 {
     if (!s)
         return -1;
-    for (int k = 0; k <= SVG_MODE_HANDLE; k++)
+    for (int k = 0; k <= SVG_MODE_OUTLINE; k++)
         if (!strcmp(s, mode_names[k])) {
             *mode = (svg_mode)k;
             return 0;
@@ -339,7 +339,7 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
         if (!known) {
             st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
                                 "unknown data-kiri value '%.40s' (expected cut, clamp, fold, fix, "
-                                "handle or ignore)",
+                                "handle, outline or ignore)",
                                 dk);
             goto out;
         }

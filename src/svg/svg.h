@@ -8,18 +8,25 @@
 
 #include "base/error.h"
 
-/* What a shape does to the sheet. SVG_MODE_SKIP only appears in the colour
- * table / unmatched_mode / data-kiri="ignore": such shapes are not returned. */
+/* What a shape does to the sheet. SVG_MODE_IGNORE (also spelt SVG_MODE_SKIP)
+ * only appears in the colour table / unmatched_mode / data-kiri="ignore":
+ * such shapes are not returned. */
 typedef enum svg_mode {
     SVG_MODE_SKIP = -1,
+    SVG_MODE_IGNORE = SVG_MODE_SKIP,
     SVG_MODE_CUT = 0, /* cut along the curve (walk mode), the default */
     SVG_MODE_CLAMP,   /* cut along the nearest existing edges */
     SVG_MODE_FOLD,    /* insert the edges, mark them as creases, no cut */
     SVG_MODE_FIX,     /* closed shape: the vertices inside are fixed */
-    SVG_MODE_HANDLE   /* closed shape: the vertices inside are a handle */
+    SVG_MODE_HANDLE,  /* closed shape: the vertices inside are a handle */
+    SVG_MODE_OUTLINE  /* closed shape: the sheet is cropped to it (cut along
+                         it, what lies outside dropped) */
 } svg_mode;
+/* The number of modes a shape can carry (CUT .. OUTLINE): a count per mode
+ * fits in an array this long, indexed by the mode. */
+#define SVG_MODE_COUNT (SVG_MODE_OUTLINE + 1)
 
-/* "cut", "clamp", "fold", "fix", "handle", "ignore" (for SKIP). */
+/* "cut", "clamp", "fold", "fix", "handle", "outline", "ignore" (for IGNORE). */
 const char *svg_mode_name(svg_mode mode);
 /* Inverse of svg_mode_name; returns 0, or -1 when s names no mode. */
 int svg_mode_from_name(const char *s, svg_mode *mode);
@@ -35,7 +42,7 @@ typedef struct svg_color_rule {
  *
  * Mode of a shape, first rule that applies:
  *  1. the nearest element (the shape itself, then its ancestors) carrying a
- *     data-kiri="cut|clamp|fold|fix|handle|ignore" attribute or a class token
+ *     data-kiri="cut|clamp|fold|fix|handle|outline|ignore" attribute or a class token
  *     naming a mode ("cut" or "kiri-cut", ...; data-kiri beats class on the
  *     same element). An unknown data-kiri value is an error.
  *  2. its stroke colour, when the stroke is not none (stroke and fill inherit
