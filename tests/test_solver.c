@@ -1392,11 +1392,17 @@ static void test_cancel_and_limits(void **state)
     assert_int_equal(rep.stop, PD_STOP_MAX_ITERS);
     assert_int_equal(rep.iterations, 7);
     assert_true(rep.t_local > 0 && rep.t_global > 0 && rep.t_total >= rep.t_local + rep.t_global);
-    assert_string_equal(pd_stop_name(rep.stop), "iteration limit");
+    /* the words kiri solve --help documents (issue 17: they were "iteration limit" ...) */
+    assert_string_equal(pd_stop_name(rep.stop), "max_iters");
+    assert_string_equal(pd_stop_name(PD_STOP_NONE), "none");
+    assert_string_equal(pd_stop_name(PD_STOP_CONVERGED), "converged");
+    assert_string_equal(pd_stop_name(PD_STOP_CANCELLED), "cancelled");
+    assert_string_equal(pd_stop_name(PD_STOP_ERROR), "error");
     s.max_iters = 100000000;
     s.max_seconds = 0.05;
     assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
     assert_int_equal(rep.stop, PD_STOP_TIME);
+    assert_string_equal(pd_stop_name(rep.stop), "max_seconds");
     pd_free(&pd);
 }
 

@@ -55,8 +55,8 @@ const char *pd_stop_name(pd_stop stop)
     switch (stop) {
     case PD_STOP_NONE: return "none";
     case PD_STOP_CONVERGED: return "converged";
-    case PD_STOP_MAX_ITERS: return "iteration limit";
-    case PD_STOP_TIME: return "time limit";
+    case PD_STOP_MAX_ITERS: return "max_iters";
+    case PD_STOP_TIME: return "max_seconds";
     case PD_STOP_CANCELLED: return "cancelled";
     case PD_STOP_ERROR: return "error";
     }

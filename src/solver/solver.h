@@ -33,14 +33,14 @@ typedef int pd_id;
 
 typedef enum pd_mode { PD_STATIC = 0, PD_DYNAMIC = 1 } pd_mode;
 
-/* Why a solve stopped. */
+/* Why a solve stopped (pd_stop_name's word in quotes). */
 typedef enum pd_stop {
-    PD_STOP_NONE = 0,      /* no solve yet */
-    PD_STOP_CONVERGED = 1, /* position and energy changes below their tolerances */
-    PD_STOP_MAX_ITERS = 2, /* settings.max_iters reached */
-    PD_STOP_TIME = 3,      /* settings.max_seconds reached */
-    PD_STOP_CANCELLED = 4, /* the cancel flag or the progress callback asked */
-    PD_STOP_ERROR = 5      /* the solve failed; positions are those before it */
+    PD_STOP_NONE = 0,      /* "none": no solve yet */
+    PD_STOP_CONVERGED = 1, /* "converged": the tests of pd_settings.tol_x / tol_e passed */
+    PD_STOP_MAX_ITERS = 2, /* "max_iters": settings.max_iters reached */
+    PD_STOP_TIME = 3,      /* "max_seconds": settings.max_seconds reached */
+    PD_STOP_CANCELLED = 4, /* "cancelled": the cancel flag or the progress callback asked */
+    PD_STOP_ERROR = 5      /* "error": the solve failed; positions are those before it */
 } pd_stop;
 
 typedef enum pd_ordering {
@@ -216,6 +216,8 @@ int pd_solve(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *er
  * from inside a solve's progress callback. */
 double pd_energy(pd_solver *pd);
 
+/* "none", "converged", "max_iters", "max_seconds", "cancelled", "error"
+ * (the words kiri solve prints after stop:). */
 const char *pd_stop_name(pd_stop stop);
 const char *pd_ordering_name(pd_ordering o);
 const char *pd_backend_name(pd_backend b);
