@@ -535,6 +535,170 @@ static void test_read_out_of_memory(void **state)
     mesh_free(&g);
 }
 
+/* The `# kiri:` block: what a pattern marked (fixed and handle vertices,
+ * crease edges) comes back from a written file as the same flags. */
+static void test_kiri_block_round_trip(void **state)
+{
+    (void)state;
+    mesh m, b;
+    kiri_error err;
+    mesh_obj_stats st;
+    mesh_init(&m);
+    mesh_init(&b);
+    assert_int_equal(mesh_gen_quad(&m, 6, 4, NULL), KIRI_OK);
+    /* 18 fixed (more than one line of 16), 3 handles, 2 creases */
+    for (uint32_t v = 0; v < 18; v++)
+        m.vflags[v] |= MESH_VF_FIXED;
+    for (uint32_t v = 30; v < 33; v++)
+        m.vflags[v] |= MESH_VF_HANDLE;
+    m.vflags[31] |= MESH_VF_FIXED; /* both kinds at once */
+    m.eflags[10] |= MESH_EF_CREASE;
+    m.eflags[25] |= MESH_EF_CREASE;
+    char path[256];
+    path_in_dir(path, sizeof path, "marks.obj");
+    assert_int_equal(mesh_obj_write(&m, path, &err), KIRI_OK);
+    size_t len;
+    char *text = slurp(path, &len);
+    assert_non_null(strstr(text, "\n# kiri: fixed 1 2 3 4 5 6 7 8 9 10 11 12 13 14 15 16\n"
+                                 "# kiri: fixed 17 18 32\n# kiri: handle 31 32 33\n# kiri: crease "));
+    free(text);
+    FILE *f = fopen(path, "rb");
+    assert_non_null(f);
+    memset(&st, 0, sizeof st);
+    assert_int_equal(mesh_obj_read_stream(f, path, &b, &st, &err), KIRI_OK);
+    fclose(f);
+    check_valid(&b);
+    assert_int_equal(st.fixed, 19);
+    assert_int_equal(st.handles, 3);
+    assert_int_equal(st.creases, 2);
+    /* the same sets, vertex by vertex and edge by edge (the edges' ends) */
+    const uint32_t vbits = MESH_VF_FIXED | MESH_VF_HANDLE;
+    for (uint32_t v = 0; v < m.nv; v++)
+        if ((m.vflags[v] & vbits) != (b.vflags[v] & vbits))
+            fail_msg("vertex %u: flags %#x, read back %#x", v, m.vflags[v] & vbits, b.vflags[v] & vbits);
+    size_t found = 0;
+    for (uint32_t e = 0; e < mesh_edge_slots(&b); e++) {
+        if (!(b.eflags[e] & MESH_EF_CREASE))
+            continue;
+        uint32_t p0 = b.he_to[2 * e], p1 = b.he_to[2 * e + 1];
+        for (uint32_t k = 0; k < mesh_edge_slots(&m); k++)
+            if ((m.eflags[k] & MESH_EF_CREASE) &&
+                ((m.he_to[2 * k] == p0 && m.he_to[2 * k + 1] == p1) ||
+                 (m.he_to[2 * k] == p1 && m.he_to[2 * k + 1] == p0)))
+                found++;
+    }
+    assert_int_equal(found, 2);
+    mesh_free(&b);
+
+    /* through a mesh with deleted slots: numbered as the file numbers them */
+    mesh_free(&m);
+    mesh_init(&m);
+    static const double x[] = {0, 0, 0, 9, 9, 9, 1, 0, 0, 0, 1, 0, 1, 1, 0};
+    static const size_t fs[] = {0, 3, 6};
+    static const uint32_t fv[] = {0, 2, 3, 2, 4, 3};
+    assert_int_equal(mesh_build(&m, 5, x, NULL, 2, fs, fv, &err), KIRI_OK);
+    mesh_delete_vertex(&m, 1);
+    m.vflags[4] |= MESH_VF_HANDLE;
+    for (uint32_t e = 0; e < mesh_edge_slots(&m); e++)
+        if (!mesh_edge_is_boundary(&m, e))
+            m.eflags[e] |= MESH_EF_CREASE; /* the diagonal 2-3, file vertices 2 and 3 */
+    f = tmpfile();
+    assert_non_null(f);
+    assert_int_equal(mesh_obj_write_stream(&m, f, "s", &err), KIRI_OK);
+    rewind(f);
+    char sbuf[1024];
+    size_t sl = fread(sbuf, 1, sizeof sbuf - 1, f);
+    sbuf[sl] = '\0';
+    fclose(f);
+    assert_non_null(strstr(sbuf, "\n# kiri: handle 4\n"));
+    assert_true(strstr(sbuf, "\n# kiri: crease 2 3\n") || strstr(sbuf, "\n# kiri: crease 3 2\n"));
+    assert_null(strstr(sbuf, "# kiri: fixed"));
+    mesh_free(&m);
+
+    /* a mesh with no marks: no block at all (gen's files stay as they were) */
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 2, 2, NULL), KIRI_OK);
+    assert_int_equal(mesh_obj_write(&m, path, &err), KIRI_OK);
+    text = slurp(path, &len);
+    assert_null(strstr(text, "# kiri:"));
+    free(text);
+    mesh_free(&m);
+    unlink(path);
+
+    /* other readers' view: the block is comments; an indented block and one
+     * above the faces read the same */
+    static const char t[] = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\n"
+                            "  # kiri: crease 2 3\n# kiri: fixed 1\nf 1 2 3\nf 2 4 3\n"
+                            "# kiri: handle 4 4\n# kiri mesh: not the block\n# kiri:fixed 2\n";
+    assert_int_equal(read_str(t, &b, &st, &err), KIRI_OK);
+    assert_int_equal(st.fixed, 2);
+    assert_int_equal(st.handles, 1);
+    assert_int_equal(st.creases, 1);
+    assert_true(b.vflags[0] & MESH_VF_FIXED);
+    assert_true(b.vflags[1] & MESH_VF_FIXED);
+    assert_true(b.vflags[3] & MESH_VF_HANDLE);
+    mesh_free(&b);
+}
+
+/* Malformed `# kiri:` lines and files that are not OBJs: file:line errors. */
+static void test_kiri_block_errors(void **state)
+{
+    (void)state;
+#define QUAD "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 1 1 0\nf 1 2 3\nf 2 4 3\n"
+    static const struct bad_case cases[] = {
+        {QUAD "# kiri: fixed 1 x\n", KIRI_ERR_PARSE,
+         "t.obj:7: malformed vertex number 'x' in a '# kiri:' line"},
+        {QUAD "# kiri: handle 0\n", KIRI_ERR_PARSE,
+         "t.obj:7: malformed vertex number '0' in a '# kiri:' line"},
+        {QUAD "# kiri: fixed -1\n", KIRI_ERR_PARSE,
+         "t.obj:7: malformed vertex number '-1' in a '# kiri:' line"},
+        {QUAD "\n# kiri: fixed 1 2\n# kiri: fixed 9\n", KIRI_ERR_PARSE,
+         "t.obj:9: vertex 9 of a '# kiri:' line is out of range (4 vertices)"},
+        {QUAD "# kiri: pinned 1\n", KIRI_ERR_PARSE,
+         "t.obj:7: '# kiri:' wants fixed, handle or crease, not 'pinned'"},
+        {QUAD "# kiri:\n", KIRI_ERR_PARSE, "t.obj:7: '# kiri:' wants fixed, handle or crease, not ''"},
+        {QUAD "# kiri: handle\n", KIRI_ERR_PARSE, "t.obj:7: '# kiri: handle' wants vertex numbers"},
+        {QUAD "# kiri: crease 1 2 3\n", KIRI_ERR_PARSE,
+         "t.obj:7: '# kiri: crease' wants pairs of vertex numbers (one pair per edge)"},
+        {QUAD "# kiri: crease 2 3\n# kiri: crease 1 4\n", KIRI_ERR_PARSE,
+         "t.obj:8: crease 1-4 of a '# kiri:' line is not an edge of the mesh"},
+        {QUAD "# kiri: crease 2 2\n", KIRI_ERR_PARSE,
+         "t.obj:7: crease 2-2 of a '# kiri:' line is not an edge of the mesh"},
+        {QUAD "# kiri: crease 2 5\n", KIRI_ERR_PARSE,
+         "t.obj:7: vertex 5 of a '# kiri:' line is out of range (4 vertices)"},
+        /* not OBJ files at all */
+        {"\x89PNG\r\n\x1a\n\x01\x02", KIRI_ERR_PARSE, "t.obj:1: not an OBJ file: a line starts with '\\x89PNG'"},
+        {"PK\x03\x04 zip", KIRI_ERR_PARSE, "t.obj:1: not an OBJ file: a line starts with 'PK\\x03\\x04'"},
+        {QUAD "\x7f" "ELF\n", KIRI_ERR_PARSE, "t.obj:7: not an OBJ file: a line starts with '\\x7fELF'"},
+        {"# notes\n\nhello world\nmore text\n", KIRI_ERR_PARSE,
+         "t.obj:3: not an OBJ file: 'hello' is no OBJ keyword, and no line is v, vt or f"},
+    };
+#undef QUAD
+    for (size_t i = 0; i < sizeof cases / sizeof cases[0]; i++) {
+        mesh m;
+        kiri_error err;
+        int rc = read_str(cases[i].text, &m, NULL, &err);
+        char buf[1200];
+        kiri_error_format(&err, buf, sizeof buf);
+        if (rc != cases[i].status || strcmp(buf, cases[i].formatted))
+            fail_msg("case %zu: got %d '%s', want %d '%s'", i, rc, buf, cases[i].status,
+                     cases[i].formatted);
+        assert_int_equal(m.nv, 0);
+        assert_int_equal(m.nf, 0);
+        mesh_free(&m);
+    }
+    /* still fine: o, g, usemtl and the like with no vertices (an empty
+     * group file), a UTF-8 byte order mark before the first line */
+    mesh m;
+    kiri_error err;
+    assert_int_equal(read_str("o empty\ng none\n", &m, NULL, &err), KIRI_OK);
+    mesh_free(&m);
+    assert_int_equal(read_str("\xef\xbb\xbfv 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n", &m, NULL, &err),
+                     KIRI_OK);
+    assert_int_equal(mesh_n_vertices(&m), 3);
+    mesh_free(&m);
+}
+
 /* Inputs that once broke the reader (or that a fuzzer likes) still give an
  * answer: replay tests/regress/obj/ when it exists. */
 static void test_replay_corpus(void **state)
@@ -574,6 +738,8 @@ int main(void)
         cmocka_unit_test(test_read_dialect),
         cmocka_unit_test(test_read_vt),
         cmocka_unit_test(test_read_errors),
+        cmocka_unit_test(test_kiri_block_round_trip),
+        cmocka_unit_test(test_kiri_block_errors),
         cmocka_unit_test(test_read_out_of_memory),
         cmocka_unit_test(test_replay_corpus),
     };

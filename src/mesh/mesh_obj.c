@@ -44,6 +44,63 @@ static void obj_fmt_double(char *buf, size_t size, double v)
         }                                                                                          \
     } while (0)
 
+/* One `# kiri: KEY ...` line per 16 of the count numbers (the file's
+ * 1-based vertex numbers). -1 when a write fails (errno says why). */
+static int obj_write_kiri_list(FILE *f, const char *key, const uint32_t *num, size_t count)
+{
+    for (size_t i = 0; i < count; i += 16) {
+        if (fprintf(f, "# kiri: %s", key) < 0)
+            return -1;
+        for (size_t k = i; k < count && k < i + 16; k++)
+            if (fprintf(f, " %u", num[k]) < 0)
+                return -1;
+        if (fputc('\n', f) == EOF)
+            return -1;
+    }
+    return 0;
+}
+
+/* The `# kiri:` block (mesh_obj.h): fixed and handle vertices, crease edges
+ * as vertex pairs, numbered by vmap; nothing when no flag is set.
+ * 0 done, -1 a write failed (errno), 1 out of memory. */
+static int obj_write_kiri_block(const mesh *m, FILE *f, const uint32_t *vmap)
+{
+    size_t nfix = 0, nhan = 0, ncr = 0, ne = mesh_edge_slots(m);
+    for (size_t v = 0; v < m->nv; v++)
+        if (vmap[v] != MESH_NONE) {
+            nfix += (m->vflags[v] & MESH_VF_FIXED) != 0;
+            nhan += (m->vflags[v] & MESH_VF_HANDLE) != 0;
+        }
+    for (size_t e = 0; e < ne; e++)
+        ncr += !mesh_edge_deleted(m, (uint32_t)e) && (m->eflags[e] & MESH_EF_CREASE);
+    if (!nfix && !nhan && !ncr)
+        return 0;
+    size_t most = nfix > nhan ? nfix : nhan;
+    most = most > 2 * ncr ? most : 2 * ncr;
+    uint32_t *num = kiri_malloc(most * sizeof *num);
+    if (!num)
+        return 1;
+    int rc = 0;
+    for (int kind = 0; kind < 3 && !rc; kind++) {
+        size_t n = 0;
+        if (kind < 2) {
+            uint32_t bit = kind == 0 ? MESH_VF_FIXED : MESH_VF_HANDLE;
+            for (size_t v = 0; v < m->nv; v++)
+                if (vmap[v] != MESH_NONE && (m->vflags[v] & bit))
+                    num[n++] = vmap[v];
+        } else {
+            for (size_t e = 0; e < ne; e++)
+                if (!mesh_edge_deleted(m, (uint32_t)e) && (m->eflags[e] & MESH_EF_CREASE)) {
+                    num[n++] = vmap[m->he_to[2 * e + 1]];
+                    num[n++] = vmap[m->he_to[2 * e]];
+                }
+        }
+        rc = obj_write_kiri_list(f, kind == 0 ? "fixed" : kind == 1 ? "handle" : "crease", num, n);
+    }
+    kiri_free(num);
+    return rc;
+}
+
 int mesh_obj_write_stream(const mesh *m, FILE *f, const char *name, kiri_error *err)
 {
     kiri_error_clear(err);
@@ -122,6 +179,10 @@ int mesh_obj_write_stream(const mesh *m, FILE *f, const char *name, kiri_error *
             OBJ_CHECK(fputc('\n', f) == EOF ? -1 : 0);
         }
     }
+    int brc = obj_write_kiri_block(m, f, vmap);
+    if (brc > 0)
+        goto nomem;
+    OBJ_CHECK(brc);
     OBJ_CHECK(fflush(f) == EOF ? -1 : 0);
     if (ferror(f))
         rc = kiri_error_set(err, KIRI_ERR_IO, name, 0, 0, "cannot write");
@@ -223,6 +284,15 @@ out:
  * Reading
  * ====================================================================== */
 
+/* One vertex (fixed, handle) or edge (crease: a to b) of a `# kiri:` line,
+ * as written (1-based). */
+enum { OBJ_MARK_FIXED, OBJ_MARK_HANDLE, OBJ_MARK_CREASE };
+struct obj_mark {
+    int64_t a, b;
+    long line;
+    int kind;
+};
+
 typedef struct obj_reader {
     const char *name;
     long line;
@@ -242,6 +312,10 @@ typedef struct obj_reader {
     char **tok; /* its tokens */
     size_t cap_tok;
     size_t ignored;
+    struct obj_mark *marks; /* the `# kiri:` block, checked and applied at the end */
+    size_t nmarks, cap_marks;
+    long unknown_line; /* the first line with a keyword OBJ does not know (0: none) */
+    char unknown[48];  /* that keyword, shown */
     kiri_error *err;
 } obj_reader;
 
@@ -446,8 +520,93 @@ static int obj_push_f(obj_reader *r, char **tok, size_t n)
     return KIRI_OK;
 }
 
+/* "# kiri: KEY N ..." (p at the '#', len to the line's end): one mark per
+ * vertex number, or per pair for crease. */
+static int obj_kiri_line(obj_reader *r, const char *p, size_t len)
+{
+    if (kiri_grow((void **)&r->buf, &r->cap_buf, len + 1, 1))
+        return obj_nomem(r);
+    size_t k = 0;
+    for (size_t i = sizeof "# kiri:" - 1; i < len; i++)
+        r->buf[k++] = p[i] ? p[i] : '\x01';
+    r->buf[k] = '\0';
+    size_t n = obj_tokens(r);
+    if (n == (size_t)-1)
+        return obj_nomem(r);
+    char **tok = r->tok;
+    int kind = n == 0                        ? -1
+               : !strcmp(tok[0], "fixed")  ? OBJ_MARK_FIXED
+               : !strcmp(tok[0], "handle") ? OBJ_MARK_HANDLE
+               : !strcmp(tok[0], "crease") ? OBJ_MARK_CREASE
+                                           : -1;
+    if (kind < 0)
+        return obj_err(r, KIRI_ERR_PARSE, "'# kiri:' wants fixed, handle or crease, not '%s'",
+                       n ? tok[0] : "");
+    if (n < 2)
+        return obj_err(r, KIRI_ERR_PARSE, "'# kiri: %s' wants vertex numbers", tok[0]);
+    if (kind == OBJ_MARK_CREASE && (n - 1) % 2)
+        return obj_err(r, KIRI_ERR_PARSE, "%s",
+                       "'# kiri: crease' wants pairs of vertex numbers (one pair per edge)");
+    size_t step = kind == OBJ_MARK_CREASE ? 2 : 1;
+    for (size_t i = 1; i < n; i += step) {
+        int64_t a = 0, b = 0;
+        for (size_t j = i; j < i + step; j++) {
+            int64_t *dst = j == i ? &a : &b;
+            if (obj_index(tok[j], strlen(tok[j]), dst) || *dst < 1) {
+                char shown[40];
+                snprintf(shown, sizeof shown, "%.32s%s", tok[j], strlen(tok[j]) > 32 ? "..." : "");
+                return obj_err(r, KIRI_ERR_PARSE,
+                               "malformed vertex number '%s' in a '# kiri:' line", shown);
+            }
+        }
+        if (kiri_grow((void **)&r->marks, &r->cap_marks, r->nmarks + 1, sizeof *r->marks))
+            return obj_nomem(r);
+        r->marks[r->nmarks++] = (struct obj_mark){a, b, r->line, kind};
+    }
+    return KIRI_OK;
+}
+
+/* A keyword no OBJ file has: with a control or non-ASCII byte in it, the
+ * file is not an OBJ (an image, an archive) and this line says so; a
+ * printable one is remembered, an error at the end if nothing else was read. */
+static int obj_unknown_keyword(obj_reader *r, const char *kw)
+{
+    static const char *const known[] = {"vn", "vp", "o", "g", "s", "usemtl", "mtllib", "l", "p",
+                                        "cstype", "deg", "curv", "curv2", "surf", "parm", "trim",
+                                        "hole", "scrv", "sp", "end", "con", "mg", "lod", "bevel",
+                                        "c_interp", "d_interp", "shadow_obj", "trace_obj"};
+    char shown[48];
+    size_t k = 0;
+    int binary = 0;
+    for (const unsigned char *c = (const unsigned char *)kw; *c && k + 5 < sizeof shown; c++) {
+        if (*c < 0x20 || *c >= 0x7f) {
+            binary = 1;
+            k += (size_t)snprintf(shown + k, sizeof shown - k, "\\x%02x", *c);
+        } else {
+            shown[k++] = (char)*c;
+        }
+    }
+    shown[k] = '\0';
+    if (binary)
+        return obj_err(r, KIRI_ERR_PARSE, "not an OBJ file: a line starts with '%s'", shown);
+    for (size_t i = 0; i < sizeof known / sizeof *known; i++)
+        if (!strcmp(kw, known[i]))
+            return KIRI_OK;
+    if (!r->unknown_line) {
+        r->unknown_line = r->line;
+        snprintf(r->unknown, sizeof r->unknown, "%s", shown);
+    }
+    return KIRI_OK;
+}
+
 static int obj_line(obj_reader *r, const char *p, size_t len)
 {
+    size_t lead = 0;
+    while (lead < len && obj_is_space(p[lead]))
+        lead++;
+    if (len - lead >= sizeof "# kiri:" - 1 && !memcmp(p + lead, "# kiri:", sizeof "# kiri:" - 1))
+        return obj_kiri_line(r, p + lead, len - lead);
+
     if (kiri_grow((void **)&r->buf, &r->cap_buf, len + 1, 1))
         return obj_nomem(r);
     size_t k = 0;
@@ -473,7 +632,7 @@ static int obj_line(obj_reader *r, const char *p, size_t len)
         rc = obj_push_f(r, tok, n);
     else if (!strcmp(tok[0], "vn"))
         r->nvn++, r->ignored++;
-    else
+    else if (!(rc = obj_unknown_keyword(r, tok[0])))
         r->ignored++; /* o, g, s, usemtl, mtllib, l, p, anything else */
     return rc;
 }
@@ -490,6 +649,7 @@ static void obj_reader_free(obj_reader *r)
     kiri_free(r->rawt);
     kiri_free(r->buf);
     kiri_free(r->tok);
+    kiri_free(r->marks);
 }
 
 /* One directed edge of a face, for the manifold and orientation checks. */
@@ -568,6 +728,67 @@ out:
     return rc;
 }
 
+/* Check the `# kiri:` marks against the file's vertices (before building). */
+static int obj_check_marks(obj_reader *r)
+{
+    char msg[160];
+    for (size_t i = 0; i < r->nmarks; i++) {
+        const struct obj_mark *k = &r->marks[i];
+        int64_t bad = (uint64_t)k->a > r->nv ? k->a : k->kind == OBJ_MARK_CREASE && (uint64_t)k->b > r->nv ? k->b : 0;
+        if (bad) {
+            r->line = k->line;
+            snprintf(msg, sizeof msg, "vertex %lld of a '# kiri:' line is out of range (%zu vertices)",
+                     (long long)bad, r->nv);
+            return obj_err(r, KIRI_ERR_PARSE, "%s", msg);
+        }
+    }
+    return KIRI_OK;
+}
+
+/* Set the flags the `# kiri:` marks name on the built mesh m; a crease
+ * whose vertices share no edge is an error at its line. */
+static int obj_apply_marks(obj_reader *r, mesh *m, mesh_obj_stats *stats)
+{
+    char msg[160];
+    size_t nfix = 0, nhan = 0, ncr = 0;
+    for (size_t i = 0; i < r->nmarks; i++) {
+        const struct obj_mark *k = &r->marks[i];
+        uint32_t a = (uint32_t)(k->a - 1);
+        if (k->kind != OBJ_MARK_CREASE) {
+            uint32_t bit = k->kind == OBJ_MARK_FIXED ? MESH_VF_FIXED : MESH_VF_HANDLE;
+            if (!(m->vflags[a] & bit))
+                *(k->kind == OBJ_MARK_FIXED ? &nfix : &nhan) += 1;
+            m->vflags[a] |= bit;
+            continue;
+        }
+        uint32_t b = (uint32_t)(k->b - 1), e = MESH_NONE;
+        if (a != b && m->vhe[a] != MESH_NONE) {
+            MESH_FOR_VERTEX_OUT(m, a, h)
+            {
+                if (m->he_to[h] == b) {
+                    e = mesh_he_edge(h);
+                    break;
+                }
+            }
+        }
+        if (e == MESH_NONE) {
+            r->line = k->line;
+            snprintf(msg, sizeof msg, "crease %lld-%lld of a '# kiri:' line is not an edge of the mesh",
+                     (long long)k->a, (long long)k->b);
+            return obj_err(r, KIRI_ERR_PARSE, "%s", msg);
+        }
+        if (!(m->eflags[e] & MESH_EF_CREASE))
+            ncr++;
+        m->eflags[e] |= MESH_EF_CREASE;
+    }
+    if (stats) {
+        stats->fixed = nfix;
+        stats->handles = nhan;
+        stats->creases = ncr;
+    }
+    return KIRI_OK;
+}
+
 /* Resolve indices, check the topology, pick rest coordinates, build. */
 static int obj_finish(obj_reader *r, mesh *out, mesh_obj_stats *stats)
 {
@@ -576,6 +797,13 @@ static int obj_finish(obj_reader *r, mesh *out, mesh_obj_stats *stats)
     uint32_t *first_vt = NULL;
     char msg[160];
     int all_vt = r->nc > 0;
+
+    if (!r->nv && !r->nvt && !r->nf && r->unknown_line) {
+        r->line = r->unknown_line;
+        return obj_err(r, KIRI_ERR_PARSE,
+                       "not an OBJ file: '%s' is no OBJ keyword, and no line is v, vt or f",
+                       r->unknown);
+    }
 
     r->fv = kiri_malloc((r->nc ? r->nc : 1) * sizeof *r->fv);
     r->ft = kiri_malloc((r->nc ? r->nc : 1) * sizeof *r->ft);
@@ -606,6 +834,8 @@ static int obj_finish(obj_reader *r, mesh *out, mesh_obj_stats *stats)
             }
         }
     rc = obj_check_topology(r);
+    if (!rc)
+        rc = obj_check_marks(r);
     if (rc)
         goto out;
 
@@ -648,6 +878,8 @@ static int obj_finish(obj_reader *r, mesh *out, mesh_obj_stats *stats)
             snprintf(r->err->file, sizeof r->err->file, "%s", r->name);
         }
     }
+    if (!rc && (rc = obj_apply_marks(r, out, stats)))
+        mesh_free(out);
     if (!rc && stats) {
         stats->vt = r->nvt;
         stats->rest_from_vt = all_vt;
@@ -671,7 +903,7 @@ int mesh_obj_read_memory_stats(const char *buf, size_t len, const char *name, me
     r.err = err;
     if (out->nv || out->nf || out->nh)
         return kiri_error_set(err, KIRI_ERR_INVALID, r.name, 0, 0, "reading OBJ needs an empty mesh");
-    size_t i = 0;
+    size_t i = len >= 3 && !memcmp(buf, "\xef\xbb\xbf", 3) ? 3 : 0; /* a UTF-8 BOM */
     while (i < len) {
         const char *nl = memchr(buf + i, '\n', len - i);
         size_t end = nl ? (size_t)(nl - buf) : len;
