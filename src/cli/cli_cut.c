@@ -32,6 +32,8 @@ static void cut_help(FILE *f)
             "  clamp   follow the existing edges closest to the curve (no new vertices)\n"
             "  fold    insert the curve's edges and mark them as creases, no cut\n"
             "  fix, handle   closed shapes selecting the vertices inside them\n"
+            "The OBJ written keeps the fixed and handle vertices and the creases as\n"
+            "`# kiri:` comment lines, which kiri solve takes up.\n"
             "A curve that starts or ends inside a face begins or ends at its first or\n"
             "last crossing.\n\n"
             "options:\n"
@@ -179,10 +181,13 @@ static void cut_report(FILE *rep, const mesh *m, const map_result *res)
 }
 
 /* kiri cut, step by step: parse; read the mesh and the patterns; cut along
- * all of them at once (map_apply); validate; report; write. The OBJ is
- * written last so that nothing is written unless every step before worked
- * and the cut mesh is valid; an old OUT.obj stays intact (the write is
- * atomic). With -o - the OBJ goes to stdout and the report to stderr. */
+ * all of them at once (map_apply); validate; write; report. Nothing is
+ * written unless every step before worked and the cut mesh is valid, and
+ * the report comes once the OBJ is in place, so a failed write prints only
+ * its error; an old OUT.obj stays intact (the write is atomic). The OBJ
+ * carries the fix and handle selections and the creases (mesh_obj.h's
+ * `# kiri:` block) for kiri solve. With -o - the OBJ goes to stdout and the
+ * report to stderr. */
 int cli_cut(int argc, char **argv)
 {
     struct cut_args ca;
@@ -205,18 +210,19 @@ int cli_cut(int argc, char **argv)
 
     int to_stdout = !strcmp(ca.out, "-");
     FILE *rep = to_stdout ? stderr : stdout;
-    cut_report(rep, &m, &res);
     if (!valid) {
         /* a bug, not bad input: say so and write nothing */
+        cut_report(rep, &m, &res);
         fprintf(rep, "valid: no %s\n", verr.message);
         kiri_fail(&err, KIRI_ERR_TOPOLOGY, "the cut mesh is not valid (%s); nothing written", verr.message);
         goto fail;
     }
-    fprintf(rep, "valid: yes\n");
-    fflush(rep);
+    /* The OBJ first: a report (valid: yes) only once the file is in place. */
     if (to_stdout ? mesh_obj_write_stream(&m, stdout, "<stdout>", &err)
                   : mesh_obj_write(&m, ca.out, &err))
         goto fail;
+    cut_report(rep, &m, &res);
+    fprintf(rep, "valid: yes\n");
     code = CLI_OK;
     goto out;
 fail:
