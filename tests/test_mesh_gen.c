@@ -581,6 +581,66 @@ static void test_out_of_memory(void **state)
     }
 }
 
+/* --size: the same mesh (same counts, same connectivity) at a physical size
+ * independent of its resolution; sx = sy = 0 is exactly the natural mesh. */
+static void test_sized(void **state)
+{
+    (void)state;
+    const long q[2] = {100, 50}, t[2] = {8, 4}, r[1] = {2};
+    mesh a, b;
+    mesh_init(&a);
+    mesh_init(&b);
+    assert_int_equal(mesh_gen_by_name("quad", q, 2, &a, NULL), KIRI_OK);
+    assert_int_equal(mesh_gen_sized("quad", q, 2, 0, 0, &b, NULL), KIRI_OK);
+    assert_int_equal(a.nv, b.nv);
+    assert_memory_equal(a.rest, b.rest, 2 * a.nv * sizeof *a.rest);
+    assert_memory_equal(a.x, b.x, 3 * a.nv * sizeof *a.x);
+    mesh_free(&b);
+    /* quad 100 50 over 40 x 20: cells of 0.4, still flat, x = (rest, 0) */
+    assert_int_equal(mesh_gen_sized("quad", q, 2, 40, 20, &b, NULL), KIRI_OK);
+    assert_int_equal(b.nv, a.nv);
+    assert_int_equal(b.nf, a.nf);
+    double lo[2], hi[2];
+    mesh_rest_bbox(&b, lo, hi);
+    assert_true(lo[0] == 0 && lo[1] == 0);
+    assert_close_at(0, hi[0], 40, TOL);
+    assert_close_at(1, hi[1], 20, TOL);
+    assert_close_at(0, mesh_total_rest_area(&b), 800, 1e-9);
+    for (size_t v = 0; v < b.nv; v++) {
+        assert_close_at(v, b.x[3 * v], b.rest[2 * v], TOL);
+        assert_close_at(v, b.x[3 * v + 1], b.rest[2 * v + 1], TOL);
+        assert_true(b.x[3 * v + 2] == 0.0);
+    }
+    for (uint32_t e = 0; e < mesh_edge_slots(&b); e++)
+        assert_close_at(e, mesh_edge_rest_length(&b, e), 0.4, TOL);
+    assert_int_equal(mesh_validate(&b, NULL), KIRI_OK);
+    mesh_free(&b);
+    mesh_free(&a);
+    /* the tube: circumference 16 (edges of 2 around), length 2 */
+    assert_int_equal(mesh_gen_sized("tube", t, 2, 16, 2, &b, NULL), KIRI_OK);
+    double lo3[3], hi3[3];
+    mesh_bbox(&b, lo3, hi3);
+    assert_close_at(2, hi3[2], 2, TOL);
+    for (uint32_t e = 0; e < mesh_edge_slots(&b); e++) /* 3D edges match the rest edges */
+        assert_close_at(e, mesh_edge_length(&b, e), mesh_edge_rest_length(&b, e), 1e-9);
+    mesh_free(&b);
+    /* the hexagon stays centred */
+    assert_int_equal(mesh_gen_sized("hex", r, 1, 10, 5, &b, NULL), KIRI_OK);
+    mesh_rest_bbox(&b, lo, hi);
+    assert_close_at(0, lo[0], -5, TOL);
+    assert_close_at(1, hi[1], 2.5, TOL);
+    mesh_free(&b);
+    /* bad sizes: a range error naming them, the mesh left empty */
+    kiri_error err = {0};
+    assert_int_equal(mesh_gen_sized("quad", q, 2, -1, 2, &b, &err), KIRI_ERR_RANGE);
+    assert_non_null(strstr(err.message, "size"));
+    assert_int_equal(b.nv, 0);
+    assert_int_equal(mesh_gen_sized("quad", q, 2, 1, INFINITY, &b, &err), KIRI_ERR_RANGE);
+    assert_int_equal(b.nv, 0);
+    assert_int_equal(mesh_gen_sized("nope", q, 2, 1, 1, &b, &err), KIRI_ERR_INVALID);
+    mesh_free(&b);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -589,6 +649,7 @@ int main(void)
         cmocka_unit_test(test_tube),        cmocka_unit_test(test_hinged_quad),
         cmocka_unit_test(test_hinged_hex),  cmocka_unit_test(test_bad_params),
         cmocka_unit_test(test_table),       cmocka_unit_test(test_out_of_memory),
+        cmocka_unit_test(test_sized),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -14,17 +14,18 @@
 
 static void gen_usage_line(FILE *f)
 {
-    fprintf(f, "usage: kiri gen KIND PARAMS... -o OUT.obj [-v]   (kiri gen --help lists KINDs)\n");
+    fprintf(f, "usage: kiri gen KIND PARAMS... [--size SX SY] -o OUT.obj [-v]   (kiri gen --help lists KINDs)\n");
 }
 
 static void gen_help(FILE *f)
 {
     size_t n;
     const mesh_gen_info *t = mesh_gen_table(&n);
-    fprintf(f, "usage: kiri gen KIND PARAMS... -o OUT.obj [-v]\n\n"
+    fprintf(f, "usage: kiri gen KIND PARAMS... [--size SX SY] -o OUT.obj [-v]\n\n"
                "Generate a sheet with its rest (pattern-plane) coordinates and write it as\n"
                "OBJ: v lines (3D), vt lines (rest plane), f v/vt lines, an o line per\n"
-               "connected component. Lengths are in edge units; flat sheets lie in z = 0.\n\n"
+               "connected component. Lengths are in edge units unless --size gives the\n"
+               "sheet's physical size; flat sheets lie in z = 0.\n\n"
                "kinds:\n");
     for (size_t i = 0; i < n; i++) {
         char head[40];
@@ -45,12 +46,17 @@ static void gen_help(FILE *f)
                "    or triangles); every edge is a boundary edge; one component.\n"
                "  At most %ld faces.\n\n"
                "options:\n"
+               "  --size SX SY        the sheet's size, independent of its resolution: the\n"
+               "                      rest plane's bounding box spans SX x SY (quad 100 100\n"
+               "                      --size 40 40 is [0,40] x [0,40] in cells of 0.4);\n"
+               "                      default: the kind's own size in edge units, above\n"
                "  -o, --output FILE   where to write; required; - for standard output.\n"
                "                      A file is replaced atomically (temporary + rename).\n"
                "  -v, --verbose       print vertices/edges/faces/... as key: value lines\n"
                "                      (on stdout, or stderr when the OBJ goes to stdout)\n"
                "  -h, --help          this text\n\n"
-               "example: kiri gen quad 10 10 -o grid.obj\n\n"
+               "example: kiri gen quad 10 10 -o grid.obj\n"
+               "         kiri gen quad 100 100 --size 40 40 -o fine.obj\n\n"
                "exit codes: 0 written; 1 a parameter out of range or the file could not be\n"
                "written (the old file is left intact); 2 usage error.\n",
             (long)MESH_GEN_MAX_FACES);
@@ -82,11 +88,12 @@ static const struct option gen_options[] = {
     {"help", no_argument, NULL, 'h'},
     {"verbose", no_argument, NULL, 'v'},
     {"output", required_argument, NULL, 'o'},
+    {"size", required_argument, NULL, 'S'},
     {NULL, 0, NULL, 0},
 };
 
-/* kiri gen, step by step: read the options and the operands (KIND and its
- * parameters); look the kind up, then check its parameters against it, so
+/* kiri gen, step by step: read the options (--size takes two values) and
+ * the operands (KIND and its parameters); look the kind up, then check its parameters against it, so
  * that a message can name them; generate; write; with -v, report. The report
  * follows the write so that it describes a file that exists: a failed write
  * prints only the error and leaves an old file intact (the write is
@@ -96,6 +103,7 @@ int cli_gen(int argc, char **argv)
     const char *pos[GEN_MAX_ARGS + 1], *outpath = NULL;
     size_t npos = 0;
     int verbose = 0, c;
+    double size[2] = {0, 0};
     cli_args a;
 
     /* Negative numbers are parameters (kiri gen quad -1 1 is a range error,
@@ -115,6 +123,14 @@ int cli_gen(int argc, char **argv)
                 return gen_usage_error("%s needs a file name", a.typed);
             outpath = a.value;
             break;
+        case 'S': {
+            const char *sy = cli_args_extra(&a, 0);
+            if (!a.value || !sy || cli_parse_double(a.value, &size[0]) ||
+                cli_parse_double(sy, &size[1]) || !(size[0] > 0) || !(size[1] > 0))
+                return gen_usage_error("%s needs two sizes > 0 (SX SY)", a.typed);
+            cli_args_skip(&a, 1);
+            break;
+        }
         case CLI_ARG_UNKNOWN:
             return gen_usage_error("unknown option '%s'", a.typed);
         default: /* CLI_ARG_OPERAND */
@@ -152,7 +168,7 @@ int cli_gen(int argc, char **argv)
     kiri_error err;
     mesh_init(&m);
     kiri_error_clear(&err);
-    if (mesh_gen_by_name(g->name, params, g->nparams, &m, &err)) {
+    if (mesh_gen_sized(g->name, params, g->nparams, size[0], size[1], &m, &err)) {
         cli_print_error(&err);
         code = CLI_BAD_INPUT;
         goto out;

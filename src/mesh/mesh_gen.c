@@ -619,3 +619,46 @@ int mesh_gen_by_name(const char *name, const long *params, size_t nparams, mesh 
                               g->nparams == 1 ? "" : "s", g->params, nparams);
     return gen_runs[i](out, params, err);
 }
+
+/* Scale every vertex so that the rest bounding box spans sx x sy: rest u and
+ * 3D x by sx / width, rest v and 3D y by sy / height (about the origin, so a
+ * sheet over [0, W] x [0, H] ends over [0, sx] x [0, sy] and the hexagon
+ * stays centred). The tube's 3D circle follows its rest u (its
+ * circumference) and its axis z its rest v. */
+static int gen_resize(mesh *m, int tube, double sx, double sy, kiri_error *err)
+{
+    double lo[2], hi[2];
+    mesh_rest_bbox(m, lo, hi);
+    double w = hi[0] - lo[0], h = hi[1] - lo[1];
+    if (!(w > 0) || !(h > 0))
+        return kiri_fail(err, KIRI_ERR_RANGE, "a sheet of extent %g x %g cannot be sized", w, h);
+    double fu = sx / w, fv = sy / h;
+    for (size_t v = 0; v < m->nv; v++) {
+        m->rest[2 * v] *= fu;
+        m->rest[2 * v + 1] *= fv;
+        m->x[3 * v] *= fu;
+        if (tube) {
+            m->x[3 * v + 1] *= fu;
+            m->x[3 * v + 2] *= fv;
+        } else {
+            m->x[3 * v + 1] *= fv;
+        }
+    }
+    return KIRI_OK;
+}
+
+int mesh_gen_sized(const char *name, const long *params, size_t nparams, double sx, double sy,
+                   mesh *out, kiri_error *err)
+{
+    kiri_error_clear(err);
+    int natural = sx == 0 && sy == 0;
+    if (!natural && !(isfinite(sx) && isfinite(sy) && sx > 0 && sy > 0))
+        return kiri_fail(err, KIRI_ERR_RANGE, "size %g x %g: both must be finite and > 0", sx, sy);
+    int rc = mesh_gen_by_name(name, params, nparams, out, err);
+    if (rc || natural)
+        return rc;
+    rc = gen_resize(out, !strcmp(name, "tube"), sx, sy, err);
+    if (rc)
+        mesh_free(out);
+    return rc;
+}

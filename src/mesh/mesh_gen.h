@@ -17,7 +17,8 @@
 
 /* Every generator fills an empty mesh `out` (left empty on error) and
  * returns KIRI_OK, KIRI_ERR_RANGE (a parameter out of range; the message
- * names it) or KIRI_ERR_NOMEM. Lengths are in units of one edge. Flat meshes
+ * names it) or KIRI_ERR_NOMEM. Lengths are in units of one edge (see
+ * mesh_gen_sized for a physical size). Flat meshes
  * lie in z = 0 with x = (rest.x, rest.y, 0); faces are counter-clockwise
  * seen from +z.
  *
@@ -86,5 +87,14 @@ const mesh_gen_info *mesh_gen_find(const char *name);
  * unknown name or a wrong number of parameters; otherwise as the generator. */
 int mesh_gen_by_name(const char *name, const long *params, size_t nparams, mesh *out,
                      kiri_error *err);
+/* The same at a physical size independent of the resolution: the rest
+ * bounding box spans sx x sy (each axis scaled on its own, about the
+ * origin: quad W H then lies over [0, sx] x [0, sy]; the 3D shape follows,
+ * the tube's circumference with sx and its length with sy). sx = sy = 0
+ * keeps the natural size above (edge units), exactly mesh_gen_by_name's
+ * mesh; otherwise both must be finite and > 0 (else KIRI_ERR_RANGE, out
+ * left empty). */
+int mesh_gen_sized(const char *name, const long *params, size_t nparams, double sx, double sy,
+                   mesh *out, kiri_error *err);
 
 #endif
