@@ -112,6 +112,21 @@ run info bad3.obj
 assert_eq "$rc" 1
 assert_eq "$(cat err.txt)" "kiri: bad3.obj:8: edge 1-2 is shared by more than two faces (non-manifold edge)"
 
+try "not an OBJ: a PNG, a text file, a malformed # kiri: line"
+printf '\211PNG\r\n\032\n\000\000\000\rIHDR' >x.png
+run info x.png
+assert_eq "$rc" 1
+assert_eq "$(cat err.txt)" "kiri: x.png:1: not an OBJ file: a line starts with '\\x89PNG'"
+assert_eq "$(cat out.txt)" ""
+printf '# notes\nhello there\n' >notes.txt
+run info notes.txt
+assert_eq "$rc" 1
+assert_eq "$(cat err.txt)" "kiri: notes.txt:2: not an OBJ file: 'hello' is no OBJ keyword, and no line is v, vt or f"
+printf 'v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n# kiri: fixed 1 4\n' >marks.obj
+run info marks.obj
+assert_eq "$rc" 1
+assert_eq "$(cat err.txt)" "kiri: marks.obj:5: vertex 4 of a '# kiri:' line is out of range (3 vertices)"
+
 try "missing file"
 run info nope.obj
 assert_eq "$rc" 1

@@ -67,6 +67,20 @@ assert_eq "$(key crossings out.txt)" 0
 assert_eq "$(key components out.txt)" 2
 assert_eq "$(key valid out.txt)" yes
 
+try "the fix, handle and fold marks travel in the OBJ's # kiri: lines"
+run cut t.obj diag.svg -o marks.obj --snap 0.02 --tolerance 0.1
+assert_eq "$rc" 0 "$(cat err.txt)"
+cp out.txt marks.txt
+# one number per vertex (fixed), two per edge (crease) after the keyword
+count() { awk -v k="$1" '$1 == "#" && $2 == "kiri:" && $3 == k { n += NF - 3 } END { print n + 0 }' marks.obj; }
+assert_same "$(count fixed)" "$(key fixed marks.txt)" fixed
+assert_eq "$(count handle)" "$(key handles marks.txt)" handles
+assert_same "$(( $(count crease) / 2 ))" "$(key creases marks.txt)" creases
+assert_awk 'c > 10' -v c="$(key creases marks.txt)"
+run info marks.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key valid out.txt)" yes
+
 try "the rest plane from x and y when the OBJ has no vt"
 grep -v '^vt' g.obj | sed 's#/[0-9]*##g' >novt.obj
 run cut novt.obj "$pat/central-slit.svg" -o n.obj
@@ -130,6 +144,32 @@ printf '<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100"><path d="M
 run cut g.obj off.svg -o new.obj
 assert_eq "$rc" 1
 assert_has "$(cat err.txt)" "misses the sheet"
+assert_absent new.obj
+
+try "an unwritable -o: only the error, exit 1, the old file intact"
+printf 'keep me\n' >c.obj
+# a file size limit makes the write fail part way (as root a read-only
+# directory would not); the report, valid: yes included, once came first
+(
+    trap '' XFSZ
+    ulimit -f 1
+    exec "$KIRI" cut g.obj "$pat/central-slit.svg" -o c.obj
+) >out.txt 2>err.txt
+rc=$?
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: c.obj: cannot write"
+assert_eq "$(cat out.txt)" ""
+assert_eq "$(cat c.obj)" "keep me"
+run cut g.obj "$pat/central-slit.svg" -o no/such/dir/c.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: no/such/dir/c.obj: cannot create a temporary file here"
+assert_eq "$(cat out.txt)" ""
+
+try "a PNG as the mesh: not an OBJ file, at its first line"
+printf '\211PNG\r\n\032\n\000\000\000\rIHDR' >x.png
+run cut x.png "$pat/central-slit.svg" -o new.obj
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: x.png:1: not an OBJ file"
 assert_absent new.obj
 
 try "a missing mesh"

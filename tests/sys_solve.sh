@@ -35,6 +35,115 @@ run solve c.obj -o d.obj --fix-disc 10 10 1.01 --handle right --pull 1 0 0
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key fixed out.txt)" 8
 
+# ---- what kiri cut marks travels with the mesh --------------------------------
+# A slit, a fold, a fix band along the bottom and a handle band along the top:
+# kiri solve with no options uses the sets and creases kiri cut reported.
+cat >marks.svg <<'EOF'
+<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100">
+  <path d="M20 50 L80 50" stroke="red" fill="none"/>
+  <path d="M0 25 L100 25" stroke="blue" fill="none"/>
+  <rect x="-2" y="92" width="104" height="10" stroke="green" fill="none"/>
+  <rect x="-2" y="-2" width="104" height="10" stroke="magenta" fill="none"/>
+</svg>
+EOF
+try "cut marks: kiri solve takes fix, handle and creases from the OBJ"
+run cut g.obj marks.svg -o m.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+cp out.txt mcut.txt
+assert_awk 'f > 0 && h > 0 && c > 0' -v f="$(key fixed mcut.txt)" -v h="$(key handles mcut.txt)" \
+    -v c="$(key creases mcut.txt)"
+run solve m.obj -o ms.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+for k in fixed handles creases; do
+    assert_same "$(key $k out.txt)" "$(key $k mcut.txt)" "$k"
+    assert_same "$(key ${k}_from_file out.txt)" "$(key $k mcut.txt)" "${k}_from_file"
+done
+assert_eq "$(key regularised out.txt)" no
+try "cut marks: a pull moves the file's handles; --fix replaces the file's fixed set"
+run solve m.obj -o ms.obj --pull 0 4 0
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_same "$(key handles_from_file out.txt)" "$(key handles mcut.txt)"
+run info ms.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_awk 'y > 22' -v y="$(key bbox out.txt | awk 'NF == 6 { print $5 }')"
+run solve m.obj -o ms.obj --fix left
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key fixed out.txt)" 21
+assert_eq "$(key fixed_from_file out.txt)" 0
+assert_same "$(key handles_from_file out.txt)" "$(key handles mcut.txt)"
+# the solved OBJ records what this solve used: 21 fixed now
+run solve ms.obj -o ms2.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key fixed_from_file out.txt)" 21
+
+# ---- honest reports -------------------------------------------------------------
+# max |l/L - 1| over the faces' edges of an OBJ written by kiri (f a/a b/b ...)
+edge_error() {
+    awk '$1 == "v" { n++; x[n] = $2; y[n] = $3; z[n] = $4 }
+         $1 == "vt" { m++; u[m] = $2; w[m] = $3 }
+         $1 == "f" { for (i = 2; i <= NF; i++) {
+                         a = $i; b = (i < NF ? $(i + 1) : $2); sub("/.*", "", a); sub("/.*", "", b)
+                         L = sqrt((u[a] - u[b]) ^ 2 + (w[a] - w[b]) ^ 2)
+                         l = sqrt((x[a] - x[b]) ^ 2 + (y[a] - y[b]) ^ 2 + (z[a] - z[b]) ^ 2)
+                         e = l / L - 1; if (e < 0) e = -e; if (e > worst) worst = e } }
+         END { if (n) printf "%.9g\n", worst }' "$1"
+}
+try "cloth pulled: max_edge_error is every edge's, as the OBJ shows"
+run solve g.obj -o cl.obj --material cloth --fix bottom --handle top --pull 0 10 0
+assert_eq "$rc" 0 "$(cat err.txt)"
+cp out.txt cl.txt
+# once 0 (cloth has no edge constraints) while its edges stretched 50%
+assert_awk 'e > 0.3' -v e="$(key max_edge_error cl.txt)"
+assert_awk 'e - o < 1e-5 && o - e < 1e-5' -v e="$(key max_edge_error cl.txt)" -v o="$(edge_error cl.obj)"
+assert_awk 's > 0.3' -v s="$(key max_strain cl.txt)"
+for k in max_area_error handle_distance handle_distance_rel degenerate; do
+    assert_num "$(key $k cl.txt)"
+done
+assert_awk 'd >= 0 && r >= 0 && r < 1' -v d="$(key handle_distance cl.txt)" \
+    -v r="$(key handle_distance_rel cl.txt)"
+
+try "stop: the words --help lists"
+run solve --help
+assert_eq "$rc" 0
+# help's "stop (a, b, c ...)" list, lines joined
+tr '\n' ' ' <out.txt | sed -n 's/.*stop (\([^)]*\)).*/\1/p' | tr -d ',;' >words.txt
+for w in converged max_iters max_seconds cancelled error; do
+    assert_has " $(cat words.txt) " " $w "
+done
+run solve g.obj -o st.obj --fix bottom --handle top --pull 0 3 0 --iters 1
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key stop out.txt)" max_iters # once "iteration limit"
+assert_has " $(cat words.txt) " " $(key stop out.txt) "
+run solve g.obj -o st.obj --fix bottom --handle top --pull 0 3 0 --max-seconds 1e-6
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key stop out.txt)" max_seconds
+assert_has " $(cat words.txt) " " $(key stop out.txt) "
+assert_num "$(key max_seconds out.txt)"
+
+try "dynamic: how many steps hit their limit"
+run solve g.obj -o dy.obj --fix bottom --handle top --pull 0 3 0 --dynamic 3 --iters 1
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key steps out.txt)" 3
+assert_eq "$(key steps_done out.txt)" 3
+assert_eq "$(key steps_at_limit out.txt)" 3
+
+try "--threads: 1 and 2 threads, the same bytes"
+run solve c.obj -o t1.obj --fix bottom --handle top --pull 0 3 0 --threads 1
+assert_eq "$rc" 0 "$(cat err.txt)"
+run solve c.obj -o t2.obj --fix bottom --handle top --pull 0 3 0 --threads 2
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(cmp t1.obj t2.obj 2>&1 && echo same)" same
+run solve c.obj -o t3.obj --threads many
+assert_eq "$rc" 2
+assert_absent t3.obj
+
+try "-o -: the OBJ on stdout, the report on stderr"
+run solve g.obj -o - --fix bottom --handle top --pull 0 1 0
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(head -1 out.txt)" "# kiri mesh: 441 vertices, 400 faces, 1 component"
+assert_eq "$(key valid err.txt)" yes
+assert_eq "$(key fixed err.txt)" 21
+
 # ---- buckling ---------------------------------------------------------------
 # A net garland pulled in its plane can lower its energy by twisting out of
 # it; the ripple of --perturb lets the solver find that, flat it cannot.
@@ -78,6 +187,52 @@ run solve
 assert_eq "$rc" 2
 run solve c.obj -o s.obj --fix middle
 assert_eq "$rc" 2
+
+try "an unwritable -o: only the error, exit 1, the old file intact"
+cp s.obj keep.obj
+# a file size limit makes the write fail part way (as root a read-only
+# directory would not); the report once came first, valid: yes and all
+(
+    trap '' XFSZ
+    ulimit -f 1
+    exec "$KIRI" solve c.obj -o s.obj --fix bottom --handle top --pull 0 2 0
+) >out.txt 2>err.txt
+rc=$?
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: s.obj: cannot write"
+assert_eq "$(cat out.txt)" ""
+assert_eq "$(cmp s.obj keep.obj 2>&1 && echo same)" same "s.obj changed"
+run solve c.obj -o no/such/dir/s.obj --fix bottom
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: no/such/dir/s.obj: cannot create a temporary file here"
+assert_eq "$(cat out.txt)" ""
+
+try "a PNG as the mesh: not an OBJ file, at its first line"
+printf '\211PNG\r\n\032\n\000\000\000\rIHDR' >x.png
+run solve x.png -o s.obj --fix bottom
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "kiri: x.png:1: not an OBJ file: a line starts with '\\x89PNG'"
+assert_eq "$(cmp s.obj keep.obj 2>&1 && echo same)" same "s.obj changed"
+
+try "--pull with no handle: a usage error"
+run solve g.obj -o p.obj --fix bottom --pull 0 1 0
+assert_eq "$rc" 2
+assert_has "$(cat err.txt)" "--pull moves handles"
+assert_absent p.obj
+# the file's handles count: the same pull on the marked sheet is fine
+run solve m.obj -o p.obj --pull 0 1 0
+assert_eq "$rc" 0 "$(cat err.txt)"
+
+try "a selection that selects nothing: exit 1, naming the option"
+run solve g.obj -o e.obj --fix-disc 100 100 1 --handle top
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "--fix-disc 100 100 1"
+assert_eq "$(cat out.txt)" ""
+assert_absent e.obj
+run solve g.obj -o e.obj --fix bottom --handle-disc -5 -5 0.5 --pull 1 0 0
+assert_eq "$rc" 1
+assert_has "$(cat err.txt)" "--handle-disc -5 -5 0.5"
+assert_absent e.obj
 run solve --help
 assert_eq "$rc" 0
 assert_has "$(cat out.txt)" "usage: kiri solve"
