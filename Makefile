@@ -86,9 +86,11 @@ $(BUILD)/tests/%.o: tests/%.c
 $(BUILD)/tests/test_%: $(BUILD)/tests/test_%.o $(FIX_OBJ) $(LIB)
 	$(CC) $(LDFLAGS) -o $@ $< $(FIX_OBJ) $(LIB) $(LDLIBS) $(CMOCKA_LIBS)
 
-# The include rule between the modules (tests/layout.sh says it).
+# The include rule between the modules (tests/layout.sh says it), and no
+# circle of calls between the solver's files (tests/calls.sh).
 layout:
 	@sh tests/layout.sh
+	@sh tests/calls.sh src/solver
 
 test: layout $(TEST_BIN) $(BIN)
 	@KIRI=$(BIN) sh tests/run.sh $(TEST_BIN)
