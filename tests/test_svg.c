@@ -366,27 +366,31 @@ static void test_path_errors(void **state)
     /* accumulated relative moves that overflow */
     path_err("m1e308 0 l1e308 0", 10, "bad path data at offset 9 in d: coordinate out of range");
 
-    /* in a file: the element's line, the offset, the file name */
+    /* in a file: the element's line and column (issue 16: the column is the
+     * element's, no longer the offset in d, which the message keeps), the
+     * element by its index and first coordinates, the file name */
     kiri_error e;
     parse_err(HEAD "\n<g>\n  <path d=\"M0 0 L5 5 X 7\"/>\n</g></svg>", KIRI_ERR_PARSE, &e);
     assert_string_equal(e.file, "t.svg");
     assert_int_equal(e.line, 3);
-    assert_int_equal(e.column, 11);
-    assert_string_equal(e.message, "bad path data at offset 10 in d: unknown command 'X'");
+    assert_int_equal(e.column, 3);
+    assert_string_equal(e.message, "<path> #1 (d=M0 0 L5 5 X 7): bad path data at offset 10 in d: unknown command 'X'");
     char buf[600];
     kiri_error_format(&e, buf, sizeof buf);
-    assert_string_equal(buf, "t.svg:3:11: bad path data at offset 10 in d: unknown command 'X'");
+    assert_string_equal(buf, "t.svg:3:3: <path> #1 (d=M0 0 L5 5 X 7): bad path data at offset 10 in d: unknown command 'X'");
 
-    /* the line is where the element starts, not where its start tag ends */
+    /* the line is where the element starts, not where its start tag ends;
+     * an element with an id is named by it */
     parse_err(HEAD "\n<path id=\"a\"\n      d=\"M0 0\n         L1 1 Q\"\n/></svg>", KIRI_ERR_PARSE, &e);
     assert_int_equal(e.line, 2);
-    assert_int_equal(e.column, 21);
-    assert_string_equal(e.message, "bad path data at offset 20 in d: expected a number after 'Q', found end of data");
+    assert_int_equal(e.column, 1);
+    assert_string_equal(e.message, "<path id=\"a\">: bad path data at offset 20 in d: expected a number after 'Q', found end of data");
 
     /* an error anywhere means no document, even after good shapes */
     parse_err(SVG("<path d=\"M0 0 L1 1\"/>\n<path d=\"M0 0 A1 1 0 0 7 1 1\"/>"), KIRI_ERR_PARSE, &e);
     assert_int_equal(e.line, 2);
-    assert_int_equal(e.column, 15);
+    assert_int_equal(e.column, 1);
+    assert_string_equal(e.message, "<path> #2 (d=M0 0 A1 1 0 0 7 1 1): bad path data at offset 14 in d: arc flag must be 0 or 1, found '7'");
 }
 
 static void test_bad_documents(void **state)
@@ -406,30 +410,37 @@ static void test_bad_documents(void **state)
     /* root must be svg */
     parse_err("<html/>", KIRI_ERR_PARSE, &e);
     assert_string_equal(e.message, "the root element is <html>, not <svg>");
-    /* attributes of known elements that cannot be read */
+    /* attributes of known elements that cannot be read: the element's line
+     * and column (HEAD is 62 characters, so an element right after it is
+     * at column 63), the element named first (issue 16) */
     parse_err(SVG("\n<path transform=\"rotate(1 2)\" d=\"M0 0 L1 1\"/>"), KIRI_ERR_PARSE, &e);
     assert_int_equal(e.line, 2);
-    assert_string_equal(e.message, "bad transform at offset 0: rotate() does not take 2 numbers");
+    assert_int_equal(e.column, 1);
+    assert_string_equal(e.message, "<path> #1 (d=M0 0 L1 1): bad transform at offset 0: rotate() does not take 2 numbers");
     parse_err(SVG("<path transform=\"translate(1 2) spin(3)\" d=\"M0 0 L1 1\"/>"), KIRI_ERR_PARSE, &e);
-    assert_int_equal(e.column, 16);
-    assert_string_equal(e.message, "bad transform at offset 15: expected matrix, translate, scale, "
+    assert_int_equal(e.line, 1);
+    assert_int_equal(e.column, 63);
+    assert_string_equal(e.message, "<path> #1 (d=M0 0 L1 1): bad transform at offset 15: expected matrix, translate, scale, "
                                    "rotate, skewX or skewY, found 's'");
     parse_err(SVG("<polyline points=\"0 0 1 1 2\"/>"), KIRI_ERR_PARSE, &e);
-    assert_string_equal(e.message, "odd number of coordinates (5) in points");
-    parse_err(SVG("<polygon points=\"0 0 1 x\"/>"), KIRI_ERR_PARSE, &e);
-    assert_string_equal(e.message, "bad points at offset 6: expected a number");
-    assert_int_equal(e.column, 7);
+    assert_string_equal(e.message, "<polyline> #1 (points=0 0 1 1 2): odd number of coordinates (5) in points");
+    parse_err(SVG("<path d=\"\"/><polygon points=\"0 0 1 x\"/>"), KIRI_ERR_PARSE, &e);
+    assert_string_equal(e.message, "<polygon> #2 (points=0 0 1 x): bad points at offset 6: expected a number");
+    assert_int_equal(e.column, 75);
     parse_err(SVG("<g data-kiri=\"cutt\"><path d=\"M0 0 L1 1\"/></g>"), KIRI_ERR_PARSE, &e);
-    assert_string_equal(e.message, "unknown data-kiri value 'cutt' (expected cut, clamp, fold, fix, handle, outline or ignore)");
+    assert_string_equal(e.message, "<g>: unknown data-kiri value 'cutt' (expected cut, clamp, fold, fix, handle, outline or ignore)");
+    assert_int_equal(e.column, 63);
     parse_err("<svg viewBox=\"0 0 -1 5\"/>", KIRI_ERR_PARSE, &e);
-    assert_string_equal(e.message, "bad viewBox \"0 0 -1 5\": expected x y width height, width and height > 0");
-    parse_err(SVG("<circle r=\"5furlong\"/>"), KIRI_ERR_PARSE, &e);
-    assert_string_equal(e.message, "bad length in r=\"5furlong\"");
+    assert_string_equal(e.message, "<svg>: bad viewBox \"0 0 -1 5\": expected x y width height, width and height > 0");
+    parse_err(SVG("<circle id=\"c\" r=\"5furlong\"/>"), KIRI_ERR_PARSE, &e);
+    assert_string_equal(e.message, "<circle id=\"c\">: bad length in r=\"5furlong\"");
+    parse_err(SVG("<circle cx=\"1\" cy=\"2\" r=\"5furlong\"/>"), KIRI_ERR_PARSE, &e);
+    assert_string_equal(e.message, "<circle> #1 (cx=1, cy=2): bad length in r=\"5furlong\"");
     /* a transform that overflows the coordinates */
     parse_err(SVG("<path transform=\"scale(1e300)\" d=\"M0 0 L1e10 0\"/>"), KIRI_ERR_NUMERIC, &e);
-    assert_string_equal(e.message, "bad path data at offset 5 in d: coordinate out of range after transform");
+    assert_string_equal(e.message, "<path> #1 (d=M0 0 L1e10 0): bad path data at offset 5 in d: coordinate out of range after transform");
     parse_err(SVG("<line transform=\"scale(1e300)\" x2=\"1e10\"/>"), KIRI_ERR_NUMERIC, &e);
-    assert_string_equal(e.message, "coordinate out of range after transform");
+    assert_string_equal(e.message, "<line> #1: coordinate out of range after transform");
     /* tolerance far too fine for the drawing */
     svg_options o = svg_options_default();
     o.tolerance = 1e-12;
@@ -635,7 +646,8 @@ static void test_use(void **state)
     kiri_error e;
     parse_err(SVG("\n<g id=\"loop\"><use href=\"#loop\"/></g>"), KIRI_ERR_PARSE, &e);
     assert_int_equal(e.line, 2);
-    assert_string_equal(e.message, "<use> nested more than 16 deep (does #loop refer to itself?)");
+    assert_int_equal(e.column, 14);
+    assert_string_equal(e.message, "<use> (href=#loop): <use> nested more than 16 deep (does #loop refer to itself?)");
     /* a reference blow-up: 10^7 instances are refused, not drawn */
     parse_err(SVG("<defs><path id=\"a\" d=\"M0 0 L1 1\"/>"
                   "<g id=\"b\"><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/><use href=\"#a\"/></g>"
@@ -867,24 +879,24 @@ static void test_mode_precedence(void **state)
 {
     (void)state;
     svg_doc *d = parse_ok(
-        SVG("<path stroke=\"red\" d=\"M0 0 L1 1\"/>"                                   /* 0 cut */
-            "<path stroke=\"#00f\" d=\"M0 0 L1 1\"/>"                                  /* 1 fold */
-            "<path style=\"fill:none;stroke:#0000ff;stroke-width:0.3\" d=\"M0 0 L1 1\"/>" /* 2 fold */
-            "<path stroke=\"red\" style=\"stroke:blue\" d=\"M0 0 L1 1\"/>"              /* 3 style wins */
-            "<path stroke=\"blue\" class=\"x kiri-clamp\" d=\"M0 0 L1 1\"/>"           /* 4 class wins */
-            "<path stroke=\"blue\" class=\"cut\" data-kiri=\"handle\" d=\"M0 0 L1 1\"/>" /* 5 data-kiri */
-            "<g stroke=\"blue\"><path d=\"M0 0 L1 1\"/><g style=\"stroke:red\"><path d=\"M0 0 L1 1\"/></g></g>" /* 6 fold 7 cut */
-            "<g class=\"fix\"><path stroke=\"blue\" d=\"M0 0 L1 1\"/><path data-kiri=\"fold\" d=\"M0 0 L1 1\"/></g>" /* 8 fix 9 fold */
+        SVG("<path stroke=\"red\" d=\"M0 0 L1 1 L0 1z\"/>"                                   /* 0 cut */
+            "<path stroke=\"#00f\" d=\"M0 0 L1 1 L0 1z\"/>"                                  /* 1 fold */
+            "<path style=\"fill:none;stroke:#0000ff;stroke-width:0.3\" d=\"M0 0 L1 1 L0 1z\"/>" /* 2 fold */
+            "<path stroke=\"red\" style=\"stroke:blue\" d=\"M0 0 L1 1 L0 1z\"/>"              /* 3 style wins */
+            "<path stroke=\"blue\" class=\"x kiri-clamp\" d=\"M0 0 L1 1 L0 1z\"/>"           /* 4 class wins */
+            "<path stroke=\"blue\" class=\"cut\" data-kiri=\"handle\" d=\"M0 0 L1 1 L0 1z\"/>" /* 5 data-kiri */
+            "<g stroke=\"blue\"><path d=\"M0 0 L1 1 L0 1z\"/><g style=\"stroke:red\"><path d=\"M0 0 L1 1 L0 1z\"/></g></g>" /* 6 fold 7 cut */
+            "<g class=\"fix\"><path stroke=\"blue\" d=\"M0 0 L1 1 L0 1z\"/><path data-kiri=\"fold\" d=\"M0 0 L1 1 L0 1z\"/></g>" /* 8 fix 9 fold */
             "<path fill=\"lime\" d=\"M0 0 L1 1 L0 1z\"/>"                            /* 10 fix by fill */
-            "<path d=\"M0 0 L1 1\"/>"                                                /* 11 default fill black: cut */
-            "<path fill=\"none\" stroke=\"none\" d=\"M0 0 L1 1\"/>"                  /* 12 unmatched */
-            "<path stroke=\"#e00010\" d=\"M0 0 L1 1\"/>"                             /* 13 near red */
-            "<path stroke=\"orange\" d=\"M0 0 L1 1\"/>"                              /* 14 unmatched */
-            "<path stroke=\"url(#g)\" fill=\"blue\" d=\"M0 0 L1 1\"/>"               /* 15 unmatched */
-            "<g stroke=\"blue\"><path stroke=\"inherit\" d=\"M0 0 L1 1\"/></g>"      /* 16 fold */
-            "<path stroke=\"magenta\" d=\"M0 0 L1 1\"/>"                             /* 17 handle */
-            "<path data-kiri=\" clamp \" d=\"M0 0 L1 1\"/>"                          /* 18 clamp */
-            "<path data-kiri=\"ignore\" d=\"M0 0 L1 1\"/>"),                         /* dropped */
+            "<path d=\"M0 0 L1 1 L0 1z\"/>"                                                /* 11 default fill black: cut */
+            "<path fill=\"none\" stroke=\"none\" d=\"M0 0 L1 1 L0 1z\"/>"                  /* 12 unmatched */
+            "<path stroke=\"#e00010\" d=\"M0 0 L1 1 L0 1z\"/>"                             /* 13 near red */
+            "<path stroke=\"orange\" d=\"M0 0 L1 1 L0 1z\"/>"                              /* 14 unmatched */
+            "<path stroke=\"url(#g)\" fill=\"blue\" d=\"M0 0 L1 1 L0 1z\"/>"               /* 15 unmatched */
+            "<g stroke=\"blue\"><path stroke=\"inherit\" d=\"M0 0 L1 1 L0 1z\"/></g>"      /* 16 fold */
+            "<path stroke=\"magenta\" d=\"M0 0 L1 1 L0 1z\"/>"                             /* 17 handle */
+            "<path data-kiri=\" clamp \" d=\"M0 0 L1 1 L0 1z\"/>"                          /* 18 clamp */
+            "<path data-kiri=\"ignore\" d=\"M0 0 L1 1 L0 1z\"/>"),                         /* dropped */
         NULL);
     static const svg_mode want[] = {
         SVG_MODE_CUT,  SVG_MODE_FOLD, SVG_MODE_FOLD,   SVG_MODE_FOLD, SVG_MODE_CLAMP,
@@ -900,11 +912,11 @@ static void test_mode_precedence(void **state)
     svg_doc_free(&d);
 
     /* the root's mode and style are inherited, its transform is not read */
-    d = parse_ok("<svg data-kiri=\"fold\" transform=\"scale(5)\"><path d=\"M0 0 L1 1\"/></svg>", NULL);
+    d = parse_ok("<svg data-kiri=\"fold\" transform=\"scale(5)\"><path d=\"M0 0 L1 1 L0 1z\"/></svg>", NULL);
     assert_int_equal(d->shapes[0].mode, SVG_MODE_FOLD);
     assert_pt(&d->shapes[0], 1, 1, 1);
     svg_doc_free(&d);
-    d = parse_ok("<svg style=\"stroke:blue\"><path d=\"M0 0 L1 1\"/><path class=\"kiri-fix\" d=\"M0 0 L1 1\"/></svg>", NULL);
+    d = parse_ok("<svg style=\"stroke:blue\"><path d=\"M0 0 L1 1 L0 1z\"/><path class=\"kiri-fix\" d=\"M0 0 L1 1 L0 1z\"/></svg>", NULL);
     assert_int_equal(d->shapes[0].mode, SVG_MODE_FOLD);
     assert_int_equal(d->shapes[1].mode, SVG_MODE_FIX);
     svg_doc_free(&d);
@@ -916,8 +928,8 @@ static void test_mode_precedence(void **state)
     assert_int_equal(svg_options_set_color(&o, 0xff0000, SVG_MODE_SKIP), 0);
     o.unmatched_mode = SVG_MODE_CLAMP;
     o.color_distance = 0;
-    d = parse_ok(SVG("<path stroke=\"orange\" d=\"M0 0 L1 1\"/><path stroke=\"red\" d=\"M0 0 L1 1\"/>"
-                     "<path stroke=\"#fe0000\" d=\"M0 0 L1 1\"/><path stroke=\"#000\" d=\"M0 0 L1 1\"/>"),
+    d = parse_ok(SVG("<path stroke=\"orange\" d=\"M0 0 L1 1 L0 1z\"/><path stroke=\"red\" d=\"M0 0 L1 1 L0 1z\"/>"
+                     "<path stroke=\"#fe0000\" d=\"M0 0 L1 1 L0 1z\"/><path stroke=\"#000\" d=\"M0 0 L1 1 L0 1z\"/>"),
                  &o);
     assert_int_equal(d->nshapes, 3);
     assert_int_equal(d->shapes[0].mode, SVG_MODE_FOLD);
@@ -950,14 +962,14 @@ static void test_style_sheet(void **state)
         "  .cls-2, .cls-3 {stroke:#f00} g > .cls-1 {stroke: magenta} .hide{display:none}\n"
         "  .cls-4 { stroke: lime !important; }\n"
         "]]></style></defs>\n"
-        "<path class=\"cls-1\" d=\"M0 0 L1 1\"/>\n"                            /* fold */
-        "<path class=\"cls-3\" d=\"M0 0 L1 1\"/>\n"                            /* cut */
-        "<path class=\"cls-1 cls-2\" d=\"M0 0 L1 1\"/>\n"                      /* later rule: cut */
-        "<path class=\"cls-1\" style=\"stroke:#ff00ff\" d=\"M0 0 L1 1\"/>\n" /* style attr: handle */
-        "<path class=\"cls-2\" stroke=\"blue\" d=\"M0 0 L1 1\"/>\n"          /* sheet beats attr: cut */
-        "<g class=\"cls-4\"><path d=\"M0 0 L1 1\"/></g>\n"                    /* inherited: fix */
-        "<path class=\"hide\" d=\"M0 0 L1 1\"/>\n"                             /* hidden */
-        "<path class=\"cls-1 kiri-clamp\" d=\"M0 0 L1 1\"/>\n"                 /* class mode: clamp */
+        "<path class=\"cls-1\" d=\"M0 0 L1 1 L0 1z\"/>\n"                            /* fold */
+        "<path class=\"cls-3\" d=\"M0 0 L1 1 L0 1z\"/>\n"                            /* cut */
+        "<path class=\"cls-1 cls-2\" d=\"M0 0 L1 1 L0 1z\"/>\n"                      /* later rule: cut */
+        "<path class=\"cls-1\" style=\"stroke:#ff00ff\" d=\"M0 0 L1 1 L0 1z\"/>\n" /* style attr: handle */
+        "<path class=\"cls-2\" stroke=\"blue\" d=\"M0 0 L1 1 L0 1z\"/>\n"          /* sheet beats attr: cut */
+        "<g class=\"cls-4\"><path d=\"M0 0 L1 1 L0 1z\"/></g>\n"                    /* inherited: fix */
+        "<path class=\"hide\" d=\"M0 0 L1 1 L0 1z\"/>\n"                             /* hidden */
+        "<path class=\"cls-1 kiri-clamp\" d=\"M0 0 L1 1 L0 1z\"/>\n"                 /* class mode: clamp */
         "</svg>";
     svg_doc *d = parse_ok(xml, NULL);
     static const svg_mode want[] = {SVG_MODE_FOLD, SVG_MODE_CUT, SVG_MODE_CUT,  SVG_MODE_HANDLE,

@@ -5,12 +5,14 @@
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
+#include <stdarg.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
 #include <libxml/parser.h>
 #include <libxml/parserInternals.h>
+#include <libxml/SAX2.h>
 #include <libxml/tree.h>
 
 #include "base/alloc.h"
@@ -87,6 +89,43 @@ svg_options svg_options_default(void)
     return o;
 }
 
+int svg_options_set_color_words(svg_options *opt, const char *color, const char *mode,
+                                kiri_error *err)
+{
+    kiri_error_clear(err);
+    uint32_t rgb = 0;
+    svg_mode md;
+    if (!opt)
+        return kiri_fail(err, KIRI_ERR_INVALID, "svg_options_set_color_words: no options");
+    if (!color || svg_parse_color(color, &rgb) != SVG_PAINT_COLOR)
+        return kiri_fail(err, KIRI_ERR_PARSE,
+                         "'%.60s' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or "
+                         "rgb(r%%,g%%,b%%))",
+                         color ? color : "");
+    if (svg_mode_from_name(mode, &md))
+        return kiri_fail(err, KIRI_ERR_PARSE,
+                         "'%.60s' is not a mode (cut, clamp, fold, fix, handle, outline or ignore)",
+                         mode ? mode : "");
+    if (svg_options_set_color(opt, rgb, md))
+        return kiri_fail(err, KIRI_ERR_RANGE, "more than %d colour rules", SVG_MAX_COLOR_RULES);
+    return KIRI_OK;
+}
+
+int svg_options_parse_color_arg(svg_options *opt, const char *arg, kiri_error *err)
+{
+    kiri_error_clear(err);
+    const char *eq = arg ? strrchr(arg, '=') : NULL;
+    if (!eq)
+        return kiri_fail(err, KIRI_ERR_PARSE, "'%.60s' is not COLOR=MODE", arg ? arg : "");
+    char color[128];
+    size_t n = (size_t)(eq - arg);
+    if (n >= sizeof color)
+        return kiri_fail(err, KIRI_ERR_PARSE, "'%.60s...' is not a colour", arg);
+    memcpy(color, arg, n);
+    color[n] = '\0';
+    return svg_options_set_color_words(opt, color, eq + 1, err);
+}
+
 static svg_mode color_mode(const svg_options *opt, uint32_t rgb)
 {
     double best = INFINITY;
@@ -117,8 +156,41 @@ void svg_doc_free(svg_doc **doc)
         kiri_free(d->shapes[i].id);
     }
     kiri_free(d->shapes);
+    kiri_free(d->warnings);
     kiri_free(d);
     *doc = NULL;
+}
+
+static int is_space(char ch) { return ch == ' ' || ch == '\t' || ch == '\n' || ch == '\r' || ch == '\f'; }
+
+/* Printable ASCII of s, at most max bytes, "..." when cut. */
+static void put_clean(char *buf, size_t size, const char *s, size_t max)
+{
+    size_t k = 0, i = 0;
+    if (size == 0)
+        return;
+    for (; s[i] && i < max && k + 1 < size; i++)
+        buf[k++] = (unsigned char)s[i] >= 0x20 && (unsigned char)s[i] < 0x7f ? s[i] : '?';
+    buf[k] = '\0';
+    if (s[i] && k + 4 < size)
+        memcpy(buf + k, "...", 4);
+}
+
+char *svg_shape_label(const svg_shape *s, char *buf, size_t size)
+{
+    char tag[24], id[64];
+    if (!buf || size == 0)
+        return buf;
+    put_clean(tag, sizeof tag, s && s->tag ? s->tag : "?", 16);
+    if (s && s->id) {
+        put_clean(id, sizeof id, s->id, 48);
+        snprintf(buf, size, "<%s id=\"%s\">", tag, id);
+    } else if (s && s->index) {
+        snprintf(buf, size, "<%s> #%zu", tag, s->index);
+    } else {
+        snprintf(buf, size, "<%s>", tag);
+    }
+    return buf;
 }
 
 typedef struct paint {
@@ -142,17 +214,59 @@ typedef struct svg_id {
     size_t order;
 } svg_id;
 
+/* The first error libxml2 reports (warnings are ignored): its message and
+ * line become the parse error, not the last one, which is often a
+ * consequence of the first. */
+typedef struct xml_capture {
+    int have;
+    long line;
+    char msg[400];
+} xml_capture;
+
+/* Where an element starts: the byte offset of its '<' in the parser's
+ * input and its line, recorded as the parser meets each start tag (the
+ * parser's record_info gives wrong begin lines for elements with children
+ * in libxml2 2.9, and a node's own line is where its start tag ends); and
+ * its index among the drawable elements (svg_shape.index), 0 for others.
+ * A node's _private field, libxml2's slot for the application, holds its
+ * entry's number (1-based; 0: none). */
+typedef struct elem_pos {
+    size_t pos; /* SIZE_MAX when unknown */
+    long line;  /* 0 when unknown */
+    size_t index;
+} elem_pos;
+
+/* What the parser's callbacks fill in (xmlParserCtxt._private). */
+typedef struct parse_state {
+    xml_capture cap;
+    elem_pos *elems;
+    size_t nelems, capelems;
+    int nomem;
+} parse_state;
+
 /* One parse: the error record every step reports to, the builder all
  * shapes are flattened through, the shapes so far, and the document-wide
  * tables (class rules, ids) read before the drawing walk. */
 typedef struct ctx {
     const char *name;
+    parse_state *ps;
     const svg_options *opt;
     kiri_error *err;
     svgb b;
     svg_shape *shapes;
-    size_t nshapes, cap;
+    xmlNode **nodes; /* nodes[i]: the element of shapes[i] */
+    size_t nshapes, cap, capnodes;
     size_t nelem; /* elements drawn so far: the next shape's elem */
+    size_t ndrawable; /* drawable elements indexed so far (elem_pos.index) */
+    size_t nignored;
+    svg_warning *warnings;
+    size_t nwarnings, capwarnings, nwarnings_total;
+    /* The source, for element columns (NULL when the parser recoded it, so
+     * its offsets are not the file's), and a cursor: col is the column of
+     * byte col_pos, so a walk in document order scans the file once. */
+    const char *src;
+    size_t srclen, col_pos;
+    long col;
     double ref_w, ref_h; /* what percentages of lengths refer to */
     xmlParserCtxtPtr pc;
     svgc_sheet css; /* class rules of every <style> element */
@@ -176,34 +290,136 @@ static char *get_attr(xmlNode *n, const char *name)
     return (char *)xmlGetNoNsProp(n, (const xmlChar *)name);
 }
 
-/* The line where element n starts: the parser ran with record_info, which
- * keeps each element's first line (libxml2's own node line is the line where
- * the start tag ends, far off for a path whose attributes span lines). */
+static elem_pos *node_pos(const ctx *c, xmlNode *n)
+{
+    size_t k = (size_t)(uintptr_t)n->_private;
+    return k && c->ps && k <= c->ps->nelems ? &c->ps->elems[k - 1] : NULL;
+}
+
+/* The element's index among the drawable elements, 0 when it is not one. */
+static size_t node_index(const ctx *c, xmlNode *n)
+{
+    const elem_pos *ep = node_pos(c, n);
+    return ep ? ep->index : 0;
+}
+
+/* The line where element n starts (its '<'). */
 static long node_line(const ctx *c, xmlNode *n)
 {
-    const xmlParserNodeInfo *info = c->pc ? xmlParserFindNodeInfo(c->pc, n) : NULL;
-    if (info && info->begin_line > 0)
-        return (long)info->begin_line;
+    const elem_pos *ep = node_pos(c, n);
+    if (ep && ep->line > 0)
+        return ep->line;
     return xmlGetLineNo(n);
+}
+
+/* The column (1-based, in UTF-8 characters) of the '<' that starts n, 0
+ * when unknown. */
+static long node_column(ctx *c, xmlNode *n)
+{
+    const elem_pos *ep = node_pos(c, n);
+    if (!ep || !c->src || ep->pos >= c->srclen || c->src[ep->pos] != '<')
+        return 0;
+    size_t pos = ep->pos;
+    if (pos < c->col_pos || c->col < 1) {
+        c->col_pos = 0;
+        c->col = 1;
+    }
+    for (size_t i = c->col_pos; i < pos; i++) {
+        unsigned char ch = (unsigned char)c->src[i];
+        if (ch == '\n')
+            c->col = 1;
+        else if ((ch & 0xc0) != 0x80)
+            c->col++;
+    }
+    c->col_pos = pos;
+    return c->col;
+}
+
+/* How an error names element n: `<path id="anchor">`, or for one without
+ * an id its tag, its index among the drawable elements and its first
+ * coordinates as written: `<line> #212 (x1=70.7, y1=317.3)`. */
+static void elem_label(const ctx *c, xmlNode *n, char *buf, size_t size)
+{
+    static const char *const attrs[][3] = {
+        {"path", "d", NULL},       {"rect", "x", "y"},         {"circle", "cx", "cy"},
+        {"ellipse", "cx", "cy"},   {"line", "x1", "y1"},       {"polyline", "points", NULL},
+        {"polygon", "points", NULL}, {"use", "href", NULL},
+    };
+    char tag[24], v[40];
+    size_t k = 0;
+    put_clean(tag, sizeof tag, (const char *)n->name, 16);
+    char *id = get_attr(n, "id");
+    if (id) {
+        put_clean(v, sizeof v, id, 32);
+        snprintf(buf, size, "<%s id=\"%s\">", tag, v);
+        xmlFree(id);
+        return;
+    }
+    k = (size_t)snprintf(buf, size, "<%s>", tag);
+    if (node_index(c, n) && k < size)
+        k += (size_t)snprintf(buf + k, size - k, " #%zu", node_index(c, n));
+    for (size_t t = 0; t < sizeof attrs / sizeof attrs[0]; t++) {
+        if (strcmp(attrs[t][0], (const char *)n->name))
+            continue;
+        int first = 1;
+        for (int a = 1; a < 3 && attrs[t][a]; a++) {
+            char *val = get_attr(n, attrs[t][a]);
+            if (!val)
+                continue;
+            const char *p = val;
+            while (is_space(*p))
+                p++;
+            put_clean(v, sizeof v, p, 20);
+            if (k < size)
+                k += (size_t)snprintf(buf + k, size - k, "%s%s=%s", first ? " (" : ", ",
+                                      attrs[t][a], v);
+            first = 0;
+            xmlFree(val);
+        }
+        if (!first && k < size)
+            snprintf(buf + k, size - k, ")");
+    }
+}
+
+/* An error about element n: its line and column, its label, then fmt. */
+static int elem_error(ctx *c, xmlNode *n, int st, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+static int elem_error(ctx *c, xmlNode *n, int st, const char *fmt, ...)
+{
+    char msg[400], label[160];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    elem_label(c, n, label, sizeof label);
+    return kiri_error_set(c->err, st, c->name, node_line(c, n), node_column(c, n), "%s: %s", label,
+                          msg);
 }
 
 /* Append the builder's finished polylines as shapes of element n: one shape
  * per subpath, all with the same elem, which is how map selects with a
  * path's subpaths together (an inner one makes a hole). A SKIP shape or an
  * element that drew nothing takes no elem number. */
-static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode)
+static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode, int explicit_mode)
 {
     int st = KIRI_OK;
     size_t np = 0, i = 0;
     svgb_poly *polys = svgb_take(&c->b, &np);
     char *id = NULL;
+    if (mode == SVG_MODE_SKIP)
+        c->nignored += np;
     if (np == 0 || mode == SVG_MODE_SKIP)
         goto out;
     id = get_attr(n, "id");
-    if (kiri_grow((void **)&c->shapes, &c->cap, c->nshapes + np, sizeof *c->shapes)) {
+    if (kiri_grow((void **)&c->shapes, &c->cap, c->nshapes + np, sizeof *c->shapes) ||
+        kiri_grow((void **)&c->nodes, &c->capnodes, c->nshapes + np, sizeof *c->nodes)) {
         st = KIRI_ERR_NOMEM;
         goto out;
     }
+    long line = node_line(c, n), column = node_column(c, n);
     for (; i < np; i++) {
         svg_shape *s = &c->shapes[c->nshapes];
         memset(s, 0, sizeof *s);
@@ -212,10 +428,14 @@ static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode)
             goto out;
         }
         s->mode = mode;
+        s->explicit_mode = explicit_mode;
         s->closed = polys[i].closed;
-        s->line = node_line(c, n);
+        s->line = line;
+        s->column = column;
         s->tag = tag;
+        s->index = node_index(c, n);
         s->elem = c->nelem;
+        c->nodes[c->nshapes] = n;
         s->npts = polys[i].n;
         s->pts = polys[i].pts;
         polys[i].pts = NULL;
@@ -261,8 +481,6 @@ static void paint_set(paint *p, const char *v)
         return;
     p->kind = svg_parse_color(v, &p->rgb);
 }
-
-static int is_space(char ch) { return ch == ' ' || ch == '\t' || ch == '\n' || ch == '\r' || ch == '\f'; }
 
 /* The first class token naming a mode ("cut" or "kiri-cut", ...). */
 static int class_mode(const char *cls, svg_mode *mode)
@@ -316,8 +534,7 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
         char msg[200];
         st = svgp_parse_transform(tr, m, &off, msg, sizeof msg);
         if (st) {
-            kiri_error_set(c->err, st, c->name, node_line(c, n), (long)off + 1,
-                           "bad transform at offset %zu: %s", off, msg);
+            elem_error(c, n, st, "bad transform at offset %zu: %s", off, msg);
             goto out;
         }
         svgp_mat_mul(me->m, me->m, m);
@@ -337,10 +554,10 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
             known = !svg_mode_from_name(v, &me->mode);
         }
         if (!known) {
-            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
-                                "unknown data-kiri value '%.40s' (expected cut, clamp, fold, fix, "
-                                "handle, outline or ignore)",
-                                dk);
+            st = elem_error(c, n, KIRI_ERR_PARSE,
+                            "unknown data-kiri value '%.40s' (expected cut, clamp, fold, fix, "
+                            "handle, outline or ignore)",
+                            dk);
             goto out;
         }
         me->has_mode = 1;
@@ -433,8 +650,7 @@ static int attr_length(ctx *c, xmlNode *n, const char *name, double ref, double 
     double v;
     len_kind k = parse_length(a, &v);
     if (k == LEN_BAD) {
-        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
-                            "bad length in %s=\"%.40s\"", name, a);
+        st = elem_error(c, n, KIRI_ERR_PARSE, "bad length in %s=\"%.40s\"", name, a);
         goto out;
     }
     *out = k == LEN_PERCENT ? v * ref / 100.0 : v;
@@ -449,12 +665,10 @@ out:
 static int builder_error(ctx *c, xmlNode *n, int st)
 {
     if (st == KIRI_ERR_RANGE)
-        return kiri_error_set(c->err, st, c->name, node_line(c, n), 0,
-                              "more than %zu points: the flattening tolerance is too fine",
-                              c->b.max_points);
+        return elem_error(c, n, st, "more than %zu points: the flattening tolerance is too fine",
+                          c->b.max_points);
     if (st == KIRI_ERR_NUMERIC)
-        return kiri_error_set(c->err, st, c->name, node_line(c, n), 0,
-                              "coordinate out of range after transform");
+        return elem_error(c, n, st, "coordinate out of range after transform");
     return kiri_error_set(c->err, st, c->name, node_line(c, n), 0, "out of memory");
 }
 
@@ -468,8 +682,7 @@ static int do_path(ctx *c, xmlNode *n)
     char msg[200];
     st = svgp_parse_d(&c->b, d, &off, msg, sizeof msg);
     if (st == KIRI_ERR_PARSE || st == KIRI_ERR_NUMERIC || st == KIRI_ERR_RANGE)
-        kiri_error_set(c->err, st, c->name, node_line(c, n), (long)off + 1,
-                       "bad path data at offset %zu in d: %s", off, msg);
+        elem_error(c, n, st, "bad path data at offset %zu in d: %s", off, msg);
     else if (st)
         builder_error(c, n, st);
 out:
@@ -495,9 +708,8 @@ static int do_points(ctx *c, xmlNode *n, int closed)
         size_t at = i;
         int r = svgp_number(a, &i, &v[count & 1]);
         if (r != 1) {
-            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), (long)at + 1,
-                                "bad points at offset %zu: %s", at,
-                                r < 0 ? "number out of range" : "expected a number");
+            st = elem_error(c, n, KIRI_ERR_PARSE, "bad points at offset %zu: %s", at,
+                            r < 0 ? "number out of range" : "expected a number");
             goto out;
         }
         svgp_skip_comma_wsp(a, &i);
@@ -511,8 +723,7 @@ static int do_points(ctx *c, xmlNode *n, int closed)
         }
     }
     if (count & 1) {
-        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
-                            "odd number of coordinates (%zu) in points", count);
+        st = elem_error(c, n, KIRI_ERR_PARSE, "odd number of coordinates (%zu) in points", count);
         goto out;
     }
     st = closed ? svgb_close(&c->b) : svgb_end(&c->b);
@@ -638,7 +849,7 @@ static int do_shape(ctx *c, xmlNode *n, int kind, const inh *me)
         builder_error(c, n, st);
     if (st)
         return st;
-    return add_shapes(c, n, shape_tags[kind], shape_mode(c, me));
+    return add_shapes(c, n, shape_tags[kind], shape_mode(c, me), me->has_mode);
 }
 
 /* An element in the SVG namespace, or in none (hand-written files often
@@ -669,6 +880,10 @@ static int collect_ids(ctx *c, xmlNode *parent)
     for (xmlNode *n = parent->children; n && !st; n = n->next) {
         if (!is_svg_element(n))
             continue;
+        elem_pos *ep = node_pos(c, n);
+        for (size_t k = 0; ep && k < sizeof shape_tags / sizeof shape_tags[0]; k++)
+            if (!strcmp((const char *)n->name, shape_tags[k]))
+                ep->index = ++c->ndrawable;
         char *id = get_attr(n, "id");
         if (id) {
             if (kiri_grow((void **)&c->ids, &c->capids, c->nids + 1, sizeof *c->ids)) {
@@ -717,8 +932,8 @@ static int do_use(ctx *c, xmlNode *n, const inh *me)
     if (!ref)
         goto out; /* a dangling reference draws nothing */
     if (c->use_depth >= SVG_MAX_USE_DEPTH) {
-        st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, n), 0,
-                            "<use> nested more than %d deep (does %.60s refer to itself?)",
+        st = elem_error(c, n, KIRI_ERR_PARSE,
+                        "<use> nested more than %d deep (does %.60s refer to itself?)",
                             SVG_MAX_USE_DEPTH, href);
         goto out;
     }
@@ -755,8 +970,8 @@ static int visit(ctx *c, xmlNode *n, const inh *pin, int via_use)
     if (!container && !use && kind < 0)
         goto out;
     if (++c->visits > SVG_MAX_VISITS) {
-        st = kiri_error_set(c->err, KIRI_ERR_RANGE, c->name, node_line(c, n), 0,
-                            "more than %d elements drawn (<use> multiplying them?)", SVG_MAX_VISITS);
+        st = elem_error(c, n, KIRI_ERR_RANGE, "more than %d elements drawn (<use> multiplying them?)",
+                        SVG_MAX_VISITS);
         goto out;
     }
     inh me = *pin;
@@ -836,10 +1051,10 @@ static int read_viewport(ctx *c, xmlNode *root, svg_doc *doc)
             svgp_skip_comma_wsp(vb, &i);
         }
         if (k < 4 || vb[i] || !(v[2] > 0) || !(v[3] > 0)) {
-            st = kiri_error_set(c->err, KIRI_ERR_PARSE, c->name, node_line(c, root), 0,
-                                "bad viewBox \"%.60s\": expected x y width height, width and "
-                                "height > 0",
-                                vb);
+            st = elem_error(c, root, KIRI_ERR_PARSE,
+                            "bad viewBox \"%.60s\": expected x y width height, width and "
+                            "height > 0",
+                            vb);
             goto out;
         }
         doc->vb_x = v[0], doc->vb_y = v[1], doc->vb_w = v[2], doc->vb_h = v[3];
@@ -885,16 +1100,348 @@ static void bounding_box(svg_doc *doc)
     }
 }
 
-/* ---- parsing ---------------------------------------------------------- */
+/* ---- closed curves from pieces ----------------------------------------- */
 
-/* The first error libxml2 reports (warnings are ignored): its message and
- * line become the parse error, not the last one, which is often a
- * consequence of the first. */
-typedef struct xml_capture {
-    int have;
-    long line;
-    char msg[400];
-} xml_capture;
+static int needs_closed(svg_mode m)
+{
+    return m == SVG_MODE_FIX || m == SVG_MODE_HANDLE || m == SVG_MODE_OUTLINE;
+}
+
+/* Keep a warning about shape s (its element's location and label). */
+static int add_warning(ctx *c, const svg_shape *s, const char *label, const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 4, 5)))
+#endif
+    ;
+static int add_warning(ctx *c, const svg_shape *s, const char *label, const char *fmt, ...)
+{
+    c->nwarnings_total++;
+    if (c->nwarnings >= SVG_MAX_WARNINGS)
+        return KIRI_OK;
+    if (kiri_grow((void **)&c->warnings, &c->capwarnings, c->nwarnings + 1, sizeof *c->warnings))
+        return kiri_error_set(c->err, KIRI_ERR_NOMEM, c->name, s->line, s->column, "out of memory");
+    svg_warning *w = &c->warnings[c->nwarnings++];
+    char msg[240];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    w->line = s->line;
+    w->column = s->column;
+    snprintf(w->message, sizeof w->message, "%s: %s", label, msg);
+    return KIRI_OK;
+}
+
+/* One end of an open piece, in a grid of cells of the joining distance. */
+typedef struct piece_end {
+    double x, y;
+    long long cx, cy;
+    size_t piece; /* index into the pieces */
+    int end;      /* 0: first point, 1: last */
+} piece_end;
+
+static int end_cmp(const void *a, const void *b)
+{
+    const piece_end *p = a, *q = b;
+    if (p->cx != q->cx)
+        return p->cx < q->cx ? -1 : 1;
+    if (p->cy != q->cy)
+        return p->cy < q->cy ? -1 : 1;
+    return p->piece < q->piece ? -1 : p->piece > q->piece ? 1 : p->end - q->end;
+}
+
+static long long cell_of(double v, double eps)
+{
+    double q = floor(v / eps);
+    return q < -4e18 ? (long long)-4e18 : q > 4e18 ? (long long)4e18 : (long long)q;
+}
+
+/* The first sorted end at or after cell (cx, cy). */
+static size_t end_lower(const piece_end *e, size_t n, long long cx, long long cy)
+{
+    size_t lo = 0, hi = n;
+    while (lo < hi) {
+        size_t mid = lo + (hi - lo) / 2;
+        if (e[mid].cx < cx || (e[mid].cx == cx && e[mid].cy < cy))
+            lo = mid + 1;
+        else
+            hi = mid;
+    }
+    return lo;
+}
+
+/* Pair each end with the nearest unpaired end of the same mode within eps
+ * (another piece's,
+ * or its own other end when the piece has 4 points or more, so that closing
+ * it leaves a polygon). mate[k] is the sorted index of k's partner, or
+ * SIZE_MAX. pos[2 * p + end] is the sorted index of that end. At most 64
+ * ends are looked at per neighbouring cell, which bounds a pile-up of
+ * coincident ends. */
+static void pair_ends(const piece_end *e, size_t n, const svg_shape *const *pieces, double eps,
+                      size_t *mate)
+{
+    for (size_t k = 0; k < n; k++)
+        mate[k] = SIZE_MAX;
+    for (size_t k = 0; k < n; k++) {
+        if (mate[k] != SIZE_MAX)
+            continue;
+        size_t best = SIZE_MAX;
+        double bestd = eps;
+        for (long long dx = -1; dx <= 1; dx++) {
+            size_t j = end_lower(e, n, e[k].cx + dx, e[k].cy - 1);
+            for (int seen = 0; j < n && seen < 64 && e[j].cx == e[k].cx + dx && e[j].cy <= e[k].cy + 1;
+                 j++, seen++) {
+                if (j == k || mate[j] != SIZE_MAX)
+                    continue;
+                if (e[j].piece == e[k].piece && pieces[e[k].piece]->npts < 4)
+                    continue;
+                if (pieces[e[j].piece]->mode != pieces[e[k].piece]->mode)
+                    continue; /* ends of one mode meet only ends of that mode */
+                double d = hypot(e[j].x - e[k].x, e[j].y - e[k].y);
+                if (d <= bestd) {
+                    bestd = d;
+                    best = j;
+                }
+            }
+        }
+        if (best != SIZE_MAX) {
+            mate[k] = best;
+            mate[best] = k;
+        }
+    }
+}
+
+/* A chain of pieces joined end to end (close_pieces lists them in order[],
+ * each traversed reversed when rev[]). */
+typedef struct chain {
+    size_t first;  /* smallest shape index among its pieces */
+    int closed;
+    size_t npts;
+    double *pts;   /* the joined polyline when closed */
+} chain;
+
+/* Join the open fix, handle and outline shapes whose ends meet (within the
+ * flattening tolerance), one mode at a time. Closed chains replace their
+ * pieces (at the first piece's place); open chains are an error when a
+ * piece's mode was explicit, else a warning, and are dropped. Then elem is
+ * renumbered: a joined shape is an element of its own. */
+static int close_pieces(ctx *c)
+{
+    int st = KIRI_OK;
+    size_t np = 0;
+    for (size_t i = 0; i < c->nshapes; i++)
+        np += needs_closed(c->shapes[i].mode) && !c->shapes[i].closed;
+    if (np == 0)
+        return KIRI_OK;
+    double eps = c->opt->tolerance;
+    size_t *idx = kiri_calloc(np, sizeof *idx);          /* piece -> shape index */
+    const svg_shape **pieces = kiri_calloc(np, sizeof *pieces);
+    piece_end *ends = kiri_calloc(2 * np, sizeof *ends);
+    size_t *mate = kiri_calloc(2 * np, sizeof *mate), *pos = kiri_calloc(2 * np, sizeof *pos);
+    size_t *chain_of = kiri_calloc(np, sizeof *chain_of); /* piece -> chain */
+    size_t *order = kiri_calloc(np, sizeof *order);
+    unsigned char *rev = kiri_calloc(np, 1), *seen = kiri_calloc(np, 1);
+    chain *chains = kiri_calloc(np, sizeof *chains);
+    size_t nchains = 0;
+    svg_shape *out = NULL;
+    xmlNode **outnodes = NULL;
+    size_t nout = 0;
+    if (!idx || !pieces || !ends || !mate || !pos || !chain_of || !order || !rev || !seen || !chains) {
+        st = kiri_error_set(c->err, KIRI_ERR_NOMEM, c->name, 0, 0, "out of memory");
+        goto out;
+    }
+    for (size_t i = 0, p = 0; i < c->nshapes; i++)
+        if (needs_closed(c->shapes[i].mode) && !c->shapes[i].closed) {
+            idx[p] = i;
+            pieces[p] = &c->shapes[i];
+            p++;
+        }
+    for (size_t p = 0; p < np; p++) {
+        const svg_shape *sh = pieces[p];
+        for (int e = 0; e < 2; e++) {
+            piece_end *pe = &ends[2 * p + e];
+            size_t k = e ? sh->npts - 1 : 0;
+            pe->x = sh->pts[2 * k];
+            pe->y = sh->pts[2 * k + 1];
+            pe->cx = cell_of(pe->x, eps);
+            pe->cy = cell_of(pe->y, eps);
+            pe->piece = p;
+            pe->end = e;
+        }
+    }
+    qsort(ends, 2 * np, sizeof *ends, end_cmp);
+    pair_ends(ends, 2 * np, pieces, eps, mate);
+    for (size_t k = 0; k < 2 * np; k++)
+        pos[2 * ends[k].piece + (size_t)ends[k].end] = k;
+
+    for (size_t p0 = 0; p0 < np; p0++) {
+        if (seen[p0])
+            continue;
+        /* back from p0's first end to the chain's start (or round to p0) */
+        size_t p = p0;
+        int entry = 0, cyc = 0;
+        for (size_t steps = 0; steps <= np; steps++) {
+            size_t m = mate[pos[2 * p + (size_t)entry]];
+            if (m == SIZE_MAX)
+                break;
+            size_t q = ends[m].piece;
+            int qe = 1 - ends[m].end; /* q is entered at its other end */
+            if (q == p0 && qe == 0) {
+                cyc = 1;
+                break;
+            }
+            p = q;
+            entry = qe;
+        }
+        if (cyc) {
+            p = p0;
+            entry = 0;
+        }
+        /* forward from there */
+        size_t n = 0, first = idx[p], npts = 0;
+        int any_explicit = 0;
+        for (;;) {
+            seen[p] = 1;
+            order[n] = p;
+            rev[n] = (unsigned char)entry;
+            n++;
+            chain_of[p] = nchains;
+            first = idx[p] < first ? idx[p] : first;
+            any_explicit |= pieces[p]->explicit_mode;
+            npts += pieces[p]->npts;
+            size_t m = mate[pos[2 * p + (size_t)(1 - entry)]];
+            if (m == SIZE_MAX)
+                break;
+            size_t q = ends[m].piece;
+            if (seen[q])
+                break; /* back at the start: a cycle */
+            p = q;
+            entry = ends[m].end;
+        }
+        size_t mlast = mate[pos[2 * order[n - 1] + (size_t)(1 - rev[n - 1])]];
+        int closed = mlast != SIZE_MAX && ends[mlast].piece == order[0] &&
+                     ends[mlast].end == (int)rev[0];
+        chain *ch = &chains[nchains++];
+        ch->first = first;
+        const svg_shape *fs = &c->shapes[first];
+        char label[160];
+        if (closed) {
+            ch->pts = kiri_malloc(2 * npts * sizeof *ch->pts);
+            if (!ch->pts) {
+                st = kiri_error_set(c->err, KIRI_ERR_NOMEM, c->name, 0, 0, "out of memory");
+                goto out;
+            }
+            size_t k = 0;
+            for (size_t i = 0; i < n; i++) {
+                const svg_shape *sh = pieces[order[i]];
+                for (size_t j = 0; j < sh->npts; j++) {
+                    size_t jj = rev[i] ? sh->npts - 1 - j : j;
+                    double x = sh->pts[2 * jj], y = sh->pts[2 * jj + 1];
+                    if (j == 0 && k > 0)
+                        continue; /* the joint: the previous piece's last point */
+                    ch->pts[2 * k] = x;
+                    ch->pts[2 * k + 1] = y;
+                    k++;
+                }
+            }
+            k--; /* the last point is the first one again */
+            ch->npts = k;
+            ch->closed = k >= 3;
+            if (!ch->closed)
+                kiri_free(ch->pts), ch->pts = NULL;
+        }
+        if (ch->closed)
+            continue;
+        /* still open: the chain's two ends */
+        const svg_shape *s0 = pieces[order[0]], *s1 = pieces[order[n - 1]];
+        size_t k0 = rev[0] ? s0->npts - 1 : 0, k1 = rev[n - 1] ? 0 : s1->npts - 1;
+        svg_shape_label(fs, label, sizeof label);
+        const char *mode = svg_mode_name(fs->mode);
+        char ends_msg[160];
+        if (closed) /* a loop with no area: two pieces along one another */
+            snprintf(ends_msg, sizeof ends_msg, "its pieces meet end to end but enclose no area");
+        else
+            snprintf(ends_msg, sizeof ends_msg, "it runs from (%g, %g) to (%g, %g)%s",
+                     s0->pts[2 * k0], s0->pts[2 * k0 + 1], s1->pts[2 * k1], s1->pts[2 * k1 + 1],
+                     n > 1 ? " through pieces joined end to end" : "");
+        if (any_explicit) {
+            xmlNode *node = c->nodes[first];
+            st = elem_error(c, node, KIRI_ERR_PARSE,
+                            "%s shape is not closed (%s): a %s shape %s a closed curve", mode,
+                            ends_msg, mode,
+                            fs->mode == SVG_MODE_OUTLINE ? "crops the sheet to"
+                                                          : "selects the vertices inside");
+            goto out;
+        }
+        elem_label(c, c->nodes[first], label, sizeof label);
+        if ((st = add_warning(c, fs, label,
+                              "%s shape (by its colour) is not closed (%s); left out", mode,
+                              ends_msg)))
+            goto out;
+    }
+
+    /* the new shape list: closed chains at their first piece, elem renumbered */
+    if (!(out = kiri_calloc(c->nshapes, sizeof *out)) ||
+        !(outnodes = kiri_calloc(c->nshapes, sizeof *outnodes))) {
+        st = kiri_error_set(c->err, KIRI_ERR_NOMEM, c->name, 0, 0, "out of memory");
+        goto out;
+    }
+    size_t elem = 0, prev_elem = SIZE_MAX;
+    int prev_joined = 0;
+    for (size_t i = 0, p = 0; i < c->nshapes; i++) {
+        svg_shape *sh = &c->shapes[i];
+        int piece = needs_closed(sh->mode) && !sh->closed;
+        chain *ch = piece ? &chains[chain_of[p++]] : NULL;
+        if (piece && (!ch->closed || ch->first != i)) {
+            kiri_free(sh->pts);
+            kiri_free(sh->id);
+            continue;
+        }
+        svg_shape *o = &out[nout];
+        *o = *sh;
+        outnodes[nout] = c->nodes[i];
+        if (piece) {
+            kiri_free(o->pts);
+            o->pts = ch->pts;
+            o->npts = ch->npts;
+            o->closed = 1;
+            ch->pts = NULL;
+        }
+        if (nout == 0 || piece || prev_joined || sh->elem != prev_elem)
+            elem += nout > 0;
+        o->elem = elem;
+        prev_elem = sh->elem;
+        prev_joined = piece;
+        nout++;
+    }
+    kiri_free(c->shapes);
+    kiri_free(c->nodes);
+    c->shapes = out;
+    c->nodes = outnodes;
+    c->cap = c->capnodes = c->nshapes;
+    c->nshapes = nout;
+    c->nelem = nout ? elem + 1 : 0;
+    out = NULL;
+    outnodes = NULL;
+out:
+    for (size_t k = 0; k < nchains; k++)
+        kiri_free(chains[k].pts);
+    kiri_free(out);
+    kiri_free(outnodes);
+    kiri_free(chains);
+    kiri_free(seen);
+    kiri_free(rev);
+    kiri_free(order);
+    kiri_free(chain_of);
+    kiri_free(pos);
+    kiri_free(mate);
+    kiri_free(ends);
+    kiri_free(pieces);
+    kiri_free(idx);
+    return st;
+}
+
+/* ---- parsing ---------------------------------------------------------- */
 
 static void capture_error(xml_capture *cap, const xmlError *e)
 {
@@ -915,7 +1462,49 @@ static void on_xml_error(void *data, xmlErrorPtr e)
 #endif
 {
     xmlParserCtxtPtr pc = data;
-    capture_error(pc ? pc->_private : NULL, e);
+    parse_state *ps = pc ? pc->_private : NULL;
+    capture_error(ps ? &ps->cap : NULL, e);
+}
+
+/* SAX2's start of an element, then where the element starts: the parser
+ * stands at the end of its start tag, and the last '<' before that is the
+ * tag's own (XML allows no '<' in attribute values). Only for elements of
+ * the document's own input (not of an entity's). */
+static void on_start_element(void *data, const xmlChar *localname, const xmlChar *prefix,
+                             const xmlChar *uri, int nb_namespaces, const xmlChar **namespaces,
+                             int nb_attributes, int nb_defaulted, const xmlChar **attributes)
+{
+    xmlParserCtxtPtr pc = data;
+    parse_state *ps = pc->_private;
+    xmlNode *before = pc->node;
+    xmlSAX2StartElementNs(data, localname, prefix, uri, nb_namespaces, namespaces, nb_attributes,
+                          nb_defaulted, attributes);
+    xmlNode *n = pc->node;
+    if (!n || n == before || ps->nomem)
+        return;
+    if (kiri_grow((void **)&ps->elems, &ps->capelems, ps->nelems + 1, sizeof *ps->elems)) {
+        ps->nomem = 1;
+        xmlStopParser(pc);
+        return;
+    }
+    elem_pos *ep = &ps->elems[ps->nelems++];
+    ep->pos = SIZE_MAX;
+    ep->line = 0;
+    ep->index = 0;
+    n->_private = (void *)(uintptr_t)ps->nelems;
+    xmlParserInputPtr in = pc->input;
+    if (pc->inputNr != 1 || !in || !in->cur || !in->base || in->cur < in->base)
+        return;
+    const xmlChar *p = in->cur;
+    long nl = 0;
+    while (p > in->base && *p != '<') {
+        p--;
+        nl += *p == '\n';
+    }
+    if (*p != '<')
+        return;
+    ep->pos = (size_t)in->consumed + (size_t)(p - in->base);
+    ep->line = in->line - nl > 0 ? in->line - nl : 0;
 }
 
 static void init_doc_result(ctx *c, svg_doc *doc)
@@ -924,6 +1513,12 @@ static void init_doc_result(ctx *c, svg_doc *doc)
     doc->nshapes = c->nshapes;
     c->shapes = NULL;
     c->nshapes = c->cap = 0;
+    doc->warnings = c->warnings;
+    doc->nwarnings = c->nwarnings;
+    doc->nwarnings_total = c->nwarnings_total;
+    doc->nignored = c->nignored;
+    c->warnings = NULL;
+    c->nwarnings = c->capwarnings = 0;
 }
 
 static void ctx_free(ctx *c)
@@ -935,6 +1530,10 @@ static void ctx_free(ctx *c)
     kiri_free(c->shapes);
     c->shapes = NULL;
     c->nshapes = 0;
+    kiri_free(c->nodes);
+    c->nodes = NULL;
+    kiri_free(c->warnings);
+    c->warnings = NULL;
     svgb_free(&c->b);
     svgc_free(&c->css);
     for (size_t i = 0; i < c->nids; i++)
@@ -952,7 +1551,8 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
     xmlParserCtxtPtr pc = NULL;
     xmlDocPtr xd = NULL;
     svg_doc *doc = NULL;
-    xml_capture cap = {0, 0, ""};
+    parse_state ps;
+    memset(&ps, 0, sizeof ps);
     ctx c;
     memset(&c, 0, sizeof c);
     if (out)
@@ -990,18 +1590,28 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
     /* No network, no DTD loading, no entity substitution (no NOENT), and
      * errors reach only our handler: libxml2 prints nothing. */
     xmlCtxtUseOptions(pc, XML_PARSE_NONET | XML_PARSE_NOERROR | XML_PARSE_NOWARNING);
-    pc->_private = &cap;
+    pc->_private = &ps;
+    c.ps = &ps;
     pc->sax->serror = on_xml_error;
-    pc->record_info = 1;
+    pc->sax->startElementNs = on_start_element;
     c.pc = pc;
     xmlParseDocument(pc);
+    /* columns come from the file's bytes, unless the parser recoded them */
+    if (!pc->input || !pc->input->buf || !pc->input->buf->encoder) {
+        c.src = buf;
+        c.srclen = len;
+    }
     xd = pc->myDoc;
     pc->myDoc = NULL;
-    if (!cap.have && (!xd || !pc->wellFormed))
-        capture_error(&cap, xmlCtxtGetLastError(pc));
+    if (ps.nomem) {
+        st = kiri_error_set(err, KIRI_ERR_NOMEM, name, 0, 0, "out of memory");
+        goto out;
+    }
+    if (!ps.cap.have && (!xd || !pc->wellFormed))
+        capture_error(&ps.cap, xmlCtxtGetLastError(pc));
     if (!xd || !pc->wellFormed) {
-        st = kiri_error_set(err, KIRI_ERR_PARSE, name, cap.have ? cap.line : 0, 0, "%s",
-                            cap.have ? cap.msg : "not well-formed XML");
+        st = kiri_error_set(err, KIRI_ERR_PARSE, name, ps.cap.have ? ps.cap.line : 0, 0, "%s",
+                            ps.cap.have ? ps.cap.msg : "not well-formed XML");
         goto out;
     }
     xmlNode *root = xmlDocGetRootElement(xd);
@@ -1036,7 +1646,7 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
         goto out;
     memset(top.m, 0, sizeof top.m);
     top.m[0] = top.m[3] = 1.0;
-    if (!hidden && (st = walk(&c, root, &top)))
+    if ((!hidden && (st = walk(&c, root, &top))) || (st = close_pieces(&c)))
         goto out;
     init_doc_result(&c, doc);
     if (!doc->has_viewbox)
@@ -1048,10 +1658,9 @@ out:
     ctx_free(&c);
     if (xd)
         xmlFreeDoc(xd);
-    if (pc) {
-        xmlClearNodeInfoSeq(&pc->node_seq); /* not freed by xmlFreeParserCtxt */
+    if (pc)
         xmlFreeParserCtxt(pc);
-    }
+    kiri_free(ps.elems);
     return st;
 }
 

@@ -77,6 +77,19 @@ svg_options svg_options_default(void);
 /* Add a colour rule or change the mode of an existing one. Returns 0, or -1
  * when the table is full. */
 int svg_options_set_color(svg_options *opt, uint32_t rgb, svg_mode mode);
+/* The same from words, as a user types them: color is a CSS colour (a name,
+ * #rgb, #rrggbb, rgb(r,g,b), rgb(r%,g%,b%); svg_parse_color's forms, "none"
+ * is not a colour) and mode a word svg_mode_from_name reads. The rule
+ * matches as any table rule does (that colour exactly, or the nearest
+ * within color_distance), so "green" does not cover lime #00ff00: name the
+ * colour the file uses. KIRI_ERR_PARSE for a bad colour or mode (the
+ * message quotes it), KIRI_ERR_RANGE when the table is full; opt is
+ * unchanged on error. */
+int svg_options_set_color_words(svg_options *opt, const char *color, const char *mode,
+                                kiri_error *err);
+/* "COLOR=MODE" (kiri cut --color) split at its last '=' and passed to
+ * svg_options_set_color_words; no '=' is KIRI_ERR_PARSE. */
+int svg_options_parse_color_arg(svg_options *opt, const char *arg, kiri_error *err);
 
 /* One polyline. The subpaths of one element become consecutive shapes that
  * share elem, line, id and mode. Consecutive duplicate points are dropped; a
@@ -86,13 +99,36 @@ typedef struct svg_shape {
     svg_mode mode;
     int closed;
     long line;       /* line of the element in the file, 0 when unknown */
+    long column;     /* column of its '<' (1-based, in characters), 0 when unknown */
     char *id;        /* the element's id attribute, NULL when it has none */
     const char *tag; /* "path", "rect", "circle", ... (static storage) */
+    size_t index;    /* the element among the file's drawable elements (path,
+                        rect, circle, ellipse, line, polyline, polygon) in
+                        document order, 1-based; 0 when unknown */
     size_t elem;     /* the source element: 0, 1, 2, ... over the elements
                         that gave shapes, in document order */
+    int explicit_mode; /* 1: data-kiri or a class (on it or an ancestor) gave
+                          the mode; 0: a colour or unmatched_mode did */
     size_t npts;
     double *pts;     /* 2 * npts values: x0 y0 x1 y1 ... */
 } svg_shape;
+
+/* How errors and warnings name an element: `<path id="anchor">` when it has
+ * an id, else `<line> #212` (its index). Writes at most size bytes (always
+ * terminated when size > 0); returns buf. */
+char *svg_shape_label(const svg_shape *s, char *buf, size_t size);
+
+/* Something the parse left out or changed and the user should hear of, at
+ * an element: a colour-derived fix, handle or outline shape that is open.
+ * message begins with the element (`<line> #212 (x1=70.7, y1=317.3): `). */
+typedef struct svg_warning {
+    long line, column; /* as in svg_shape, 0 when unknown */
+    char message[320];
+} svg_warning;
+
+/* At most this many warnings are kept (svg_doc.nwarnings); the rest are
+ * only counted. */
+#define SVG_MAX_WARNINGS 100
 
 /* A parsed document; owns its shapes. Free with svg_doc_free.
  * The viewBox is the root's viewBox when it has a valid one. Without one:
@@ -114,22 +150,45 @@ typedef struct svg_doc {
     int has_size;
     size_t nshapes;
     svg_shape *shapes;
+    size_t nignored;        /* polylines left out by mode ignore */
+    size_t nwarnings;       /* warnings kept, <= SVG_MAX_WARNINGS */
+    size_t nwarnings_total; /* warnings raised, kept or not */
+    svg_warning *warnings;  /* in document order */
 } svg_doc;
 
 /* Parse an SVG document held in memory. name is used in error records (may be
  * NULL). opt NULL means svg_options_default(). On success *out is a new
- * document; on error *out is NULL and err says what and where:
- *  - not well-formed XML: KIRI_ERR_PARSE, file, line and libxml2's message;
- *  - bad path data: KIRI_ERR_PARSE, the line where the element starts,
- *    column = 1-based position in the d attribute, message "bad path data at
- *    offset N in d: ..." with N the 0-based byte offset (so column = N + 1)
- *    into the attribute value as XML delivers it (after attribute-value
- *    normalisation: a newline or tab counts as one space, character and
- *    entity references are expanded); a coordinate that overflows only after
- *    the element's transform gives KIRI_ERR_NUMERIC, same message form;
- *  - bad points / transform / length / viewBox / data-kiri: KIRI_ERR_PARSE with
- *    the element's line and a message naming the attribute;
+ * document; on error *out is NULL and err says what and where.
+ *
+ * An error about an element has the line and column where the element
+ * starts (its '<'; the column counts characters, so a file of one long
+ * line is still navigable) and a message that begins with the element:
+ * `<path id="anchor">: ` when it has an id, else its tag, its index among
+ * the drawable elements and its first coordinates as written:
+ * `<line> #212 (x1=70.7, y1=317.3): `. Then:
+ *  - not well-formed XML: KIRI_ERR_PARSE, file, line and libxml2's message
+ *    (no element);
+ *  - bad path data: KIRI_ERR_PARSE, "bad path data at offset N in d: ..."
+ *    with N the 0-based byte offset into the attribute value as XML
+ *    delivers it (after attribute-value normalisation: a newline or tab
+ *    counts as one space, character and entity references are expanded);
+ *    a coordinate that overflows only after the element's transform gives
+ *    KIRI_ERR_NUMERIC, same message form;
+ *  - bad points / transform / length / viewBox / data-kiri: KIRI_ERR_PARSE
+ *    with a message naming the attribute;
+ *  - a fix, handle or outline shape that is open, when data-kiri or a class
+ *    gave its mode: KIRI_ERR_PARSE "fix shape is not closed: ...";
  *  - too many points: KIRI_ERR_RANGE; out of memory: KIRI_ERR_NOMEM.
+ *
+ * Closed curves from pieces: open fix, handle and outline shapes (of one
+ * mode) whose ends meet within the flattening tolerance are joined, as
+ * tools that draw an outline as many <line> elements need; a chain that
+ * comes back to its start becomes one closed shape (the element, line and
+ * id of its first piece in document order, an elem of its own). A chain
+ * still open is an error as above when a piece's mode was explicit, else a
+ * warning in doc->warnings naming the first piece and the chain's two
+ * ends, and the chain is left out. The parse never prints.
+ *
  * The parse never touches the network, loads no DTD and substitutes no
  * external entities. Unknown elements and attributes are skipped, as are
  * defs, clipPath, mask, symbol, marker, pattern, metadata, style, text,
