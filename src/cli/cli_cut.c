@@ -15,7 +15,7 @@
 static void cut_usage_line(FILE *f)
 {
     fprintf(f, "usage: kiri cut IN.obj PATTERN.svg [PATTERN.svg ...] -o OUT.obj [--snap F]\n"
-               "                [--clamp-weight W] [--tolerance F]\n");
+               "                [--clamp-weight W] [--tolerance F] [--color COLOR=MODE ...]\n");
 }
 
 static void cut_help(FILE *f)
@@ -27,11 +27,17 @@ static void cut_help(FILE *f)
             "cut along every cut and clamp shape at once. The rest plane comes from the\n"
             "OBJ's vt coordinates, or from x and y when the file has none.\n\n"
             "Shapes by mode (class, data-kiri, or stroke colour: red/black cut, blue fold,\n"
-            "green fix, magenta handle):\n"
+            "green/lime fix, magenta handle; --color changes what a colour means):\n"
             "  cut     walk the curve: insert a vertex at each edge crossing, split faces\n"
             "  clamp   follow the existing edges closest to the curve (no new vertices)\n"
             "  fold    insert the curve's edges and mark them as creases, no cut\n"
             "  fix, handle   closed shapes selecting the vertices inside them\n"
+            "  outline a closed shape the sheet is cropped to\n"
+            "  ignore  left out\n"
+            "Open fix, handle and outline pieces whose ends meet are joined into one\n"
+            "closed curve. One still open is an error when its data-kiri or class says\n"
+            "the mode, and a warning (file:line:column: warning: ..., the shape left\n"
+            "out) when its colour does.\n"
             "The OBJ written keeps the fixed and handle vertices and the creases as\n"
             "`# kiri:` comment lines, which kiri solve takes up.\n"
             "A curve that starts or ends inside a face begins or ends at its first or\n"
@@ -44,8 +50,14 @@ static void cut_help(FILE *f)
             "  --clamp-weight W    clamp cost = edge length + W * distance from the curve\n"
             "                      (default 1)\n"
             "  --tolerance F       flatten curves to within F mean edge lengths\n"
-            "                      (default 0.05)\n\n"
-            "prints key: value lines: crossings (vertices inserted), snapped, face_splits,\n"
+            "                      (default 0.05)\n"
+            "  --color COLOR=MODE  shapes of this stroke (or fill) colour take MODE (cut,\n"
+            "                      clamp, fold, fix, handle, outline, ignore); COLOR is a\n"
+            "                      CSS colour: a name, #rgb, #rrggbb, rgb(r,g,b) or\n"
+            "                      rgb(r%%,g%%,b%%). Repeatable. A colour within 64 (RGB\n"
+            "                      distance) of a table colour takes the nearest's mode.\n\n"
+            "prints key: value lines: shapes (polylines read, per mode: shapes: cut=12\n"
+            "fold=3, or none), crossings (vertices inserted), snapped, face_splits,\n"
             "edges_cut, cut_length (rest-plane length of the edges cut), creases, fixed,\n"
             "handles, missed (shapes that touched nothing), gaps, vertices, edges, faces,\n"
             "boundary_loops, components, valid (yes, or no and why).\n\n"
@@ -59,7 +71,7 @@ static int cut_usage_error(const char *msg, const char *arg)
 }
 
 
-enum { OPT_SNAP = 256, OPT_CLAMP_WEIGHT, OPT_TOLERANCE };
+enum { OPT_SNAP = 256, OPT_CLAMP_WEIGHT, OPT_TOLERANCE, OPT_COLOR };
 
 static const struct option cut_options[] = {
     {"help", no_argument, NULL, 'h'},
@@ -67,6 +79,7 @@ static const struct option cut_options[] = {
     {"snap", required_argument, NULL, OPT_SNAP},
     {"clamp-weight", required_argument, NULL, OPT_CLAMP_WEIGHT},
     {"tolerance", required_argument, NULL, OPT_TOLERANCE},
+    {"color", required_argument, NULL, OPT_COLOR},
     {NULL, 0, NULL, 0},
 };
 
@@ -93,6 +106,7 @@ struct cut_args {
     const char **pats;
     size_t npats;
     map_options o;
+    svg_options so; /* the colour table, with the --color overrides */
 };
 
 /* Read the command line into ca, in the order typed, then check that it
@@ -104,6 +118,7 @@ static int cut_parse(int argc, char **argv, struct cut_args *ca)
     cli_args a;
     memset(ca, 0, sizeof *ca);
     ca->o = map_options_default();
+    ca->so = svg_options_default();
     ca->pats = kiri_calloc((size_t)(argc > 0 ? argc : 1), sizeof *ca->pats);
     if (!ca->pats) {
         fprintf(stderr, "kiri cut: out of memory\n");
@@ -124,6 +139,17 @@ static int cut_parse(int argc, char **argv, struct cut_args *ca)
         case CLI_ARG_UNKNOWN:
             code = cut_usage_error("unknown option", a.typed);
             break;
+        case OPT_COLOR: {
+            kiri_error cerr;
+            if (!a.value) {
+                code = cut_usage_error("missing COLOR=MODE after", a.typed);
+            } else if (svg_options_parse_color_arg(&ca->so, a.value, &cerr)) {
+                fprintf(stderr, "kiri cut: --color %s: %s\n", a.value, cerr.message);
+                cut_usage_line(stderr);
+                code = CLI_USAGE;
+            }
+            break;
+        }
         case CLI_ARG_OPERAND: /* the mesh first, then the patterns */
             if (!ca->in)
                 ca->in = a.value;
@@ -156,8 +182,58 @@ static int cut_load(const struct cut_args *ca, mesh *m, svg_doc ***docs, kiri_er
     if (!*docs)
         return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
     for (size_t k = 0; k < ca->npats && !rc; k++)
-        rc = map_read_svg(m, ca->pats[k], NULL, &ca->o, &(*docs)[k], err);
+        rc = map_read_svg(m, ca->pats[k], &ca->so, &ca->o, &(*docs)[k], err);
     return rc;
+}
+
+/* Each pattern's warnings on stderr, as file:line:column: warning: ... */
+static void cut_warnings(const struct cut_args *ca, svg_doc *const *docs)
+{
+    for (size_t k = 0; docs && k < ca->npats; k++) {
+        const svg_doc *d = docs[k];
+        if (!d)
+            continue;
+        for (size_t i = 0; i < d->nwarnings; i++) {
+            const svg_warning *w = &d->warnings[i];
+            fprintf(stderr, "%s", ca->pats[k]);
+            if (w->line > 0)
+                fprintf(stderr, ":%ld", w->line);
+            if (w->line > 0 && w->column > 0)
+                fprintf(stderr, ":%ld", w->column);
+            fprintf(stderr, ": warning: %s\n", w->message);
+        }
+        if (d->nwarnings_total > d->nwarnings)
+            fprintf(stderr, "%s: warning: %zu more warnings not shown\n", ca->pats[k],
+                    d->nwarnings_total - d->nwarnings);
+    }
+}
+
+/* shapes: the polylines read from every pattern, counted per mode
+ * ("shapes: cut=12 fold=3 ignore=2", modes in svg_mode order, those with
+ * none left out; "shapes: none" when there are none). */
+static void cut_report_shapes(FILE *rep, svg_doc *const *docs, size_t ndocs)
+{
+    size_t count[SVG_MODE_COUNT] = {0}, ignored = 0;
+    for (size_t k = 0; k < ndocs; k++) {
+        for (size_t i = 0; i < docs[k]->nshapes; i++) {
+            svg_mode md = docs[k]->shapes[i].mode;
+            if (md >= 0 && md < SVG_MODE_COUNT)
+                count[md]++;
+        }
+        ignored += docs[k]->nignored;
+    }
+    int any = 0;
+    fprintf(rep, "shapes:");
+    for (int md = 0; md < SVG_MODE_COUNT; md++)
+        if (count[md]) {
+            fprintf(rep, " %s=%zu", svg_mode_name((svg_mode)md), count[md]);
+            any = 1;
+        }
+    if (ignored) {
+        fprintf(rep, " ignore=%zu", ignored);
+        any = 1;
+    }
+    fprintf(rep, "%s\n", any ? "" : " none");
 }
 
 /* The key: value lines but the last (valid:), in the order help gives. */
@@ -203,8 +279,9 @@ int cli_cut(int argc, char **argv)
     if (code >= 0)
         goto out;
     code = CLI_BAD_INPUT;
-    if (cut_load(&ca, &m, &docs, &err) ||
-        map_apply(&m, (const svg_doc *const *)docs, ca.pats, ca.npats, &ca.o, &res, &err))
+    int loaded = cut_load(&ca, &m, &docs, &err) == KIRI_OK;
+    cut_warnings(&ca, docs);
+    if (!loaded || map_apply(&m, (const svg_doc *const *)docs, ca.pats, ca.npats, &ca.o, &res, &err))
         goto fail;
     int valid = mesh_validate(&m, &verr) == KIRI_OK;
 
@@ -212,6 +289,7 @@ int cli_cut(int argc, char **argv)
     FILE *rep = to_stdout ? stderr : stdout;
     if (!valid) {
         /* a bug, not bad input: say so and write nothing */
+        cut_report_shapes(rep, docs, ca.npats);
         cut_report(rep, &m, &res);
         fprintf(rep, "valid: no %s\n", verr.message);
         kiri_fail(&err, KIRI_ERR_TOPOLOGY, "the cut mesh is not valid (%s); nothing written", verr.message);
@@ -221,6 +299,7 @@ int cli_cut(int argc, char **argv)
     if (to_stdout ? mesh_obj_write_stream(&m, stdout, "<stdout>", &err)
                   : mesh_obj_write(&m, ca.out, &err))
         goto fail;
+    cut_report_shapes(rep, docs, ca.npats);
     cut_report(rep, &m, &res);
     fprintf(rep, "valid: yes\n");
     code = CLI_OK;
