@@ -234,6 +234,7 @@ static void test_walk_interior(void **state)
     td_init(&d);
     td_seg(&d, SVG_MODE_CUT, 0.5, 1.5, 3.5, 1.5);
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -292,6 +293,7 @@ static void test_walk_along_edges(void **state)
     td_init(&d);
     td_seg(&d, SVG_MODE_CUT, 0, 2, 4, 2);
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -341,6 +343,7 @@ static void test_walk_border_to_border(void **state)
     td_init(&d);
     td_seg(&d, SVG_MODE_CUT, 0, 1.3, 4, 2.9);
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -414,6 +417,7 @@ static void test_walk_leaves_and_reenters(void **state)
     const double p[] = {1.5, 2.5, 1.5, -1, 2.5, -1, 2.5, 2.5};
     td_add(&d, SVG_MODE_CUT, 0, 4, p);
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -439,6 +443,7 @@ static void test_walk_closed_loop(void **state)
     const double p[] = {0.5, 0.5, 2.5, 0.5, 2.5, 2.5, 0.5, 2.5};
     td_add(&d, SVG_MODE_CUT, 1, 4, p);
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -462,6 +467,7 @@ static void test_walk_snap(void **state)
     td_init(&d);
     td_seg(&d, SVG_MODE_CUT, -0.5, 1.02, 4.5, 1.02);
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -552,6 +558,7 @@ static void test_walk_hex(void **state)
     td_seg(&d, SVG_MODE_CUT, -2.5, -1.4433756729740643, 1.5, 2.0207259421636903);
     td_seg(&d, SVG_MODE_FOLD, -4, 0, 4, 0); /* along the row of edges through the centre */
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -575,6 +582,7 @@ static void test_fold_creases(void **state)
     td_init(&d);
     td_seg(&d, SVG_MODE_FOLD, 0, 2, 4, 2);
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     apply_ok(&m, &d, &o, &r);
@@ -709,6 +717,7 @@ static void test_walk_random(void **state)
                 td_add(&d, rnd() < 0.8 ? SVG_MODE_CUT : SVG_MODE_FOLD, closed, n, p);
             }
             map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
             map_result r;
             map_result_init(&r);
             kiri_error err = {0};
@@ -1114,6 +1123,7 @@ static void test_walk_many_segments(void **state)
     doc.shapes = &sh;
     const svg_doc *docs[1] = {&doc};
     map_options o = ident();
+    o.keep = 0; /* the walk before issue 16: test_cut_props.c covers keep */
     map_result r;
     map_result_init(&r);
     clock_t t0 = clock();

@@ -17,6 +17,7 @@ map_options map_options_default(void)
     o.snap = 0.05;
     o.clamp_weight = 1.0;
     o.tolerance = 0.05;
+    o.keep = 1;
     o.has_transform = 0;
     o.transform[0] = o.transform[3] = 1.0;
     return o;
@@ -311,6 +312,7 @@ typedef struct apply_ctx {
     uint8_t *fixmark, *handlemark; /* per vertex of the walked mesh */
     map_result r;
     double snap; /* absolute */
+    double unresolved_min; /* the shortest unresolved piece seen by map.c */
 } apply_ctx;
 
 static int apply_nomem(kiri_error *err)
@@ -389,6 +391,33 @@ static int apply_creases(apply_ctx *c, kiri_error *err)
     return KIRI_OK;
 }
 
+/* A walked shape that touched nothing though it lies on the sheet is too
+ * small for the mesh: unresolved, its size (the diagonal of its bounding
+ * box) the piece to resolve. */
+static void missed_on_sheet(apply_ctx *c, const shape_ref *r)
+{
+    svg_mode md = r->sh->mode;
+    if ((md != SVG_MODE_CUT && md != SVG_MODE_FOLD) || r->n < 2 ||
+        map_grid_face_at(&c->w.grid, &c->work, r->pts) == MESH_NONE)
+        return;
+    double len = 0, lo[2] = {INFINITY, INFINITY}, hi[2] = {-INFINITY, -INFINITY};
+    size_t nseg = r->closed ? r->n : r->n - 1;
+    for (size_t i = 0; i < r->n; i++)
+        for (int k = 0; k < 2; k++) {
+            lo[k] = r->pts[2 * i + k] < lo[k] ? r->pts[2 * i + k] : lo[k];
+            hi[k] = r->pts[2 * i + k] > hi[k] ? r->pts[2 * i + k] : hi[k];
+        }
+    for (size_t i = 0; i < nseg; i++) {
+        const double *a = &r->pts[2 * i], *b = &r->pts[2 * ((i + 1) % r->n)];
+        len += hypot(b[0] - a[0], b[1] - a[1]);
+    }
+    double size = hypot(hi[0] - lo[0], hi[1] - lo[1]);
+    c->r.unresolved++;
+    c->r.unresolved_length += len;
+    if (size > 0 && size < c->unresolved_min)
+        c->unresolved_min = size;
+}
+
 /* 4. Select the vertices inside fix and handle shapes, on the walked mesh
  * before the cut (the cut's vertex map carries them over); then count the
  * shapes that touched nothing, and fail for a document none of whose
@@ -410,8 +439,10 @@ static int apply_selections(apply_ctx *c, size_t ndocs, const char *const *names
         while (b < c->nrefs && c->refs[b].doc == d) {
             if (c->refs[b].touched)
                 hitcount++;
-            else
+            else {
                 c->r.missed++;
+                missed_on_sheet(c, &c->refs[b]);
+            }
             b++;
         }
         if (b > a && hitcount == 0)
@@ -443,6 +474,12 @@ static int apply_cut(apply_ctx *c, kiri_error *err)
     r->snapped = c->w.snapped;
     r->face_splits = c->w.face_splits;
     r->gaps = c->w.gaps;
+    r->relocated = c->w.relocated;
+    r->corners = c->w.corners;
+    r->unresolved += c->w.unresolved;
+    r->unresolved_length += c->w.unresolved_len;
+    double lmin = c->w.unresolved_min < c->unresolved_min ? c->w.unresolved_min : c->unresolved_min;
+    r->resolve_edge = r->unresolved && isfinite(lmin) ? lmin / MAP_KEEP_MIN_SEG : 0;
     r->components = mesh_count_components(work);
     if (r->components == 0) /* it allocates, and says 0 when that fails */
         return apply_nomem(err);
@@ -480,6 +517,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
     if ((rc = apply_check(m, &o, err)))
         goto out;
     c.snap = o.snap * mesh_mean_edge_rest_length(m);
+    c.unresolved_min = INFINITY;
     if ((rc = make_refs(m, docs, names, ndocs, &o, &c.refs, &c.nrefs, err)))
         goto out;
     if ((rc = mesh_copy(&c.work, m, err)))
@@ -489,6 +527,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
         goto out;
     }
     c.walk_ready = 1;
+    c.w.keep = o.keep;
     c.snap = c.w.snap;
     /* the order matters: clamps and selections see the walked mesh, and
      * the one cut comes last, after everything that reads the uncut mesh */

@@ -22,11 +22,47 @@ typedef struct map_options {
     double snap;         /* walk: a crossing within snap * L of a vertex uses the vertex */
     double clamp_weight; /* clamp: cost of an edge = length + weight * distance from the curve */
     double tolerance;    /* curve flattening tolerance (map_read_svg), fraction of L */
+    int keep;            /* walk keeps the drawing (MAP_KEEP_*, default 1); 0: the walk
+                            of before issue 16 (the curve snaps to vertices, a corner
+                            inside a face becomes a chord, end pieces inside a face
+                            are dropped) */
     int has_transform;
     double transform[6];
 } map_options;
 
-/* snap 0.05, clamp_weight 1, tolerance 0.05, no transform (fit). */
+/* How walk mode keeps the drawing (fractions of L, angles in degrees).
+ * Before a curve is walked:
+ *  - its corners are found: the open ends, every point where it turns by
+ *    more than MAP_KEEP_TURN, and the points Douglas-Peucker keeps at
+ *    MAP_KEEP_FLAT (so that a chord across a face strays at most about that
+ *    far from the curve). Two corners closer than MAP_KEEP_MIN_SEG are more
+ *    than the mesh can resolve without slivers: the one that turns less
+ *    goes, and the piece between them is counted in map_result.unresolved;
+ *  - each corner gets a vertex: one already there; else the nearest
+ *    movable vertex within MAP_KEEP_CORNER_R moved onto it; else one within
+ *    the snap distance used as it is; else a vertex on the face's edge
+ *    (within snap of it) or a new vertex poking the face (mesh_poke_face);
+ *  - then every movable vertex within MAP_KEEP_CURVE_R of the curve moves
+ *    to its nearest point on it, nearest first.
+ * Movable: an original interior vertex of one fan, on no curve yet (a
+ * vertex a curve has placed is pinned for the later ones). A move is made
+ * only when every face round the vertex stays convex and counter-clockwise
+ * in the rest plane, with no corner angle under MAP_KEEP_MIN_ANGLE and no
+ * area under MAP_KEEP_MIN_AREA of the median face (or, for a face already
+ * under those, no worse than it was); otherwise the walk splits edges as
+ * before. A moved vertex takes the start shape's point at its new rest
+ * position (barycentric in its old star), so a flat start stays flat and
+ * a curved one keeps its surface. The walk then finds the curve through
+ * those vertices, snapping only to vertices that could not move. */
+#define MAP_KEEP_TURN 20.0
+#define MAP_KEEP_FLAT 0.02
+#define MAP_KEEP_MIN_SEG 0.25
+#define MAP_KEEP_CORNER_R 0.75
+#define MAP_KEEP_CURVE_R 0.3
+#define MAP_KEEP_MIN_ANGLE 12.0
+#define MAP_KEEP_MIN_AREA 0.1
+
+/* snap 0.05, clamp_weight 1, tolerance 0.05, keep 1, no transform (fit). */
 map_options map_options_default(void);
 
 /* What map_apply did. Vertex lists are ascending indices into the cut mesh,
@@ -43,6 +79,16 @@ typedef struct map_result {
     double cut_length;  /* their total rest-plane length */
     size_t creases;     /* edges marked MESH_EF_CREASE by fold shapes */
     size_t missed;      /* shapes that touched nothing (off the sheet, inside one face) */
+    size_t relocated;   /* walk: vertices moved onto a curve (MAP_KEEP_*) */
+    size_t corners;     /* walk: drawn corners given a vertex (moved there or new) */
+    size_t unresolved;  /* pieces of walked curves too short for the mesh: corners
+                           dropped (closer than MAP_KEEP_MIN_SEG) and shapes on the
+                           sheet that touched nothing */
+    double unresolved_length; /* their total length (rest plane) */
+    double resolve_edge; /* a mean edge length that would resolve them all (the
+                            shortest piece / MAP_KEEP_MIN_SEG); 0 when none */
+    double clamp_deviation; /* clamp: the largest Hausdorff distance (both ways)
+                               between a clamp shape and its path, in units of L */
     size_t components;  /* of the mesh after cutting */
     uint32_t *fixed;    /* vertices selected by fix shapes (all copies of split ones) */
     size_t n_fixed;

@@ -113,9 +113,24 @@ typedef struct map_walk {
     size_t cap_tags;
     map_stamp fs, vs, es;
     map_vec faces;    /* scratch */
+    map_vec kfaces;   /* scratch of map_keep.c */
+    int keep;         /* run map_keep_polyline first (map_options.keep) */
+    uint8_t *pin;     /* per vertex slot: on a curve already, never moved again */
+    size_t cap_pin;
+    double L;         /* mean edge rest length of the mesh walked */
+    double area_med;  /* median rest area of its faces (the sliver bound's unit) */
     /* counters */
     size_t crossings, snapped, face_splits, gaps;
+    size_t relocated, corners; /* vertices moved onto a curve; vertices put at corners */
+    size_t unresolved;         /* pieces of curves too short to resolve */
+    double unresolved_len, unresolved_min;
 } map_walk;
+
+/* Walk mode's fidelity step (map_keep.c), run by map_walk_polyline before
+ * the walk: put a vertex at each corner of the polyline (moving a nearby
+ * vertex there, or poking the face), then move the vertices near the curve
+ * onto it (map.h gives the rule and the tolerances). */
+int map_keep_polyline(map_walk *w, const double *pts, size_t n, int closed, kiri_error *err);
 
 int map_walk_init(map_walk *w, mesh *m, double snap);
 void map_walk_free(map_walk *w);

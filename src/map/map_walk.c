@@ -41,9 +41,40 @@ int map_walk_sync(map_walk *w)
             return -1;
         memset(w->tags + old, 0, w->cap_tags - old);
     }
+    if (m->nv > w->cap_pin) {
+        size_t old = w->cap_pin;
+        if (kiri_grow((void **)&w->pin, &w->cap_pin, m->nv, 1))
+            return -1;
+        memset(w->pin + old, 0, w->cap_pin - old);
+    }
     if (map_stamp_reserve(&w->vs, m->nv) || map_stamp_reserve(&w->es, ne) ||
         map_stamp_reserve(&w->fs, m->nf))
         return -1;
+    return 0;
+}
+
+static int cmp_double(const void *pa, const void *pb)
+{
+    double a = *(const double *)pa, b = *(const double *)pb;
+    return a < b ? -1 : a > b ? 1 : 0;
+}
+
+/* The median rest area of m's live faces (0 for none). */
+static int median_face_area(const mesh *m, double *med)
+{
+    *med = 0;
+    double *a = kiri_malloc((m->nf ? m->nf : 1) * sizeof *a);
+    if (!a)
+        return -1;
+    size_t n = 0;
+    for (uint32_t f = 0; f < m->nf; f++)
+        if (!mesh_face_deleted(m, f))
+            a[n++] = mesh_face_rest_area(m, f);
+    if (n) {
+        qsort(a, n, sizeof *a, cmp_double);
+        *med = n % 2 ? a[n / 2] : 0.5 * (a[n / 2 - 1] + a[n / 2]);
+    }
+    kiri_free(a);
     return 0;
 }
 
@@ -53,8 +84,12 @@ int map_walk_init(map_walk *w, mesh *m, double snap)
     w->m = m;
     w->nv_orig = m->nv;
     double L = mesh_mean_edge_rest_length(m);
-    w->eps = 1e-9 * (L > 0 ? L : 1.0);
+    w->L = L > 0 ? L : 1.0;
+    w->eps = 1e-9 * w->L;
     w->snap = snap > w->eps ? snap : w->eps;
+    w->unresolved_min = INFINITY;
+    if (median_face_area(m, &w->area_med))
+        return -1;
     if (map_grid_build(&w->grid, m) || map_walk_sync(w)) {
         map_walk_free(w);
         return -1;
@@ -68,6 +103,8 @@ void map_walk_free(map_walk *w)
         return;
     map_grid_free(&w->grid);
     kiri_free(w->tags);
+    kiri_free(w->pin);
+    map_vec_free(&w->kfaces);
     map_stamp_free(&w->fs);
     map_stamp_free(&w->vs);
     map_stamp_free(&w->es);
@@ -583,6 +620,8 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
     *n_edges = 0;
     if (n < 2)
         return KIRI_OK;
+    if (w->keep && (rc = map_keep_polyline(w, pts_in, n, closed, err)))
+        return rc;
     size_t np = closed ? n + 2 : n;
     pts = kiri_malloc(2 * np * sizeof *pts);
     cum = kiri_malloc(np * sizeof *cum);

@@ -5,6 +5,7 @@
 #include "base/alloc.h"
 
 #include <assert.h>
+#include <math.h>
 #include <stdlib.h>
 #include <string.h>
 
@@ -222,6 +223,85 @@ int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e
 #ifdef KIRI_DEBUG
     const uint32_t touched[2] = {a, b};
     MESH_DEBUG_CHECK_AT(m, touched, 2);
+#endif
+    return KIRI_OK;
+}
+
+/* ---- poking a face ------------------------------------------------------- */
+
+int mesh_poke_face(mesh *m, uint32_t f, const double rest[2], const double x[3], uint32_t *new_v,
+                   kiri_error *err)
+{
+    kiri_error_clear(err);
+    if (!m || bad_face(m, f))
+        return kiri_fail(err, KIRI_ERR_INVALID, "poke_face: face %u is out of range or deleted", f);
+    if (!rest || !(rest[0] == rest[0]) || !(rest[1] == rest[1]))
+        return kiri_fail(err, KIRI_ERR_INVALID, "poke_face: the new vertex has no rest position");
+    size_t k = mesh_face_degree(m, f);
+    if (mesh_reserve(m, m->nv + 1, m->nh / 2 + k, m->nf + k - 1))
+        return kiri_fail(err, KIRI_ERR_NOMEM, "poke_face: out of memory");
+    hvec hs = {0};
+    if (hvec_reserve(&hs, k))
+        return kiri_fail(err, KIRI_ERR_NOMEM, "poke_face: out of memory");
+    MESH_FOR_FACE_HE(m, f, h)
+    {
+        hs.a[hs.n++] = h;
+    }
+    double xv[3] = {0, 0, 0}, best = -INFINITY;
+    if (x) {
+        memcpy(xv, x, sizeof xv);
+    } else {
+        /* the 3D point of the fan triangle (v0, v_i, v_i+1) holding rest,
+         * by barycentric coordinates; the one it is nearest to otherwise */
+        const uint32_t v0 = mesh_he_from(m, hs.a[0]);
+        for (size_t i = 1; i + 1 < k; i++) {
+            uint32_t vi = mesh_he_from(m, hs.a[i]), vj = m->he_to[hs.a[i]];
+            const double *a = &m->rest[2 * v0], *b = &m->rest[2 * vi], *c = &m->rest[2 * vj];
+            double d = (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]);
+            if (!(d != 0))
+                continue;
+            double l1 = ((rest[0] - a[0]) * (c[1] - a[1]) - (rest[1] - a[1]) * (c[0] - a[0])) / d;
+            double l2 = ((b[0] - a[0]) * (rest[1] - a[1]) - (b[1] - a[1]) * (rest[0] - a[0])) / d;
+            double l0 = 1 - l1 - l2;
+            double mn = l0 < l1 ? (l0 < l2 ? l0 : l2) : (l1 < l2 ? l1 : l2);
+            if (mn > best) {
+                best = mn;
+                for (int c3 = 0; c3 < 3; c3++)
+                    xv[c3] = l0 * m->x[3 * v0 + c3] + l1 * m->x[3 * vi + c3] + l2 * m->x[3 * vj + c3];
+            }
+        }
+    }
+    if (!x && best == -INFINITY) { /* a degenerate face: its centroid */
+        for (size_t i = 0; i < k; i++)
+            for (int c3 = 0; c3 < 3; c3++)
+                xv[c3] += m->x[3 * m->he_to[hs.a[i]] + c3] / (double)k;
+    }
+    uint32_t w = mesh_add_vertex(m, xv, rest);
+    /* spoke i joins v_i (the from-vertex of hs[i]) and w: halfedge s + 2i
+     * runs v_i -> w, s + 2i + 1 runs w -> v_i */
+    uint32_t s = mesh_add_edge(m);
+    for (size_t i = 1; i < k; i++)
+        mesh_add_edge(m);
+    for (size_t i = 0; i < k; i++) {
+        uint32_t h = hs.a[i], vi = mesh_he_from(m, h);
+        uint32_t in = s + 2 * (uint32_t)((i + 1) % k); /* v_i+1 -> w */
+        uint32_t out = s + 2 * (uint32_t)i + 1;        /* w -> v_i */
+        uint32_t t = i ? mesh_add_face(m) : f;
+        m->fflags[t] = m->fflags[f];
+        m->he_to[s + 2 * i] = w;
+        m->he_to[out] = vi;
+        mesh_he_link(m, h, in);
+        mesh_he_link(m, in, out);
+        mesh_he_link(m, out, h);
+        m->he_face[h] = m->he_face[in] = m->he_face[out] = t;
+        m->fhe[t] = h;
+    }
+    m->vhe[w] = s + 1;
+    hvec_free(&hs);
+    if (new_v)
+        *new_v = w;
+#ifdef KIRI_DEBUG
+    MESH_DEBUG_CHECK_AT(m, &w, 1);
 #endif
     return KIRI_OK;
 }

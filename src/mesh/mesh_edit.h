@@ -58,6 +58,18 @@ int mesh_split_edge(mesh *m, uint32_t e, double t, uint32_t *new_v, uint32_t *ne
 int mesh_split_face(mesh *m, uint32_t f, uint32_t a, uint32_t b, uint32_t *new_e,
                     uint32_t *new_f, kiri_error *err);
 
+/* Poke face f: a new vertex w = *new_v (= old m->nv) at rest position rest
+ * (which should lie inside f), joined by a new edge to every corner, so f
+ * of degree k becomes k triangles (f keeps the one on its fhe halfedge,
+ * k - 1 faces are appended, each copying f's flags). x (may be NULL) is
+ * w's 3D position; NULL interpolates it from f's corners (barycentric, in
+ * the triangle of the fan from f's first corner that holds rest). Spoke i
+ * (edge old slot count + i) joins the from-vertex of the i-th halfedge of f
+ * from fhe[f] to w. O(deg f). Used to put a vertex at a drawn corner that
+ * lies inside a face. */
+int mesh_poke_face(mesh *m, uint32_t f, const double rest[2], const double x[3], uint32_t *new_v,
+                   kiri_error *err);
+
 /* Cut interior edge e (from a to b along halfedge 2e) into two boundary
  * edges, the two lips of an incision. Edge e keeps halfedge 2e in its face;
  * the new edge e' = *new_e takes over the face of 2e+1 (halfedge 2e'+1,
