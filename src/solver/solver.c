@@ -418,9 +418,6 @@ typedef struct aa_state {
  * inner product, a second the new point. */
 static double *aa_step(pd_solver *pd, aa_state *st, double *x, const double *f, int threads, int *acc)
 {
-#ifndef _OPENMP
-    (void)threads; /* (read only by the pragmas) */
-#endif
     size_t n3 = 3 * (size_t)pd->n;
     int m = st->m;
     int cur = 1 - st->prev;
@@ -447,23 +444,41 @@ static double *aa_step(pd_solver *pd, aa_state *st, double *x, const double *f, 
         cols[q] = pd->aa_df + (size_t)used[q] * n3;
     }
     double dots[2 * PD_ACCEL_MAX] = {0}; /* new . dF_q, then dF_q . f */
-#pragma omp parallel for num_threads(threads) reduction(+ : dots[:2 * PD_ACCEL_MAX]) if (n3 > 30000)
-    for (size_t i = 0; i < n3; i++) {
-        double fi = f[i], gi = x[i] + fi;
-        float a = (float)(fi - fp[i]);
-        df[i] = a;
-        dg[i] = (float)(gi - gp[i]);
-        fn[i] = fi;
-        gn[i] = gi;
-        double ad = a;
-        dots[0] += ad * ad;
-        dots[PD_ACCEL_MAX] += ad * fi;
-        for (int q = 1; q < cnt; q++) {
-            double dj = cols[q][i];
-            dots[q] += ad * dj;
-            dots[PD_ACCEL_MAX + q] += dj * fi;
+    /* Each thread sums a fixed share of the rows, and the shares are added
+     * in thread order: the same bits for the same thread count, run after
+     * run (a reduction clause adds them in whatever order threads finish). */
+    double part[KIRI_MAX_THREADS][2 * PD_ACCEL_MAX];
+    int nt = n3 > 30000 && threads > 1 ? (threads < KIRI_MAX_THREADS ? threads : KIRI_MAX_THREADS) : 1;
+    int team = 1;
+#pragma omp parallel num_threads(nt) if (nt > 1)
+    {
+        int t, nthr;
+        kiri_team(&t, &nthr);
+        if (t == 0)
+            team = nthr;
+        double dl[2 * PD_ACCEL_MAX] = {0};
+        size_t lo = n3 * (size_t)t / (size_t)nthr, hi = n3 * (size_t)(t + 1) / (size_t)nthr;
+        for (size_t i = lo; i < hi; i++) {
+            double fi = f[i], gi = x[i] + fi;
+            float a = (float)(fi - fp[i]);
+            df[i] = a;
+            dg[i] = (float)(gi - gp[i]);
+            fn[i] = fi;
+            gn[i] = gi;
+            double ad = a;
+            dl[0] += ad * ad;
+            dl[PD_ACCEL_MAX] += ad * fi;
+            for (int q = 1; q < cnt; q++) {
+                double dj = cols[q][i];
+                dl[q] += ad * dj;
+                dl[PD_ACCEL_MAX + q] += dj * fi;
+            }
         }
+        memcpy(part[t], dl, sizeof dl);
     }
+    for (int t = 0; t < team; t++)
+        for (int q = 0; q < 2 * PD_ACCEL_MAX; q++)
+            dots[q] += part[t][q];
     st->prev = cur;
     for (int q = 0; q < cnt; q++) {
         st->G[slot * m + used[q]] = dots[q];
@@ -541,43 +556,6 @@ double pd_energy(pd_solver *pd)
     return e;
 }
 
-/* Automatic threads: a stage (local step, global solve) times itself with
- * one thread and with all, keeps the faster, and tries the other for
- * ADAPT_TRIAL calls in every 64, since small systems and a machine busy
- * with other work make threads cost more than they save (one parallel
- * region can wait a scheduler quantum when a core is taken). A trial's
- * first call pays for the switch (threads asleep, rows in the other core's
- * cache), so a trial of one call misjudges the choice. */
-#define ADAPT_TRIAL 4
-static int adapt_pick(pd_adapt *a, int T, int on)
-{
-    if (!on || T <= 1) {
-        a->last = -1;
-        return T;
-    }
-    int idx = a->best;
-    if (a->seen[1 - idx] < ADAPT_TRIAL ? a->calls >= 1 : a->calls % 64 >= 64 - ADAPT_TRIAL)
-        idx = 1 - idx;
-    a->calls++;
-    a->last = idx;
-    return idx ? T : 1;
-}
-
-static void adapt_note(pd_adapt *a, double t)
-{
-    int idx = a->last;
-    if (idx < 0)
-        return;
-    /* On a shared machine noise only ever adds time: a new low is believed
-     * at once, a rise only slowly, so one disturbed step does not send a
-     * stage to the slower choice. */
-    a->t[idx] = !a->seen[idx] || t < a->t[idx] ? t : 0.95 * a->t[idx] + 0.05 * t;
-    if (a->seen[idx] < ADAPT_TRIAL)
-        a->seen[idx]++;
-    if (a->seen[0] && a->seen[1])
-        a->best = a->t[1] < a->t[0];
-}
-
 /* Dynamic mode: the prediction s = x + h v + h^2 a (gravity and forces
  * over the masses), the iteration's start (all in its order). */
 static void predict(pd_solver *pd, double *x)
@@ -601,20 +579,18 @@ typedef struct iter_ctx {
     pd_solver *pd;
     const pd_settings *s;
     pd_report *rep;
-    int T, accel, adapt;
+    int T, accel;
     double *x, *r;
     double E;       /* the energy at x */
     pd_local_out lo;
     aa_state st;
 } iter_ctx;
 
-/* The local step at x, timed for the automatic threads: E(x) and r. */
+/* The local step at x, timed: E(x) and r. */
 static double timed_evaluate(iter_ctx *c, int zeroed, pd_local_out *lo)
 {
     double t0 = kiri_now();
-    int Tl = adapt_pick(&c->pd->adapt_local, c->T, c->adapt);
-    double e = evaluate(c->pd, c->x, c->r, zeroed, Tl, lo);
-    adapt_note(&c->pd->adapt_local, kiri_now() - t0);
+    double e = evaluate(c->pd, c->x, c->r, zeroed, c->T, lo);
     c->rep->t_local += kiri_now() - t0;
     return e;
 }
@@ -645,8 +621,12 @@ static int new_point(iter_ctx *c, const double *g, int *used_acc, double *Enew, 
         memcpy(c->x, g, 3 * (size_t)pd->n * sizeof(double)); /* (plain: the solve took the step) */
     *Enew = timed_evaluate(c, !c->accel, lon);
     /* a plain step never raises the energy but by rounding; when a float
-     * factor's step does, go back to double (numeric refactor) */
-    if (*Enew > c->E + 1e-9 * fabs(c->E) && pd_global_is_float(pd)) {
+     * factor's step does, go back to double (numeric refactor). The rise is
+     * measured against the energy's own size, and, for a sheet at (or near)
+     * rest, whose energy is rounding noise, against the energy of moving
+     * every point by 1e-10 of the sheet's size. */
+    double noise = pd->kdiag_sum * (1e-10 * pd->scale) * (1e-10 * pd->scale);
+    if (*Enew - c->E > 1e-9 * fmax(fabs(c->E), noise) + noise && pd_global_is_float(pd)) {
         pd_global_float_failed(pd);
         rep->precision_fallback = 1;
         pd_report rp;
@@ -659,8 +639,40 @@ static int new_point(iter_ctx *c, const double *g, int *used_acc, double *Enew, 
     return KIRI_OK;
 }
 
+/* The largest Jacobi step of the residual r (in the iteration's order):
+ * max |r_i| / D_i, D_i the point's own diagonal entry of K without the
+ * regularisation (with masses / h^2 in dynamic mode), the move its own
+ * stiffness asks for. A gradient test in units of length: it sees a large
+ * residual even when a heavy regularisation (or any other damping of K)
+ * has made the plain step short. */
+static double jacobi_step(const pd_solver *pd, const double *r)
+{
+    const int *sp = pd->sperm;
+    double ih2 = pd->mode == PD_DYNAMIC ? 1 / (pd->h * pd->h) : 0;
+    double mx = 0;
+    for (int k = 0; k < pd->n; k++) {
+        int i = sp ? sp[k] : k;
+        double d = pd->kdiag[i] + ih2 * (pd->mass ? pd->mass[i] : 1.0);
+        if (!(d > 0))
+            continue; /* (a point nothing acts on: its residual is its load, refused before) */
+        for (int q = 0; q < 3; q++) {
+            double v = fabs(r[3 * (size_t)k + q]) / d;
+            mx = v > mx ? v : mx;
+        }
+    }
+    return mx;
+}
+
+/* How far the residual's Jacobi step may exceed the step tolerance at
+ * convergence: D^-1 K is not the identity (a point's neighbours pull on it
+ * through its off-diagonal entries, a few times its own), so a true fixed
+ * point to tol_x can show a Jacobi step of several tol_x, never hundreds. */
+#define PD_JACOBI_SLACK 100
+
 /* Converged: the plain step's largest move and the energy's change below
- * tolerance, and an accelerated point as close to the fixed point x_k. */
+ * tolerance, an accelerated point as close to the fixed point x_k, and the
+ * residual at the new point small (its Jacobi step below PD_JACOBI_SLACK
+ * tol_x of the rest size): a short step alone is not a fixed point. */
 static int converged(const iter_ctx *c, int used_acc)
 {
     const pd_solver *pd = c->pd;
@@ -681,7 +693,9 @@ static int converged(const iter_ctx *c, int used_acc)
             away = d > away ? d : away;
         }
     }
-    return away <= s->tol_x * pd->scale;
+    if (!(away <= s->tol_x * pd->scale))
+        return 0;
+    return jacobi_step(pd, c->r) <= PD_JACOBI_SLACK * s->tol_x * pd->scale;
 }
 
 /* One iteration: the global step, the acceleration, the new point and its
@@ -693,7 +707,7 @@ static int iterate(iter_ctx *c, int it, double t_start, int *stop, kiri_error *e
     pd_report *rep = c->rep;
     /* global step: r becomes the plain step d = K^-1 r, g = x + d */
     double t0 = kiri_now();
-    int Tg = adapt_pick(&pd->adapt_global, c->T, c->adapt);
+    int Tg = c->T;
     double dmax = 0; /* the plain step's largest move: it measures convergence
                         (an accelerated step can be short without the iterate
                         being a fixed point) */
@@ -701,14 +715,13 @@ static int iterate(iter_ctx *c, int it, double t_start, int *stop, kiri_error *e
     int rc = c->accel ? pd_global_solve(pd, c->r, Tg, &dmax, err) : pd_global_step(pd, c->r, c->x, Tg, &dmax, err);
     if (rc)
         return rc;
-    adapt_note(&pd->adapt_global, kiri_now() - t0);
     rep->t_global += kiri_now() - t0;
     double *g = NULL;
     int used_acc = 0;
     if (c->accel) {
         t0 = kiri_now();
         /* g = x + d kept aside; x becomes the accelerated point when there is one */
-        g = aa_step(pd, &c->st, c->x, c->r, pd->adapt_local.best || !c->adapt ? c->T : 1, &used_acc);
+        g = aa_step(pd, &c->st, c->x, c->r, c->T, &used_acc);
         rep->t_accel += kiri_now() - t0;
     }
     double Enew = 0;
@@ -760,7 +773,6 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     iter_ctx c = {.pd = pd, .s = &s, .rep = &rep};
     int m;
     iter_shape(pd, &s, &c.T, &c.accel, &m);
-    c.adapt = s.threads == 0; /* automatic: measured per stage */
     rep.threads = c.T;
     rep.accel = c.accel;
     size_t n3 = 3 * (size_t)pd->n;
@@ -773,7 +785,8 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     /* factor first: the iteration's scratch (and Anderson's history) then
      * never coexists with the factorization's own peak (its update stacks
      * and front buffers, freed when it ends) */
-    if ((rc = pd_global_prepare(pd, &s, &rep, err)) || (rc = iteration_ready(pd, c.T, c.accel, m, err)))
+    if ((rc = pd_global_prepare(pd, &s, &rep, err)) || (rc = pd_matrix_unbounded(pd, err)) ||
+        (rc = iteration_ready(pd, c.T, c.accel, m, err)))
         goto fail;
     /* the iterate lives in the iteration's order (xs) until the end */
     c.x = pd->xs, c.r = pd->r;
@@ -806,9 +819,9 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
             pd->v[i] = k * (pd->x[i] - pd->xprev[i]);
     }
     rep.energy = c.E;
-    rep.threads_local = c.adapt && c.T > 1 ? (pd->adapt_local.best ? c.T : 1) : c.T;
-    rep.threads_global = c.adapt && c.T > 1 ? (pd->adapt_global.best ? c.T : 1) : c.T;
     fill_report_common(pd, &rep, &c.lo);
+    rep.threads_local = pd_local_threads(pd, c.T);
+    rep.threads_global = c.T > 1 && rep.parallel_tasks > 0 ? c.T : 1;
     rep.t_total = kiri_now() - t_start;
     if (rep_out)
         *rep_out = rep;

@@ -72,15 +72,6 @@ typedef struct pd_plane {
     double sw;
 } pd_plane;
 
-/* A stage's choice between one thread (0) and all (1), from timings. */
-typedef struct pd_adapt {
-    double t[2];
-    int seen[2]; /* calls timed, up to a trial's */
-    int best; /* starts at 0: serial until parallel proves faster */
-    int last;
-    long calls;
-} pd_adapt;
-
 struct pd_solver {
     int n;
     double *x;       /* 3n current positions */
@@ -118,6 +109,8 @@ struct pd_solver {
     int *comp;   /* n: the component of the constraint graph, for the anchoring test */
     int ncomp;
     double *reg; /* n: regularisation added to the diagonal */
+    double *kdiag;    /* n: K's diagonal from the constraints alone (no masses, no regularisation) */
+    double kdiag_sum; /* its sum: the scale of the energy a move of the sheet costs */
     int reg_components, reg_vertices, reg_all;
     pd_ls *ls;
     pd_ordering ls_ordering;    /* what the analysis was made with */
@@ -175,7 +168,6 @@ struct pd_solver {
     int aa_m;
 
     long n_analyse, n_factorize, n_iterations;
-    pd_adapt adapt_local, adapt_global;
 };
 
 /* ---- projections (solver_proj.c), each the closest point of its feasible
@@ -208,6 +200,9 @@ typedef struct pd_local_out {
  * which the caller zeroed). Both are in the iteration's order (hidx).
  * Threads share the work, each with its own residual buffer (tbuf). */
 void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out);
+/* The threads pd_local_step uses when given T: T, or 1 for work too small
+ * to share (a rule on the constraint counts, never on timings). */
+int pd_local_threads(const pd_solver *pd, int T);
 
 /* Make the local step's split for T threads (solver_proj.c), after
  * pd_hot_order, from own (n: the thread that solves each position of the
@@ -233,6 +228,17 @@ void pd_from_order(const pd_solver *pd, const double *xo, double *x);
  * constraint graph), then its values with the masses and the
  * regularisation of weak components (every component with reg_all). ---- */
 int pd_matrix_pattern(pd_solver *pd, kiri_error *err);
+/* An element whose rest length, or a triangle whose smallest rest height, is
+ * below this share of the rest size (bounding-box diagonal) is degenerate:
+ * disabled when the pattern is built, and counted (pd_report.degenerate). */
+#define PD_DEGENERATE_REL 1e-6
+/* anchored (ncomp) = 1 for each component of the constraint graph that a
+ * closeness constraint of positive weight holds, else 0 (after the pattern). */
+void pd_matrix_anchored(const pd_solver *pd, int *anchored);
+/* Static mode with gravity or forces: KIRI_ERR_RANGE naming the first
+ * component (its index and smallest point) that carries a net load and that
+ * nothing holds, since E then has no minimum; else KIRI_OK. */
+int pd_matrix_unbounded(const pd_solver *pd, kiri_error *err);
 int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err);
 void pd_matrix_free(pd_solver *pd);
 /* Debug builds: assert K's invariants (sorted rows in range, each column's

@@ -5,6 +5,7 @@
 #include "solver/solver_internal.h"
 
 #include "base/alloc.h"
+#include "base/vec3.h"
 
 #include <assert.h>
 #include <limits.h>
@@ -199,6 +200,116 @@ static int pattern_components(int n, const int *Ap, const int *Ai, int *comp)
     return nc;
 }
 
+/* ------------------------------------------------------------------------ */
+/* Degenerate elements, relative to the sheet: an edge shorter than
+ * PD_DEGENERATE_REL of the rest size (bounding-box diagonal), a triangle
+ * whose smallest rest height is, a hinge with such an edge or triangle. Their
+ * rows would scale with 1 / length or 1 / area (a cotangent grows as the
+ * height shrinks), so one sliver would outweigh the whole sheet in K and its
+ * factor; they are disabled (rest measure 0, as pd_add_* marks an exact
+ * zero) and counted in pd->degenerate. Done once per pattern, before it is
+ * read; an element already disabled is not counted again. */
+
+static const double *rest_of(const pd_solver *pd, int i) { return pd->rest + 3 * (size_t)i; }
+
+/* The smallest height of rest triangle (a, b, c), relative to lim: 1 when
+ * it is below lim (or the triangle has no area). */
+static int thin_triangle(const pd_solver *pd, int a, int b, int c, double lim)
+{
+    double e1[3], e2[3], e3[3], cr[3];
+    sub3(rest_of(pd, b), rest_of(pd, a), e1);
+    sub3(rest_of(pd, c), rest_of(pd, a), e2);
+    sub3(rest_of(pd, c), rest_of(pd, b), e3);
+    double lmax = fmax(norm3(e1), fmax(norm3(e2), norm3(e3)));
+    cross3(e1, e2, cr);
+    double area2 = norm3(cr); /* twice the area: the height over the longest edge is area2 / lmax */
+    return !(lmax > lim) || !(area2 > lim * lmax);
+}
+
+static void drop_degenerate(pd_solver *pd)
+{
+    double lim = PD_DEGENERATE_REL * pd->scale;
+    pd_edges *e = &pd->edge;
+    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++)
+        if (e->rest[c] > 0 && e->rest[c] < lim) {
+            e->rest[c] = 0;
+            pd->degenerate++;
+        }
+    for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
+        pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
+        for (size_t c = 0; c < pd->cnt[ty]; c++)
+            if (arr[c].sa > 0 && thin_triangle(pd, arr[c].v[0], arr[c].v[1], arr[c].v[2], lim)) {
+                arr[c].sa = 0;
+                pd->degenerate++;
+            }
+    }
+    for (size_t c = 0; c < pd->cnt[PD_T_BEND]; c++) {
+        pd_bend *b = &pd->bend[c];
+        if (b->sc > 0 && (thin_triangle(pd, b->v[0], b->v[1], b->v[2], lim) ||
+                          thin_triangle(pd, b->v[1], b->v[0], b->v[3], lim))) {
+            b->sc = 0;
+            pd->degenerate++;
+        }
+    }
+}
+
+/* ------------------------------------------------------------------------ */
+/* Anchoring and loads. */
+
+void pd_matrix_anchored(const pd_solver *pd, int *anchored)
+{
+    memset(anchored, 0, (size_t)pd->ncomp * sizeof(int));
+    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++)
+        if (pd->close[c].sw > 0)
+            anchored[pd->comp[pd->close[c].v]] = 1;
+}
+
+int pd_matrix_unbounded(const pd_solver *pd, kiri_error *err)
+{
+    if (pd->mode != PD_STATIC || (!pd->has_gravity && !pd->force) || !pd->comp)
+        return KIRI_OK;
+    int nc = pd->ncomp, rc = KIRI_OK;
+    int *anchored = kiri_calloc((size_t)nc + 1, sizeof(int));
+    int *first = kiri_malloc(((size_t)nc + 1) * sizeof(int));
+    double *load = kiri_calloc(4 * (size_t)nc + 1, sizeof(double)); /* net x y z, then sum |f| */
+    if (!anchored || !first || !load) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (load check)");
+        goto out;
+    }
+    pd_matrix_anchored(pd, anchored);
+    for (int c = 0; c < nc; c++)
+        first[c] = -1;
+    for (int i = 0; i < pd->n; i++) {
+        int c = pd->comp[i];
+        if (first[c] < 0)
+            first[c] = i;
+        double m = pd->mass ? pd->mass[i] : 1.0;
+        double *l = load + 4 * (size_t)c;
+        for (int k = 0; k < 3; k++) {
+            double f = m * pd->gravity[k] + (pd->force ? pd->force[3 * (size_t)i + k] : 0);
+            l[k] += f;
+            l[3] += fabs(f);
+        }
+    }
+    /* a net force on a free piece: E falls without bound as it moves along
+     * it (a balanced set of forces only turns it, and that is bounded) */
+    for (int c = 0; c < nc && !rc; c++) {
+        const double *l = load + 4 * (size_t)c;
+        double net = sqrt(l[0] * l[0] + l[1] * l[1] + l[2] * l[2]);
+        if (!anchored[c] && net > 1e-9 * l[3])
+            rc = kiri_fail(err, KIRI_ERR_RANGE,
+                           "component %d (point %d, at rest %g %g %g) has a net load and nothing holds it: a "
+                           "static solve has no minimum (fix a point of it, or solve dynamically)",
+                           c, first[c], pd->rest[3 * (size_t)first[c]], pd->rest[3 * (size_t)first[c] + 1],
+                           pd->rest[3 * (size_t)first[c] + 2]);
+    }
+out:
+    kiri_free(anchored);
+    kiri_free(first);
+    kiri_free(load);
+    return rc;
+}
+
 void pd_matrix_free(pd_solver *pd)
 {
     kiri_free(pd->K.p), pd->K.p = NULL;
@@ -206,6 +317,7 @@ void pd_matrix_free(pd_solver *pd)
     kiri_huge_free(pd->K.x), pd->K.x = NULL;
     kiri_free(pd->comp), pd->comp = NULL;
     kiri_free(pd->reg), pd->reg = NULL;
+    kiri_free(pd->kdiag), pd->kdiag = NULL;
     pd->K.n = 0;
 }
 
@@ -218,7 +330,9 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
     pd->comp = kiri_malloc((size_t)n * sizeof(int));
     kiri_free(pd->reg);
     pd->reg = kiri_calloc((size_t)n, sizeof(double));
-    if (!pd->comp || !pd->reg) {
+    kiri_free(pd->kdiag);
+    pd->kdiag = kiri_calloc((size_t)n, sizeof(double));
+    if (!pd->comp || !pd->reg || !pd->kdiag) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix pattern)");
         goto out;
     }
@@ -236,6 +350,7 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
         goto out;
     }
     int *rows = col + n + 1;
+    drop_degenerate(pd);
     memset(col, 0, ((size_t)n + 1) * sizeof(int));
     pattern_pass(pd, col, NULL);
     /* col[j] = where column j starts, each with one more for its diagonal */
@@ -315,10 +430,11 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
     const int *Ap = A->p;
     memset(Ax, 0, (size_t)Ap[n] * sizeof(double));
     double *scratch = kiri_malloc((size_t)pd->kmax * (size_t)pd->kmax * sizeof(double));
-    double *csum = kiri_calloc(2 * (size_t)pd->ncomp + 1, sizeof(double));
-    int *csize = kiri_calloc((size_t)pd->ncomp + 1, sizeof(int));
+    double *csum = kiri_calloc((size_t)pd->ncomp + 1, sizeof(double));
+    int *anchored = kiri_calloc((size_t)pd->ncomp + 1, sizeof(int)); /* per component */
+    int *csz = kiri_calloc((size_t)pd->ncomp + 1, sizeof(int));       /* its points */
     int rc = KIRI_OK;
-    if (!scratch || !csum || !csize) {
+    if (!scratch || !csum || !anchored || !csz) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory (matrix values)");
         goto out;
     }
@@ -341,14 +457,18 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
         Ax[find_row(Ai, Ap[j], Ap[j + 1] - 1, i)] -= w;
     }
     for_each_block(pd, values_fn, A, scratch);
-    /* anchoring: closeness weight against the component's total stiffness */
-    double *anchor = csum, *dsum = csum + pd->ncomp;
-    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++)
-        anchor[pd->comp[pd->close[c].v]] += pd->close[c].sw * pd->close[c].sw;
+    /* The constraints' diagonal, before masses and regularisation: each
+     * point's own stiffness (its sum sets the energy scale of a move) */
+    double dtot = 0;
     for (int i = 0; i < n; i++) {
-        dsum[pd->comp[i]] += Ax[Ap[i + 1] - 1];
-        csize[pd->comp[i]]++;
+        double d = Ax[Ap[i + 1] - 1];
+        pd->kdiag[i] = d;
+        dtot += d;
+        csum[pd->comp[i]] += d;
+        csz[pd->comp[i]]++;
     }
+    pd->kdiag_sum = dtot;
+    pd_matrix_anchored(pd, anchored);
     if (pd->mode == PD_DYNAMIC) {
         double ih2 = 1 / (pd->h * pd->h);
         for (int i = 0; i < n; i++)
@@ -356,36 +476,41 @@ int pd_matrix_values(pd_solver *pd, int reg_all, kiri_error *err)
     }
     pd->reg_components = pd->reg_vertices = 0;
     pd->reg_all = reg_all;
-    double dtot = 0;
-    for (int c = 0; c < pd->ncomp; c++)
-        dtot += dsum[c];
     for (int i = 0; i < n; i++)
         pd->reg[i] = 0;
     if (pd->mode == PD_STATIC || reg_all) {
+        /* A component is free when none of its points has a closeness
+         * constraint of positive weight (never from a ratio of diagonals:
+         * one stiff element would call an anchored piece free). A free
+         * component (every component after a failed factorization) gets
+         * a weak closeness to its current positions of 1e-6 of each point's
+         * own diagonal entry: a relative change of K that damps no step by
+         * more than that share, and leaves the fixed point where it was (the
+         * residual does not see it). A point with no stiffness of its own
+         * takes 1e-6 of its component's mean, or of the whole's. */
         for (int c = 0; c < pd->ncomp; c++) {
-            int weak = anchor[c] <= 1e-9 * dsum[c];
-            if (pd->mode == PD_DYNAMIC)
-                weak = 0;
-            if (!weak && !reg_all)
-                continue;
-            /* weak closeness to the current positions: 1e-6 of the mean diagonal */
-            double eps = dsum[c] > 0 ? 1e-6 * dsum[c] / csize[c] : (dtot > 0 ? 1e-6 * dtot / n : 1);
-            anchor[c] = -eps; /* mark */
-            pd->reg_components++;
+            int weak = pd->mode == PD_STATIC && !anchored[c];
+            anchored[c] = weak || reg_all ? -1 : 0; /* -1: regularise */
+            if (anchored[c] < 0)
+                pd->reg_components++;
         }
         for (int i = 0; i < n; i++) {
-            double e = anchor[pd->comp[i]];
-            if (e < 0) {
-                pd->reg[i] = -e;
-                Ax[Ap[i + 1] - 1] += -e;
-                pd->reg_vertices++;
-            }
+            int c = pd->comp[i];
+            if (anchored[c] >= 0)
+                continue;
+            double e = 1e-6 * pd->kdiag[i];
+            if (!(e > 0))
+                e = csum[c] > 0 ? 1e-6 * csum[c] / csz[c] : dtot > 0 ? 1e-6 * dtot / n : 1;
+            pd->reg[i] = e;
+            Ax[Ap[i + 1] - 1] += e;
+            pd->reg_vertices++;
         }
     }
 out:
     kiri_free(scratch);
     kiri_free(csum);
-    kiri_free(csize);
+    kiri_free(anchored);
+    kiri_free(csz);
     return rc;
 }
 

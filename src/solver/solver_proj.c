@@ -776,17 +776,20 @@ static void sum_rows(pd_solver *pd, double *r, size_t lo, size_t hi, int nthr)
     }
 }
 
-void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out)
+int pd_local_threads(const pd_solver *pd, int T)
 {
-    size_t n3 = 3 * (size_t)pd->n;
-    int nt = threads;
-    if (nt > pd->tbuf_threads + 1)
-        nt = pd->tbuf_threads + 1;
     /* Small systems are not worth the threads. */
     size_t work = pd->cnt[PD_T_EDGE] + 2 * (pd->cnt[PD_T_TRI] + pd->cnt[PD_T_AREA] + pd->cnt[PD_T_BEND]) +
                   4 * (pd->cnt[PD_T_RECT] + pd->cnt[PD_T_PARA]) + pd->plane_v_cnt;
-    if (work < 20000)
-        nt = 1;
+    return work < 20000 || T < 1 ? 1 : T;
+}
+
+void pd_local_step(pd_solver *pd, const double *x, double *r, int threads, pd_local_out *out)
+{
+    size_t n3 = 3 * (size_t)pd->n;
+    int nt = pd_local_threads(pd, threads);
+    if (nt > pd->tbuf_threads + 1)
+        nt = pd->tbuf_threads + 1;
     if (nt > KIRI_MAX_THREADS)
         nt = KIRI_MAX_THREADS;
     acc accs[KIRI_MAX_THREADS];
