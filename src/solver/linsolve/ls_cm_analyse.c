@@ -4,6 +4,7 @@
  * pivot of a factor. */
 #include "solver/linsolve/linsolve_int.h"
 
+#include "base/alloc.h"
 #include "solver/linsolve/solver_order.h"
 #include "solver/linsolve/solver_symbolic.h"
 
