@@ -875,6 +875,292 @@ static void test_colors(void **state)
     }
 }
 
+/* What a colour means is the user's to say: COLOR=MODE in every CSS form,
+ * bad words refused by name, the table left as it was on an error. */
+static void test_color_words(void **state)
+{
+    (void)state;
+    static const struct {
+        const char *arg;
+        uint32_t rgb;
+        svg_mode mode;
+    } ok[] = {
+        {"red=outline", 0xff0000, SVG_MODE_OUTLINE},
+        {"RED=cut", 0xff0000, SVG_MODE_CUT},
+        {"#0f0=ignore", 0x00ff00, SVG_MODE_IGNORE},
+        {"#00FF00=fold", 0x00ff00, SVG_MODE_FOLD},
+        {"rgb(0,0,255)=handle", 0x0000ff, SVG_MODE_HANDLE},
+        {"rgb( 0 , 128 , 0 )=fix", 0x008000, SVG_MODE_FIX},
+        {"rgb(100%,50%,0%)=clamp", 0xff8000, SVG_MODE_CLAMP},
+        {"rebeccapurple=cut", 0x663399, SVG_MODE_CUT},
+        {" orange =ignore", 0xffa500, SVG_MODE_IGNORE},
+    };
+    for (size_t i = 0; i < sizeof ok / sizeof ok[0]; i++) {
+        svg_options o = svg_options_default();
+        kiri_error e;
+        if (svg_options_parse_color_arg(&o, ok[i].arg, &e))
+            fail_msg("'%s': %s", ok[i].arg, e.message);
+        assert_int_equal(e.status, KIRI_OK);
+        size_t k = 0;
+        while (k < o.ncolors && o.colors[k].rgb != ok[i].rgb)
+            k++;
+        if (k == o.ncolors || o.colors[k].mode != ok[i].mode)
+            fail_msg("'%s': no rule %06x -> %s", ok[i].arg, ok[i].rgb, svg_mode_name(ok[i].mode));
+    }
+    static const struct {
+        const char *arg, *message;
+    } bad[] = {
+        {"red", "'red' is not COLOR=MODE"},
+        {"reddish=cut", "'reddish' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or rgb(r%,g%,b%))"},
+        {"=cut", "'' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or rgb(r%,g%,b%))"},
+        {"none=cut", "'none' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or rgb(r%,g%,b%))"},
+        {"#ff000=cut", "'#ff000' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or rgb(r%,g%,b%))"},
+        {"rgb(1,2)=cut", "'rgb(1,2)' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or rgb(r%,g%,b%))"},
+        {"url(#a)=cut", "'url(#a)' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or rgb(r%,g%,b%))"},
+        {"red=slice", "'slice' is not a mode (cut, clamp, fold, fix, handle, outline or ignore)"},
+        {"red=", "'' is not a mode (cut, clamp, fold, fix, handle, outline or ignore)"},
+        {"red=CUT", "'CUT' is not a mode (cut, clamp, fold, fix, handle, outline or ignore)"},
+        {"red=cut=fold", "'red=cut' is not a colour (a CSS name, #rgb, #rrggbb, rgb(r,g,b) or rgb(r%,g%,b%))"},
+    };
+    for (size_t i = 0; i < sizeof bad / sizeof bad[0]; i++) {
+        svg_options o = svg_options_default(), before = o;
+        kiri_error e;
+        assert_int_equal(svg_options_parse_color_arg(&o, bad[i].arg, &e), KIRI_ERR_PARSE);
+        assert_string_equal(e.message, bad[i].message);
+        assert_memory_equal(&o, &before, sizeof o);
+    }
+    kiri_error e;
+    svg_options o = svg_options_default();
+    assert_int_equal(svg_options_parse_color_arg(&o, NULL, &e), KIRI_ERR_PARSE);
+    assert_int_equal(svg_options_set_color_words(&o, "red", NULL, &e), KIRI_ERR_PARSE);
+    assert_int_equal(svg_options_set_color_words(NULL, "red", "cut", &e), KIRI_ERR_INVALID);
+    /* a full table */
+    for (uint32_t k = 0; o.ncolors < SVG_MAX_COLOR_RULES; k++)
+        assert_int_equal(svg_options_set_color(&o, 0x101010 + k, SVG_MODE_CUT), 0);
+    assert_int_equal(svg_options_set_color_words(&o, "rgb(1,2,3)", "cut", &e), KIRI_ERR_RANGE);
+    assert_int_equal(svg_options_set_color_words(&o, "red", "fold", &e), KIRI_OK); /* an old rule */
+
+    /* the override decides a shape's mode; a mode named in the file still wins */
+    o = svg_options_default();
+    assert_int_equal(svg_options_parse_color_arg(&o, "red=outline", &e), KIRI_OK);
+    assert_int_equal(svg_options_parse_color_arg(&o, "#000=ignore", &e), KIRI_OK);
+    assert_int_equal(svg_options_parse_color_arg(&o, "rgb(0,0,255)=cut", &e), KIRI_OK);
+    svg_doc *d = parse_ok(SVG("<rect stroke=\"red\" width=\"10\" height=\"10\"/>"
+                              "<path stroke=\"black\" d=\"M0 0 L1 1\"/>"
+                              "<path stroke=\"#0000fe\" d=\"M0 0 L1 1\"/>"
+                              "<path stroke=\"red\" data-kiri=\"fold\" d=\"M0 0 L1 1\"/>"),
+                          &o);
+    assert_int_equal(d->nshapes, 3);
+    assert_int_equal(d->shapes[0].mode, SVG_MODE_OUTLINE);
+    assert_int_equal(d->shapes[0].explicit_mode, 0);
+    assert_int_equal(d->shapes[1].mode, SVG_MODE_CUT);
+    assert_int_equal(d->shapes[2].mode, SVG_MODE_FOLD);
+    assert_int_equal(d->shapes[2].explicit_mode, 1);
+    assert_int_equal(d->nignored, 1);
+    svg_doc_free(&d);
+}
+
+/* Where a mode needs a closed curve (fix, handle, outline): pieces whose
+ * ends meet are joined; an open one is an error when the file names the
+ * mode, else a warning and the shape is left out. */
+static void test_open_shapes(void **state)
+{
+    (void)state;
+    kiri_error e;
+    char buf[700];
+    /* named by data-kiri or a class (here on a group): an error at the element */
+    parse_err(SVG("\n  <path id=\"anchor\" d=\"M1 1 L2 1 L2 2\" data-kiri=\"fix\"/>"), KIRI_ERR_PARSE, &e);
+    kiri_error_format(&e, buf, sizeof buf);
+    assert_string_equal(buf, "t.svg:2:3: <path id=\"anchor\">: fix shape is not closed (it runs from (1, 1) "
+                             "to (2, 2)): a fix shape selects the vertices inside a closed curve");
+    parse_err(SVG("<g class=\"kiri-outline\"><line x1=\"1\" y1=\"2\" x2=\"3\" y2=\"4\"/></g>"),
+              KIRI_ERR_PARSE, &e);
+    assert_int_equal(e.column, 63 + 24);
+    assert_string_equal(e.message, "<line> #1 (x1=1, y1=2): outline shape is not closed (it runs from "
+                                   "(1, 2) to (3, 4)): a outline shape crops the sheet to a closed curve");
+    /* by colour: a warning, the shape left out, the rest kept */
+    svg_doc *d = parse_ok(SVG("<path stroke=\"red\" d=\"M0 5 H10\"/>\n"
+                              "<path stroke=\"green\" d=\"M1 1 L2 1 L2 2\"/>\n"
+                              "<circle stroke=\"lime\" cx=\"5\" cy=\"5\" r=\"1\"/>"),
+                          NULL);
+    assert_int_equal(d->nshapes, 2);
+    assert_int_equal(d->shapes[0].mode, SVG_MODE_CUT);
+    assert_int_equal(d->shapes[1].mode, SVG_MODE_FIX);
+    assert_string_equal(d->shapes[1].tag, "circle");
+    assert_int_equal(d->shapes[1].elem, 1);
+    assert_int_equal(d->shapes[1].index, 3);
+    assert_int_equal(d->nwarnings, 1);
+    assert_int_equal(d->nwarnings_total, 1);
+    assert_int_equal(d->warnings[0].line, 2);
+    assert_int_equal(d->warnings[0].column, 1);
+    assert_string_equal(d->warnings[0].message, "<path> #2 (d=M1 1 L2 1 L2 2): fix shape (by its colour) "
+                                                "is not closed (it runs from (1, 1) to (2, 2)); left out");
+    svg_doc_free(&d);
+
+    /* an outline drawn as <line> sides in no order and direction, an open
+     * polyline back at its start, a square of handle lines one side short */
+    d = parse_ok(SVG("<g stroke=\"lime\">"
+                     "<line x1=\"10\" y1=\"0\" x2=\"10\" y2=\"10\"/>"
+                     "<line stroke=\"red\" x1=\"0\" y1=\"0\" x2=\"10\" y2=\"0\"/>"
+                     "<line x1=\"0\" y1=\"10\" x2=\"10\" y2=\"10\"/>"
+                     "<line x1=\"0\" y1=\"0\" x2=\"10\" y2=\"0\"/>"
+                     "<line x1=\"0\" y1=\"0\" x2=\"0\" y2=\"10\"/></g>"
+                     "<polyline stroke=\"lime\" points=\"20 0 30 0 30 10 20 0.01\"/>"
+                     "<g stroke=\"magenta\"><line x1=\"40\" y1=\"0\" x2=\"50\" y2=\"0\"/>"
+                     "<line x1=\"50\" y1=\"10\" x2=\"50\" y2=\"0\"/>"
+                     "<line id=\"s\" x1=\"50\" y1=\"10\" x2=\"40\" y2=\"10\"/></g>"),
+                 NULL);
+    assert_int_equal(d->nshapes, 3);
+    const svg_shape *sq = &d->shapes[0];
+    assert_int_equal(sq->mode, SVG_MODE_FIX);
+    assert_true(sq->closed);
+    assert_int_equal(sq->npts, 4);
+    assert_int_equal(sq->index, 1); /* the first piece in document order */
+    assert_string_equal(sq->tag, "line");
+    assert_pt(sq, 0, 10, 0);
+    assert_pt(sq, 1, 10, 10);
+    assert_pt(sq, 2, 0, 10);
+    assert_pt(sq, 3, 0, 0);
+    assert_int_equal(d->shapes[1].mode, SVG_MODE_CUT); /* the red line, not joined */
+    assert_int_equal(d->shapes[1].elem, 1);
+    assert_true(d->shapes[2].closed); /* back within the tolerance of its start */
+    assert_int_equal(d->shapes[2].npts, 3);
+    assert_int_equal(d->shapes[2].elem, 2);
+    assert_int_equal(d->nwarnings, 1);
+    assert_string_equal(d->warnings[0].message,
+                        "<line> #7 (x1=40, y1=0): handle shape (by its colour) is not closed (it runs "
+                        "from (40, 0) to (40, 10) through pieces joined end to end); left out");
+    svg_doc_free(&d);
+
+    /* two pieces along one another enclose nothing */
+    parse_err(SVG("<path data-kiri=\"fix\" d=\"M0 0 L5 5 M5 5 L0 0\"/>"), KIRI_ERR_PARSE, &e);
+    assert_string_equal(e.message, "<path> #1 (d=M0 0 L5 5 M5 5 L0 0): fix shape is not closed (its "
+                                   "pieces meet end to end but enclose no area): a fix shape selects "
+                                   "the vertices inside a closed curve");
+    /* many open pieces: SVG_MAX_WARNINGS kept, all counted */
+    char *big = malloc(200 * 64 + 200);
+    assert_non_null(big);
+    size_t k = (size_t)sprintf(big, "%s", HEAD);
+    for (int i = 0; i < 150; i++)
+        k += (size_t)sprintf(big + k, "<line stroke=\"green\" x1=\"%d\" x2=\"%d.5\"/>", i, i);
+    sprintf(big + k, "</svg>");
+    d = parse_ok(big, NULL);
+    assert_int_equal(d->nshapes, 0);
+    assert_int_equal(d->nwarnings, SVG_MAX_WARNINGS);
+    assert_int_equal(d->nwarnings_total, 150);
+    assert_int_equal(d->warnings[99].line, 1);
+    const char *el = big;
+    for (int i = 0; i < 100; i++)
+        el = strstr(el + 1, "<line");
+    assert_int_equal(d->warnings[99].column, (long)(el - big) + 1);
+    svg_doc_free(&d);
+    free(big);
+}
+
+/* A pattern as other kirigami tools save it (tests/svg/other-tool.svg):
+ * one long line of <line> elements, rgb() colours, no viewBox. */
+static void test_other_tool_file(void **state)
+{
+    (void)state;
+    svg_options o = svg_options_default();
+    kiri_error e;
+    svg_doc *d = NULL;
+    /* the colours as the file means them */
+    assert_int_equal(svg_options_parse_color_arg(&o, "red=outline", &e), KIRI_OK);
+    assert_int_equal(svg_options_parse_color_arg(&o, "rgb(0,255,0)=ignore", &e), KIRI_OK);
+    assert_int_equal(svg_options_parse_color_arg(&o, "blue=ignore", &e), KIRI_OK);
+    if (svg_parse_file("tests/svg/other-tool.svg", &o, &d, &e))
+        fail_msg("%s:%ld:%ld: %s", e.file, e.line, e.column, e.message);
+    size_t n[SVG_MODE_COUNT] = {0};
+    for (size_t i = 0; i < d->nshapes; i++)
+        n[d->shapes[i].mode]++;
+    assert_int_equal(n[SVG_MODE_OUTLINE], 1);
+    assert_int_equal(n[SVG_MODE_CUT], 9);
+    assert_int_equal(d->nshapes, 10);
+    assert_int_equal(d->nignored, 18);
+    assert_int_equal(d->nwarnings, 0);
+    assert_true(d->has_viewbox); /* from width and height */
+    assert_true(d->vb_w == 300 && d->vb_h == 300);
+    const svg_shape *ol = &d->shapes[0];
+    assert_int_equal(ol->mode, SVG_MODE_OUTLINE);
+    assert_true(ol->closed);
+    assert_int_equal(ol->npts, 24);
+    assert_int_equal(ol->line, 3);
+    for (size_t i = 0; i < ol->npts; i++) {
+        double r = hypot(ol->pts[2 * i] - 150, ol->pts[2 * i + 1] - 150);
+        if (fabs(r - 120) > 0.1)
+            fail_msg("outline point %zu at radius %g", i, r);
+    }
+    /* each element of its own, in order */
+    for (size_t i = 0; i < d->nshapes; i++)
+        assert_int_equal(d->shapes[i].elem, i);
+    svg_doc_free(&d);
+
+    /* with the default table green means fix: each hinge is an open fix
+     * shape, left out with a warning that finds it on the one long line */
+    if (svg_parse_file("tests/svg/other-tool.svg", NULL, &d, &e))
+        fail_msg("%s:%ld:%ld: %s", e.file, e.line, e.column, e.message);
+    assert_int_equal(d->nwarnings, 9);
+    assert_int_equal(d->nshapes, 24 + 9 + 9); /* red and black cut, blue fold */
+    for (size_t i = 0; i < d->nwarnings; i++) {
+        assert_int_equal(d->warnings[i].line, 3);
+        assert_true(d->warnings[i].column > 1000);
+        assert_non_null(strstr(d->warnings[i].message, "fix shape (by its colour) is not closed"));
+    }
+    assert_string_equal(d->warnings[0].message,
+                        "<line> #13 (x1=112, y1=87): fix shape (by its colour) is not closed (it runs "
+                        "from (112, 87) to (112, 93)); left out");
+    svg_doc_free(&d);
+
+    /* an error on a one-line file names the element by its index, line and
+     * column: the 212th <line>, at the byte where it starts */
+    assert_int_equal(svg_parse_file("tests/svg/one-line-error.svg", NULL, &d, &e), KIRI_ERR_PARSE);
+    FILE *f = fopen("tests/svg/one-line-error.svg", "rb");
+    assert_non_null(f);
+    char text[32768];
+    size_t len = fread(text, 1, sizeof text - 1, f);
+    fclose(f);
+    text[len] = '\0';
+    const char *nl = strchr(text, '\n'), *at = strstr(text, "<line x1=\"70.7\"");
+    assert_non_null(nl);
+    assert_non_null(at);
+    assert_int_equal(e.line, 2);
+    assert_int_equal(e.column, (long)(at - nl));
+    assert_string_equal(e.message, "<line> #212 (x1=70.7, y1=317.3): fix shape is not closed (it runs "
+                                   "from (70.7, 317.3) to (90.7, 317.3)): a fix shape selects the "
+                                   "vertices inside a closed curve");
+}
+
+/* Columns count characters, not bytes; a recoded file has none. */
+static void test_columns(void **state)
+{
+    (void)state;
+    kiri_error e;
+    parse_err(SVG("<!-- \xc3\xa9\xc3\xa9 --><line x1=\"q\"/>"), KIRI_ERR_PARSE, &e);
+    assert_int_equal(e.column, 63 + 11); /* the comment is 11 characters, 13 bytes */
+    parse_err("<?xml version=\"1.0\" encoding=\"ISO-8859-1\"?><svg><line x1=\"q\"/></svg>", KIRI_ERR_PARSE, &e);
+    assert_int_equal(e.line, 1);
+    assert_int_equal(e.column, 0);
+    assert_string_equal(e.message, "<line> #1 (x1=q): bad length in x1=\"q\"");
+    /* a label keeps to printable ASCII and a bounded length */
+    parse_err(SVG("<path id=\"\xc3\xa9t\xc3\xa9\" d=\"M0 0 Q\"/>"), KIRI_ERR_PARSE, &e);
+    assert_string_equal(e.message, "<path id=\"??t??\">: bad path data at offset 6 in d: expected a "
+                                   "number after 'Q', found end of data");
+    parse_err(SVG("<path d=\"M 0 0 L 1 1 L 2 2 L 3 3 L 4 4 Q\"/>"), KIRI_ERR_PARSE, &e);
+    assert_string_equal(e.message, "<path> #1 (d=M 0 0 L 1 1 L 2 2 L ...): bad path data at offset 31 in "
+                                   "d: expected a number after 'Q', found end of data");
+    svg_shape s;
+    memset(&s, 0, sizeof s);
+    char buf[64];
+    s.tag = "rect";
+    assert_string_equal(svg_shape_label(&s, buf, sizeof buf), "<rect>");
+    s.index = 7;
+    assert_string_equal(svg_shape_label(&s, buf, sizeof buf), "<rect> #7");
+    s.id = "r\n1";
+    assert_string_equal(svg_shape_label(&s, buf, sizeof buf), "<rect id=\"r?1\">");
+    assert_string_equal(svg_shape_label(&s, buf, 5), "<rec");
+}
+
 static void test_mode_precedence(void **state)
 {
     (void)state;
@@ -1104,6 +1390,27 @@ static void test_alloc_failures(void **state)
         svg_doc_free(&d);
     }
     assert_true(ok);
+    /* joined pieces and a warning (tracking elements, close_pieces) */
+    const char *lines = SVG("<g stroke=\"lime\"><line x1=\"0\" x2=\"10\"/><line x1=\"10\" x2=\"10\" y2=\"10\"/>"
+                            "<line x2=\"10\" y2=\"10\"/><line x1=\"50\" x2=\"60\"/></g>");
+    ok = 0;
+    for (long n = 0; n < 10000 && !ok; n++) {
+        svg_doc *d = NULL;
+        kiri_error e;
+        kiri_alloc_fail_after(n);
+        int st = svg_parse_memory(lines, strlen(lines), "t.svg", NULL, &d, &e);
+        kiri_alloc_fail_after(-1);
+        if (st == KIRI_OK) {
+            assert_int_equal(d->nshapes, 1);
+            assert_int_equal(d->nwarnings, 1);
+            ok = 1;
+        } else {
+            assert_int_equal(st, KIRI_ERR_NOMEM);
+            assert_null(d);
+        }
+        svg_doc_free(&d);
+    }
+    assert_true(ok);
     svg_doc_free(NULL);
 }
 
@@ -1258,6 +1565,8 @@ int main(void)
         cmocka_unit_test(test_subpaths_grouped), cmocka_unit_test(test_transform_parse),
         cmocka_unit_test(test_transform_compose), cmocka_unit_test(test_viewport),
         cmocka_unit_test(test_colors),          cmocka_unit_test(test_mode_precedence),
+        cmocka_unit_test(test_color_words),     cmocka_unit_test(test_open_shapes),
+        cmocka_unit_test(test_other_tool_file), cmocka_unit_test(test_columns),
         cmocka_unit_test(test_style_sheet),
         cmocka_unit_test(test_flatten_tolerance), cmocka_unit_test(test_alloc_failures),
         cmocka_unit_test(test_patterns),        cmocka_unit_test(test_regressions),
