@@ -38,6 +38,8 @@ assert_eq "$(key total_area out.txt)" 100
 assert_eq "$(key face_degrees out.txt)" "4:100"
 assert_eq "$(key hinge_vertices out.txt)" 0
 assert_eq "$(key rest_from out.txt)" vt
+assert_eq "$(key fixed out.txt)" 0 # a generated sheet marks nothing
+assert_eq "$(key creases out.txt)" 0
 run gen hinged-quad 10 10 -o hinged.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
 run info hinged.obj

@@ -80,6 +80,9 @@ assert_awk 'c > 10' -v c="$(key creases marks.txt)"
 run info marks.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key valid out.txt)" yes
+for k in fixed handles creases; do
+    assert_same "$(key $k out.txt)" "$(key $k marks.txt)" "info's $k"
+done
 
 try "the rest plane from x and y when the OBJ has no vt"
 grep -v '^vt' g.obj | sed 's#/[0-9]*##g' >novt.obj

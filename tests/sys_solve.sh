@@ -21,10 +21,15 @@ assert_eq "$(key handles slit.txt)" 21
 assert_eq "$(key valid slit.txt)" yes
 assert_eq "$(key stop slit.txt)" converged
 assert_eq "$(key regularised slit.txt)" no
-try "slit: the top row moved up by 6"
+# Cloth now keeps its stretch limit (issue 17), so a pull of 6 on a sheet 20
+# long falls short: the top row moves up but not all the way, and the
+# report's handle_distance says by how much.
+try "slit: the top row moved up towards 26, the shortfall reported"
 run info s.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
-assert_awk 'y > 25.5 && y < 26.5' -v y="$(key bbox out.txt | awk '{print $5}')"
+top=$(key bbox out.txt | awk 'NF == 6 { print $5 }')
+assert_awk 'y > 20.5 && y < 26.001' -v y="$top"
+assert_awk 'd > 26 - y - 1e-6 && d < 6' -v d="$(key handle_distance slit.txt)" -v y="$top"
 
 try "a disc selector"
 run solve g.obj -o d.obj --fix-disc 10 10 1.01 --handle right --pull 1 0 0
@@ -60,12 +65,13 @@ for k in fixed handles creases; do
 done
 assert_eq "$(key regularised out.txt)" no
 try "cut marks: a pull moves the file's handles; --fix replaces the file's fixed set"
-run solve m.obj -o ms.obj --pull 0 4 0
+run solve m.obj -o ms.obj --pull 0 4 0 --material rubber
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_same "$(key handles_from_file out.txt)" "$(key handles mcut.txt)"
+assert_awk 'r < 0.9' -v r="$(key handle_distance_rel out.txt)"
 run info ms.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
-assert_awk 'y > 22' -v y="$(key bbox out.txt | awk 'NF == 6 { print $5 }')"
+assert_awk 'y > 20.4' -v y="$(key bbox out.txt | awk 'NF == 6 { print $5 }')"
 run solve m.obj -o ms.obj --fix left
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key fixed out.txt)" 21
@@ -92,10 +98,15 @@ try "cloth pulled: max_edge_error is every edge's, as the OBJ shows"
 run solve g.obj -o cl.obj --material cloth --fix bottom --handle top --pull 0 10 0
 assert_eq "$rc" 0 "$(cat err.txt)"
 cp out.txt cl.txt
-# once 0 (cloth has no edge constraints) while its edges stretched 50%
-assert_awk 'e > 0.3' -v e="$(key max_edge_error cl.txt)"
+# once 0 (cloth had no edge constraints) while its edges stretched 50%; the
+# figure is the written OBJ's, whatever the material holds
+assert_awk 'e > 0.01' -v e="$(key max_edge_error cl.txt)"
 assert_awk 'e - o < 1e-5 && o - e < 1e-5' -v e="$(key max_edge_error cl.txt)" -v o="$(edge_error cl.obj)"
-assert_awk 's > 0.3' -v s="$(key max_strain cl.txt)"
+assert_awk 's > 0.01' -v s="$(key max_strain cl.txt)"
+run solve g.obj -o ru.obj --material rubber --fix bottom --handle top --pull 0 10 0
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_awk 'e > 0.3' -v e="$(key max_edge_error out.txt)"
+assert_awk 'e - o < 1e-5 && o - e < 1e-5' -v e="$(key max_edge_error out.txt)" -v o="$(edge_error ru.obj)"
 for k in max_area_error handle_distance handle_distance_rel degenerate; do
     assert_num "$(key $k cl.txt)"
 done
@@ -152,7 +163,8 @@ run gen quad 40 20 -o n.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
 run cut n.obj "$pat/net-garland.svg" -o nc.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
-run solve nc.obj -o flat.obj --fix left --handle right --pull 15 0 0
+# --perturb 0: no ripple at all (a flat sheet gets a tiny one by default)
+run solve nc.obj -o flat.obj --fix left --handle right --pull 15 0 0 --perturb 0
 assert_eq "$rc" 0 "$(cat err.txt)"
 cp out.txt flat.txt
 assert_eq "$(key valid flat.txt)" yes

@@ -23,7 +23,9 @@ static void info_help(FILE *f)
                "  rest_bbox: umin vmin umax vmax, total_area, rest_area,\n"
                "  boundary_edges, hinge_vertices (where two or more fans of faces meet),\n"
                "  isolated_vertices, face_degrees (degree:count ...), mean_edge_length,\n"
-               "  rest_from (vt or xy), vt_seams.\n\n"
+               "  rest_from (vt or xy), vt_seams,\n"
+               "  fixed, handles, creases (what the file's `# kiri:` lines mark: the\n"
+               "  selections and folds kiri cut wrote, which kiri solve takes up).\n\n"
                "exit codes: 0 printed (also when valid: no); 1 the file could not be\n"
                "read or is not a mesh kiri accepts (kiri: file:line: message on\n"
                "stderr); 2 usage error.\n");
@@ -180,6 +182,7 @@ int cli_info(int argc, char **argv)
     printf("mean_edge_length: %.12g\n", mesh_n_edges(&m) ? len / (double)mesh_n_edges(&m) : 0.0);
     printf("rest_from: %s\n", st.rest_from_vt ? "vt" : "xy");
     printf("vt_seams: %zu\n", st.vt_seams);
+    printf("fixed: %zu\nhandles: %zu\ncreases: %zu\n", st.fixed, st.handles, st.creases);
 out:
     mesh_free(&m);
     return code;
