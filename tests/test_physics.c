@@ -29,7 +29,9 @@
 #include <string.h>
 
 /* physics_build on a scene of m made of the material named, holding fixed
- * and pulling handles by pull (NULL: none), the other fields defaults. The vertex arrays stay the
+ * and pulling handles by pull (NULL: none), the other fields defaults but
+ * for the start ripple (perturb 0: these scenes start at rest, in plane;
+ * test_default_ripple checks the default). The vertex arrays stay the
  * caller's: this scene is never given to physics_scene_free. */
 static pd_solver *build(const mesh *m, const char *material, const uint32_t *fixed, size_t n_fixed,
                         const uint32_t *handles, size_t n_handles, const double pull[3],
@@ -39,6 +41,7 @@ static pd_solver *build(const mesh *m, const char *material, const uint32_t *fix
     physics_scene_init(&sc);
     sc.mesh = m;
     sc.material = physics_material_find(material);
+    sc.perturb = 0;
     sc.fixed = (uint32_t *)fixed;
     sc.n_fixed = n_fixed;
     sc.handles = (uint32_t *)handles;
@@ -153,7 +156,7 @@ static void test_scene_select(void **state)
     physics_scene_init(&sc);
     assert_string_equal(sc.material->name, "paper");
     sc.mesh = &m;
-    const physics_selector left = {"left", 0, 0, 0}, disc = {"", 2, 1, 1}, top = {"top", 0, 0, 0};
+    const physics_selector left = {"left", 0, 0, 0, ""}, disc = {"", 2, 1, 1, ""}, top = {"top", 0, 0, 0, ""};
     sc.fix_sel[sc.n_fix_sel++] = left;
     sc.fix_sel[sc.n_fix_sel++] = disc;
     sc.fix_sel[sc.n_fix_sel++] = left; /* again: nothing new */
@@ -229,7 +232,14 @@ static void test_slit_opens(void **state)
         uint32_t v = (uint32_t)(cut.first_new + k), o = cut.origin[v];
         gap = fmax(gap, fabs(x[3 * (size_t)v + 1] - x[3 * (size_t)o + 1]));
     }
-    assert_true(gap > 0.3);
+    /* Cloth holds its 5% stretch limit (issue 17: before, this 30% pull
+     * stretched it and the gap passed 0.3): the slit opens only as far as
+     * the sheet beside it may stretch, and the handles fall short. */
+    assert_true(gap > 0.08);
+    double top_y = 0;
+    for (size_t k = 0; k < nt; k++)
+        top_y = fmax(top_y, x[3 * (size_t)top[k] + 1]);
+    assert_true(top_y > 10.2 && top_y < 10 * 1.05 + 0.1);
     /* The fixed side stays where it was. */
     for (size_t k = 0; k < nb; k++)
         assert_near_i(x[3 * (size_t)bottom[k] + 1], 0.0, 1e-2, k);
@@ -338,7 +348,7 @@ static void test_error_cleared_on_entry(void **state)
     physics_scene sc;
     physics_scene_init(&sc);
     sc.mesh = &m;
-    const physics_selector left = {"left", 0, 0, 0};
+    const physics_selector left = {"left", 0, 0, 0, ""};
     sc.fix_sel[sc.n_fix_sel++] = left;
     stale(&err);
     assert_int_equal(physics_scene_select(&sc, &err), KIRI_OK);
@@ -353,6 +363,114 @@ static void test_error_cleared_on_entry(void **state)
     mesh_free(&m);
 }
 
+/* A selector that picks nothing is an error naming it (its label, or a
+ * description when the label is "") and the rest plane it missed. */
+static void test_empty_selection(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 20, 20, NULL), KIRI_OK);
+    physics_scene sc;
+    physics_scene_init(&sc);
+    sc.mesh = &m;
+    const physics_selector far = {"", 100, 100, 1, "--fix-disc 100 100 1"};
+    const physics_selector left = {"left", 0, 0, 0, "--fix left"};
+    sc.fix_sel[sc.n_fix_sel++] = left;
+    sc.fix_sel[sc.n_fix_sel++] = far;
+    kiri_error err = {0};
+    assert_int_equal(physics_scene_select(&sc, &err), KIRI_ERR_RANGE);
+    assert_string_equal(err.message, "--fix-disc 100 100 1 selects no vertex (the sheet's rest "
+                                     "plane spans [0, 20] x [0, 20])");
+    assert_null(sc.fixed);
+    assert_int_equal(sc.n_fixed + sc.n_handles, 0);
+    /* no label: a description that still reads well */
+    sc.n_fix_sel = 0;
+    const physics_selector far_handle = {"", 100, 100, 1, ""};
+    sc.handle_sel[sc.n_handle_sel++] = far_handle;
+    assert_int_equal(physics_scene_select(&sc, &err), KIRI_ERR_RANGE);
+    assert_string_equal(err.message, "the handle disc of radius 1 around (100, 100) selects no "
+                                     "vertex (the sheet's rest plane spans [0, 20] x [0, 20])");
+    assert_null(sc.handles);
+    /* a disc that touches one vertex is fine */
+    sc.handle_sel[0].u = 20, sc.handle_sel[0].v = 20, sc.handle_sel[0].r = 0;
+    assert_int_equal(physics_scene_select(&sc, &err), KIRI_OK);
+    assert_int_equal(sc.n_handles, 1);
+    physics_scene_free(&sc);
+    mesh_free(&m);
+}
+
+/* A side's tolerance is relative to the sheet: a sheet 1e-12 across still
+ * selects one row, not the whole sheet. */
+static void test_side_tolerance_relative(void **state)
+{
+    (void)state;
+    mesh m;
+    mesh_init(&m);
+    assert_int_equal(mesh_gen_quad(&m, 10, 10, NULL), KIRI_OK);
+    for (size_t i = 0; i < 2 * m.nv; i++)
+        m.rest[i] *= 1e-12;
+    for (size_t i = 0; i < 3 * m.nv; i++)
+        m.x[i] *= 1e-12;
+    physics_scene sc;
+    physics_scene_init(&sc);
+    sc.mesh = &m;
+    const physics_selector bottom = {"bottom", 0, 0, 0, ""};
+    sc.fix_sel[sc.n_fix_sel++] = bottom;
+    assert_int_equal(physics_scene_select(&sc, NULL), KIRI_OK);
+    assert_int_equal(sc.n_fixed, 11);
+    physics_scene_free(&sc);
+    mesh_free(&m);
+}
+
+/* By default a flat start is lifted by a ripple of PHYSICS_PERTURB times
+ * the sheet's size (the same shape at any scale); a start that is not flat
+ * is left as it is; perturb 0 turns it off. */
+static void test_default_ripple(void **state)
+{
+    (void)state;
+    double zmax[2];
+    for (int k = 0; k < 2; k++) {
+        double s = k ? 1e3 : 1;
+        mesh m;
+        mesh_init(&m);
+        assert_int_equal(mesh_gen_quad(&m, 8, 6, NULL), KIRI_OK);
+        for (size_t i = 0; i < 2 * m.nv; i++)
+            m.rest[i] *= s;
+        for (size_t i = 0; i < 3 * m.nv; i++)
+            m.x[i] *= s;
+        physics_scene sc;
+        physics_scene_init(&sc);
+        assert_true(sc.perturb == PHYSICS_PERTURB);
+        sc.mesh = &m;
+        pd_solver *pd = physics_build(&sc, NULL, NULL, NULL);
+        assert_non_null(pd);
+        const double *x = pd_positions(pd);
+        zmax[k] = 0;
+        for (size_t v = 0; v < m.nv; v++)
+            zmax[k] = fmax(zmax[k], fabs(x[3 * v + 2]));
+        assert_true(zmax[k] > 0.3 * PHYSICS_PERTURB * 10 * s);
+        assert_true(zmax[k] <= PHYSICS_PERTURB * 10 * s * (1 + 1e-12));
+        pd_free(&pd);
+        sc.perturb = 0;
+        pd = physics_build(&sc, NULL, NULL, NULL);
+        x = pd_positions(pd);
+        for (size_t v = 0; v < m.nv; v++)
+            assert_near_i(x[3 * v + 2], 0.0, 0, v);
+        pd_free(&pd);
+        /* not flat: no ripple */
+        sc.perturb = PHYSICS_PERTURB;
+        m.x[2] = 0.5 * s;
+        pd = physics_build(&sc, NULL, NULL, NULL);
+        x = pd_positions(pd);
+        for (size_t v = 0; v < m.nv; v++)
+            assert_near_i(x[3 * v + 2], m.x[3 * v + 2], 0, v);
+        pd_free(&pd);
+        mesh_free(&m);
+    }
+    assert_true(fabs(zmax[1] / zmax[0] - 1e3) < 1e-6);
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -363,6 +481,9 @@ int main(void)
         cmocka_unit_test(test_rotating_squares_auxetic),
         cmocka_unit_test(test_unanchored),
         cmocka_unit_test(test_error_cleared_on_entry),
+        cmocka_unit_test(test_empty_selection),
+        cmocka_unit_test(test_side_tolerance_relative),
+        cmocka_unit_test(test_default_ripple),
     };
     return cmocka_run_group_tests(tests, NULL, NULL);
 }

@@ -10,9 +10,55 @@
 #include <stddef.h>
 #include <stdint.h>
 
+/* Weights. Every term is weighted by the rest measure it stands for, and
+ * every length is measured in units of the sheet's size D (the diagonal of
+ * its rest bounding box, physics_sheet_size), so that a term's energy is
+ *
+ *     k * (A / D^2) * r^2
+ *
+ * with k the material's or anchor's weight, A the rest area the term stands
+ * for and r a dimensionless residual:
+ *   edge strain      A = the edge's share of its faces' rest area (each face
+ *                    splits its area evenly among its edges), r = l/L - clamp;
+ *   triangle strain, area
+ *                    A = the fan triangle's rest area, r = the deformation
+ *                    gradient's (or area ratio's) distance to its range;
+ *   bending          A = the hinge's rest area, r = kappa D (the solver's rows
+ *                    already carry 3 / (A0 + A1), so the weight is k itself);
+ *   rectangle        A = the quad's rest area, r = its corners' distance to
+ *                    the nearest rectangle over the quad's size;
+ *   fix, handle      a selection is a region held or pulled with total
+ *                    stiffness k: each vertex gets k * (its lumped rest area /
+ *                    the set's) * (|x - target| / D)^2 (lumped area: each face
+ *                    splits its area evenly among its corners);
+ *   mass, gravity    area density: m_v = A_v / D^4 and gravity G acts as
+ *                    G * D per unit mass, so a load's energy is
+ *                    -2 G (A_v / D^2) (z / D) and inertia in dynamic mode
+ *                    (A_v / D^2) (|x - s| / D)^2 / h^2.
+ * Why: the sums of k A r^2 over a finer mesh converge to the same integrals
+ * (the same scene at 40 x 40 and 300 x 300 over the same size gives the same
+ * shape, up to discretisation error), and with r and A / D^2 dimensionless the
+ * energy is the same number in any unit (a scene scaled by 1e-3 or 1e3, pull
+ * alike, gives the same shape up to the scale). A handle's pull is thus
+ * resisted by the material in proportion to how much of the sheet must
+ * stretch, not by how many vertices the handle has. Tolerances follow the
+ * same rule: a side takes the vertices within PHYSICS_SIDE_TOL * D of it,
+ * and the perturbation ripple is perturb * D high. */
+
+/* The defaults: fixed regions hold with total stiffness PHYSICS_FIX_W,
+ * handles pull with PHYSICS_HANDLE_W (in the units of the material weights,
+ * whose sheet of area D^2 / 2 stretched by 1% in one direction has energy
+ * about k / 2 * 1e-4), and a flat start is lifted by a ripple of
+ * PHYSICS_PERTURB * D. */
+#define PHYSICS_FIX_W 1e6
+#define PHYSICS_HANDLE_W 1e2
+#define PHYSICS_PERTURB 1e-4
+#define PHYSICS_SIDE_TOL 1e-9
+
 /* What a sheet is made of: which constraints each face and edge gets, with
  * what weight and range (multiples of the rest measure). A weight of 0 leaves
- * that constraint type out entirely (it then costs nothing). */
+ * that constraint type out entirely (it then costs nothing). Weights are the
+ * k of the rule above. */
 typedef struct physics_material {
     const char *name;
     const char *summary;
@@ -28,10 +74,11 @@ typedef struct physics_material {
 const physics_material *physics_materials(size_t *count);
 const physics_material *physics_material_find(const char *name);
 
-/* How strongly selected vertices hold (closeness weights). */
+/* How strongly selected regions hold (the total stiffness k of each set's
+ * closeness terms, spread over its vertices by lumped area). */
 typedef struct physics_anchor {
-    double fix_w;    /* fixed vertices: default 1e3 */
-    double handle_w; /* handles: default 1e2 */
+    double fix_w;    /* fixed vertices: default PHYSICS_FIX_W */
+    double handle_w; /* handles: default PHYSICS_HANDLE_W */
 } physics_anchor;
 
 /* What physics_build made, for reports and later live edits. */
@@ -45,10 +92,14 @@ typedef struct physics_counts {
 
 /* A set of vertices picked on the rest plane: a side of its bounding box
  * ("left", "right", "bottom" or "top", see physics_select_side), or, when
- * side is "", the disc of radius r around (u, v). Plain data, no pointers. */
+ * side is "", the disc of radius r around (u, v). label names it in
+ * messages as the user wrote it ("--fix-disc 100 100 1"); "" means a
+ * generic description ("the fixed disc of radius 1 around (100, 100)").
+ * Plain data, no pointers. */
 typedef struct physics_selector {
     char side[8];
     double u, v, r;
+    char label[64];
 } physics_selector;
 
 /* Everything a solve of one sheet needs, as a command line or a scene file
@@ -63,7 +114,7 @@ typedef struct physics_selector {
 typedef struct physics_scene {
     const mesh *mesh;                 /* the sheet; compact (NULL after init) */
     const physics_material *material; /* default "paper" */
-    physics_anchor anchor;            /* default {1e3, 1e2} */
+    physics_anchor anchor;            /* default {PHYSICS_FIX_W, PHYSICS_HANDLE_W} */
 
     /* What to hold (fix_sel) and what to pull (handle_sel), as selectors... */
     physics_selector fix_sel[PHYSICS_MAX_SELECTORS], handle_sel[PHYSICS_MAX_SELECTORS];
@@ -73,9 +124,10 @@ typedef struct physics_scene {
     size_t n_fixed, n_handles;
 
     double pull[3];  /* every handle's target: its start position plus pull (default 0) */
-    double gravity;  /* acceleration along -z (default 0: none) */
-    double perturb;  /* lift the start shape by up to this, a fixed smooth ripple
-                        (default 0), so a flat sheet can buckle out of its plane */
+    double gravity;  /* acceleration along -z, in sheet sizes (default 0: none) */
+    double perturb;  /* lift a flat start shape by up to perturb * D, a fixed
+                        smooth ripple (default PHYSICS_PERTURB; 0: none), so a
+                        flat sheet can buckle out of its plane */
 
     pd_preset preset; /* tolerances (default PD_PRESET_NORMAL) */
     int max_iters;    /* > 0: at most this many iterations; 0 (default): the preset's */
@@ -94,8 +146,9 @@ void physics_scene_free(physics_scene *sc);
 
 /* Replace sc->fixed and sc->handles by the vertices of sc->mesh that the
  * fix and handle selectors pick, in selector order, each vertex once per set
- * (a side takes the vertices within 1e-9 (1 + mean rest edge length) of it).
- * On error sc->fixed and sc->handles are empty. */
+ * (a side takes the vertices within PHYSICS_SIDE_TOL * D of it). A selector
+ * that picks no vertex is KIRI_ERR_RANGE, the message naming it (its label)
+ * and the rest plane's extent. On error sc->fixed and sc->handles are empty. */
 int physics_scene_select(physics_scene *sc, kiri_error *err);
 
 /* The solver settings the scene asks for (pd_settings_default, the preset,
@@ -104,16 +157,22 @@ void physics_scene_settings(const physics_scene *sc, pd_settings *set);
 
 /* A solver for the scene's sheet sc->mesh (which must be compact: vertex i of
  * the solver is vertex i of the mesh) with rest shape (rest u, rest v, 0) and
- * start positions mesh->x, with z raised by perturb * sin(1.3 u) cos(1.7 v)
- * when sc->perturb is not 0. Every fixed vertex
- * gets a closeness constraint to its start position, every handle one to its
- * start position plus sc->pull; gravity and the dynamic mode are set when the
- * scene asks for them. handle_ids, when not NULL, receives the n_handles
+ * start positions mesh->x; when every start z is the same and sc->perturb is
+ * not 0, z is raised by perturb D sin(13 u' + 0.5) cos(17 v' + 0.3), with
+ * (u', v') the rest position from the bounding box's low corner over D.
+ * Every fixed vertex gets a closeness constraint to its (unrippled) start
+ * position, every handle one to there plus sc->pull, weighted as the rule
+ * at the top says; area-lumped masses, gravity and the dynamic mode are set
+ * when the scene asks for them. handle_ids, when not NULL, receives the n_handles
  * constraint ids so a caller can move the targets later; counts (may be
  * NULL) what was built. The mesh is not changed. Returns NULL on error (err
  * says why; a non-compact mesh is KIRI_ERR_INVALID). */
 pd_solver *physics_build(const physics_scene *sc, pd_id *handle_ids, physics_counts *counts,
                          kiri_error *err);
+
+/* The sheet's size D: the diagonal of the rest bounding box (1 when that
+ * is 0). */
+double physics_sheet_size(const mesh *m);
 
 /* The vertices on one side of the rest-plane bounding box: side is "left",
  * "right", "bottom" or "top" (rest u min / max, v min / max), within tol of
