@@ -16,6 +16,7 @@
 #include <dirent.h>
 #include <math.h>
 #include <stdio.h>
+#include <stdlib.h>
 #include <string.h>
 
 /* Run from the top of the tree (make test does). */
@@ -223,17 +224,89 @@ static void test_every_pattern_covered(void **state)
     assert_true(n >= 9);
 }
 
+/* A number after "Expected:" in text, followed by word (e.g. "16 shapes");
+ * -1 when there is none. */
+static long expected_figure(const char *text, const char *word)
+{
+    const char *p = strstr(text, "Expected:");
+    while (p && *p && strncmp(p, "-->", 3)) {
+        char *end;
+        long v = strtol(p, &end, 10);
+        if (end != p) {
+            while (*end == ' ' || *end == '\n')
+                end++;
+            if (!strncmp(end, word, strlen(word)))
+                return v;
+            p = end;
+        } else {
+            p++;
+        }
+    }
+    return -1;
+}
+
+/* Every pattern whose comment says "Expected: N shapes" parses to N shapes
+ * (what kiri cut's shapes: line sums to), and its cases say the same N and
+ * the components it promises. */
+static void test_expected_comments(void **state)
+{
+    (void)state;
+    DIR *d = opendir(PATTERN_DIR);
+    if (!d)
+        fail_msg("cannot open %s/ (run from the top of the tree)", PATTERN_DIR);
+    size_t checked = 0;
+    struct dirent *de;
+    while ((de = readdir(d))) {
+        size_t len = strlen(de->d_name);
+        if (len < 5 || strcmp(de->d_name + len - 4, ".svg"))
+            continue;
+        char path[512], text[4096];
+        snprintf(path, sizeof path, "%s/%s", PATTERN_DIR, de->d_name);
+        FILE *f = fopen(path, "rb");
+        if (!f)
+            fail_msg("cannot open %s", path);
+        size_t n = fread(text, 1, sizeof text - 1, f);
+        fclose(f);
+        text[n] = '\0';
+        long shapes = expected_figure(text, "shape");
+        long comps = expected_figure(text, "component");
+        if (shapes < 0)
+            continue;
+        svg_doc *doc = NULL;
+        kiri_error err;
+        if (svg_parse_file(path, NULL, &doc, &err))
+            fail_msg("%s:%ld:%ld: %s", err.file, err.line, err.column, err.message);
+        if (doc->nshapes != (size_t)shapes)
+            fail_msg("%s: %zu shapes, its comment expects %ld", path, doc->nshapes, shapes);
+        assert_int_equal(doc->nwarnings_total, 0);
+        svg_doc_free(&doc);
+        for (size_t i = 0; i < NCASES; i++) {
+            if (strcmp(cases[i].file, de->d_name))
+                continue;
+            if (cases[i].shapes != (size_t)shapes)
+                fail_msg("%s: a case says %zu shapes, the comment %ld", path, cases[i].shapes, shapes);
+            if (comps >= 0 && cases[i].components != (size_t)comps)
+                fail_msg("%s: a case says %zu components, the comment %ld", path,
+                         cases[i].components, comps);
+        }
+        checked++;
+    }
+    closedir(d);
+    assert_true(checked >= 9);
+}
+
 int main(void)
 {
     static char names[NCASES][64];
-    struct CMUnitTest tests[NCASES + 1] = {cmocka_unit_test(test_every_pattern_covered)};
+    struct CMUnitTest tests[NCASES + 2] = {cmocka_unit_test(test_every_pattern_covered),
+                                           cmocka_unit_test(test_expected_comments)};
     for (size_t i = 0; i < NCASES; i++) {
         const pcase *c = &cases[i];
         if (c->np == 2)
             snprintf(names[i], sizeof names[i], "%s on %s %ld %ld", c->file, c->gen, c->p[0], c->p[1]);
         else
             snprintf(names[i], sizeof names[i], "%s on %s %ld", c->file, c->gen, c->p[0]);
-        tests[i + 1] = (struct CMUnitTest){.name = names[i], .test_func = test_case,
+        tests[i + 2] = (struct CMUnitTest){.name = names[i], .test_func = test_case,
                                            .initial_state = (void *)c};
     }
     return cmocka_run_group_tests(tests, NULL, NULL);
