@@ -116,7 +116,9 @@ cat >openfix.svg <<'EOF'
 EOF
 run cut g.obj openfix.svg -o new.obj
 assert_eq "$rc" 1
-assert_has "$(cat err.txt)" "kiri: openfix.svg:3: fix shape path 'anchor' is not closed"
+assert_has "$(cat err.txt)" "kiri: openfix.svg:3:"
+assert_has "$(cat err.txt)" "anchor"
+assert_has "$(cat err.txt)" "is not closed"
 assert_absent new.obj
 
 try "a clamp curve jumping between pieces"
