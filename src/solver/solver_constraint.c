@@ -95,6 +95,19 @@ static int grow_edge(pd_solver *pd, kiri_error *err)
 
 static const double *R(const pd_solver *pd, int i) { return pd->rest + 3 * (size_t)i; }
 
+/* Degenerate rest elements are disabled (no rows, counted in
+ * pd_report.degenerate), judged relative to the rest shape so that a sheet
+ * gives the same answer in any unit: an edge shorter than PD_DEGEN_LEN of
+ * the rest bounding box's diagonal, a triangle or hinge triangle whose
+ * height is below PD_DEGEN_HEIGHT of its longest (for a hinge: its shared)
+ * edge. Such a sliver's rows would be some 1 / PD_DEGEN_HEIGHT times the
+ * sheet's others (its gradient grows as one over its height), enough to
+ * swamp every other row of the global matrix and stall the solve, while it
+ * stands for no area worth the name. No mesh a generator can make comes
+ * near them (at MESH_GEN_MAX_FACES a cell is still 2e-4 of the sheet). */
+#define PD_DEGEN_LEN 1e-8
+#define PD_DEGEN_HEIGHT 1e-6
+
 static double cross_norm(const double *a, const double *b)
 {
     double c[3];
@@ -136,7 +149,7 @@ pd_id pd_add_edge_strain(pd_solver *pd, int i, int j, double weight, double min,
     double d[3];
     sub3(R(pd, j), R(pd, i), d);
     e->rest[k] = norm3(d);
-    if (!(e->rest[k] > 1e-12 * pd->scale)) {
+    if (!(e->rest[k] > PD_DEGEN_LEN * pd->scale)) {
         e->rest[k] = 0;
         pd->degenerate++;
     }
@@ -169,7 +182,7 @@ static pd_id add_tri(pd_solver *pd, int type, int i, int j, int l, double weight
     double area2 = cross_norm(e1, e2); /* twice the area */
     memset(t->r, 0, sizeof t->r);
     t->sa = 0;
-    if (lmax > 1e-12 * pd->scale && area2 > 1e-10 * lmax * lmax && l1 > 0) {
+    if (lmax > PD_DEGEN_LEN * pd->scale && area2 > PD_DEGEN_HEIGHT * lmax * lmax && l1 > 0) {
         /* rest frame p0 = e1 / l1, p1 in the plane; X = [[l1, e2.p0], [0, h]] */
         double p0[3] = {e1[0] / l1, e1[1] / l1, e1[2] / l1};
         double a = dot3(e2, p0);
@@ -225,8 +238,8 @@ pd_id pd_add_bending(pd_solver *pd, int i, int j, int k, int l, double weight, d
     memset(b->cw, 0, sizeof b->cw);
     b->sc = 0;
     b->h0 = 0;
-    double lim = 0.5e-10 * l01 * l01;
-    if (l01 > 1e-12 * pd->scale && a0 > lim && a1 > lim) {
+    double lim = 0.5 * PD_DEGEN_HEIGHT * l01 * l01; /* area = l01 height / 2 */
+    if (l01 > PD_DEGEN_LEN * pd->scale && a0 > lim && a1 > lim) {
         double c0t0 = dot3(e01, e02) / (2 * a0), c1t0 = dot3(e10, e12) / (2 * a0);
         double c0t1 = dot3(e01, e03) / (2 * a1), c1t1 = dot3(e10, e13) / (2 * a1);
         b->cw[0] = c1t0 + c1t1;
