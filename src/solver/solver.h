@@ -12,9 +12,23 @@
  *            [- 2 f . x                      for external forces, static mode]
  *
  * alternating a local step (every projection, in parallel) and a global step
- * (one sparse SPD solve for x, y and z together). Rows are scaled as ShapeOp
- * scales them (sqrt(w) times sqrt(rest length / rest area), bending by
- * sqrt(3 / (A0 + A1)), closeness by sqrt(w)), so energies compare with it.
+ * (one sparse SPD solve for x, y and z together).
+ *
+ * Row scaling. Rows are scaled as ShapeOp scales them, so energies compare
+ * with it: an edge's row by sqrt(w / L) (energy w L (l/L - clamp)^2), a
+ * triangle's strain and area rows by sqrt(w A) (w A |F - P(F)|^2), a hinge's
+ * by sqrt(3 w / (A0 + A1)) (about w A kappa^2, the cotangent Laplacian being
+ * A kappa), closeness and the quads' rows by sqrt(w) (w |x - t|^2). What a
+ * row stands for beyond its own element is the caller's to put in w: for
+ * the same shape at any resolution and in any unit, weight every term by
+ * the rest measure it stands for in units of the sheet's size D, so that
+ * each energy is k (A / D^2) r^2 with r dimensionless. physics does
+ * (physics.h): edge w = k A_e / (D^2 L), triangle and area k / D^2,
+ * bending k itself (its rows' 3 / (A0 + A1) already give k (A / D^2)
+ * (kappa D)^2), closeness k (A_v / A_set) / D^2, masses A_v / D^4 with
+ * gravity G D. Bending and closeness then scale alike: both as area, both
+ * free of the unit. Degenerate rest elements (solver_constraint.c) are
+ * judged relative to the rest bounding box too.
  *
  * Ownership: pd_new copies what it is given; pd_positions returns a pointer
  * into the solver, valid until the next call that changes it. Nothing here
