@@ -231,8 +231,9 @@ typedef struct xml_capture {
  * A node's _private field, libxml2's slot for the application, holds its
  * entry's number (1-based; 0: none). */
 typedef struct elem_pos {
-    size_t pos; /* SIZE_MAX when unknown */
-    long line;  /* 0 when unknown */
+    size_t pos;  /* SIZE_MAX when unknown */
+    long line;   /* 0 when unknown */
+    long column; /* set by find_columns; 0 when unknown */
     size_t index;
 } elem_pos;
 
@@ -261,12 +262,7 @@ typedef struct ctx {
     size_t nignored;
     svg_warning *warnings;
     size_t nwarnings, capwarnings, nwarnings_total;
-    /* The source, for element columns (NULL when the parser recoded it, so
-     * its offsets are not the file's), and a cursor: col is the column of
-     * byte col_pos, so a walk in document order scans the file once. */
-    const char *src;
-    size_t srclen, col_pos;
-    long col;
+
     double ref_w, ref_h; /* what percentages of lengths refer to */
     xmlParserCtxtPtr pc;
     svgc_sheet css; /* class rules of every <style> element */
@@ -314,25 +310,34 @@ static long node_line(const ctx *c, xmlNode *n)
 
 /* The column (1-based, in UTF-8 characters) of the '<' that starts n, 0
  * when unknown. */
-static long node_column(ctx *c, xmlNode *n)
+static long node_column(const ctx *c, xmlNode *n)
 {
     const elem_pos *ep = node_pos(c, n);
-    if (!ep || !c->src || ep->pos >= c->srclen || c->src[ep->pos] != '<')
-        return 0;
-    size_t pos = ep->pos;
-    if (pos < c->col_pos || c->col < 1) {
-        c->col_pos = 0;
-        c->col = 1;
+    return ep ? ep->column : 0;
+}
+
+/* Every element's column, in one pass over the source: the elements were
+ * recorded in document order, so their offsets only grow. src is the
+ * file's bytes (NULL when the parser recoded them: its offsets are not the
+ * file's, and columns stay unknown). */
+static void find_columns(parse_state *ps, const char *src, size_t len)
+{
+    size_t at = 0;
+    long col = 1;
+    for (size_t k = 0; src && k < ps->nelems; k++) {
+        elem_pos *ep = &ps->elems[k];
+        if (ep->pos == SIZE_MAX || ep->pos < at || ep->pos >= len)
+            continue;
+        for (; at < ep->pos; at++) {
+            unsigned char ch = (unsigned char)src[at];
+            if (ch == '\n')
+                col = 1;
+            else if ((ch & 0xc0) != 0x80)
+                col++;
+        }
+        if (src[ep->pos] == '<')
+            ep->column = col;
     }
-    for (size_t i = c->col_pos; i < pos; i++) {
-        unsigned char ch = (unsigned char)c->src[i];
-        if (ch == '\n')
-            c->col = 1;
-        else if ((ch & 0xc0) != 0x80)
-            c->col++;
-    }
-    c->col_pos = pos;
-    return c->col;
 }
 
 /* How an error names element n: `<path id="anchor">`, or for one without
@@ -1490,6 +1495,7 @@ static void on_start_element(void *data, const xmlChar *localname, const xmlChar
     elem_pos *ep = &ps->elems[ps->nelems++];
     ep->pos = SIZE_MAX;
     ep->line = 0;
+    ep->column = 0;
     ep->index = 0;
     n->_private = (void *)(uintptr_t)ps->nelems;
     xmlParserInputPtr in = pc->input;
@@ -1597,10 +1603,8 @@ int svg_parse_memory(const char *buf, size_t len, const char *name, const svg_op
     c.pc = pc;
     xmlParseDocument(pc);
     /* columns come from the file's bytes, unless the parser recoded them */
-    if (!pc->input || !pc->input->buf || !pc->input->buf->encoder) {
-        c.src = buf;
-        c.srclen = len;
-    }
+    if (!pc->input || !pc->input->buf || !pc->input->buf->encoder)
+        find_columns(&ps, buf, len);
     xd = pc->myDoc;
     pc->myDoc = NULL;
     if (ps.nomem) {
