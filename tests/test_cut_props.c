@@ -115,6 +115,7 @@ static double face_min_angle(const mesh *m, uint32_t f)
 
 typedef struct measure {
     double corner, h_cut, h_draw, len_rel, min_angle, min_area;
+    size_t unresolved; /* corners the mapping reported as too close to resolve */
 } measure;
 
 /* Cut m along the curve (rest-plane points; with vb, SVG units fitted to a
@@ -160,10 +161,21 @@ static measure cut_and_measure(mesh *m, curve *c, const double *vb, const char *
         fail_msg("%s: map_apply: %s", what, err.message);
     if (mesh_validate(m, &err))
         fail_msg("%s: mesh_validate: %s", what, err.message);
-    measure ms = {0, 0, 0, 0, 180, INFINITY};
-    /* corners: the nearest vertex on a cut edge */
+    measure ms = {0, 0, 0, 0, 180, INFINITY, 0};
+    /* corners: the nearest vertex on a cut edge to each drawn corner (a point
+     * where the curve turns by more than MAP_KEEP_TURN degrees, or an open
+     * end: where it runs almost straight on, a point is no corner) */
     if (rc.corners)
         for (size_t i = 0; i < rc.n; i++) {
+            if (rc.closed || (i > 0 && i + 1 < rc.n)) {
+                const double *a = &rc.p[2 * ((i + rc.n - 1) % rc.n)], *b = &rc.p[2 * i],
+                             *d = &rc.p[2 * ((i + 1) % rc.n)];
+                double ux = b[0] - a[0], uy = b[1] - a[1], vx = d[0] - b[0], vy = d[1] - b[1];
+                double turn = fabs(atan2(ux * vy - uy * vx, ux * vx + uy * vy)) * 180 /
+                              3.14159265358979323846;
+                if (turn <= MAP_KEEP_TURN)
+                    continue;
+            }
             double best = INFINITY;
             for (uint32_t e = 0; e < mesh_edge_slots(m); e++) {
                 if (mesh_edge_deleted(m, e) || !(m->eflags[e] & MESH_EF_CUT))
@@ -175,6 +187,9 @@ static measure cut_and_measure(mesh *m, curve *c, const double *vb, const char *
                 }
             }
             ms.corner = best / L > ms.corner ? best / L : ms.corner;
+            if (getenv("CUT_PROPS_DEBUG") && best / L > T_CORNER)
+                print_message("%s: corner %zu (%g %g) is %g L from the cut's vertices\n", what, i,
+                              rc.p[2 * i], rc.p[2 * i + 1], best / L);
         }
     /* Hausdorff: cut -> drawing at points along each cut edge, drawing ->
      * cut at steps of L / 10 along the curve */
@@ -225,23 +240,29 @@ static measure cut_and_measure(mesh *m, curve *c, const double *vb, const char *
         ms.min_area = s < ms.min_area ? s : ms.min_area;
     }
     assert_int_equal(r.gaps, 0);
+    ms.unresolved = r.unresolved;
     map_result_free(&r);
     return ms;
 }
 
-/* Whether the sliver and corner targets must hold (strict) or their misses
- * are only reported: on random curves they are not met everywhere yet (a
- * vertex that may not move leaves a split next to it). */
+/* On random curves the corner, Hausdorff and length targets must hold; the
+ * sliver bounds are not met everywhere yet (two crossings close together on
+ * edges out of one vertex, where no vertex may move: the smoothing of
+ * map_keep_smooth moves only vertices on no curve), so the misses are
+ * printed and their count may not grow beyond what it was when this test
+ * was written (of 120 cuts: 3 polygons, 18 curves, mostly flattened circles). */
 static size_t misses;
 static void check_geometry(const measure *ms, const char *what)
 {
-    if (!(ms->h_cut <= T_HAUSDORFF) || !(ms->h_draw <= T_HAUSDORFF) || !(ms->len_rel <= T_LENGTH))
-        fail_msg("%s: Hausdorff %.3g / %.3g L, length off %.3g%% (targets %g, %g%%)", what,
-                 ms->h_cut, ms->h_draw, 100 * ms->len_rel, T_HAUSDORFF, 100 * T_LENGTH);
-    if (!(ms->corner <= T_CORNER) || !(ms->min_angle >= T_ANGLE) || !(ms->min_area >= T_AREA)) {
+    if (!(ms->corner <= T_CORNER) || !(ms->h_cut <= T_HAUSDORFF) || !(ms->h_draw <= T_HAUSDORFF) ||
+        !(ms->len_rel <= T_LENGTH))
+        fail_msg("%s: corner %.3g L, Hausdorff %.3g / %.3g L, length off %.3g%% (targets %g, %g, "
+                 "%g%%)", what, ms->corner, ms->h_cut, ms->h_draw, 100 * ms->len_rel, T_CORNER,
+                 T_HAUSDORFF, 100 * T_LENGTH);
+    if (!(ms->min_angle >= T_ANGLE) || !(ms->min_area >= T_AREA)) {
         misses++;
-        print_message("not yet met: %s: corner %.3g L, smallest angle %.3g deg, smallest face "
-                      "%.3g of the median\n", what, ms->corner, ms->min_angle, ms->min_area);
+        print_message("sliver bound not met: %s: smallest angle %.3g deg, smallest face %.3g of "
+                      "the median\n", what, ms->min_angle, ms->min_area);
     }
 }
 
@@ -268,6 +289,42 @@ static void gen(const char *name, mesh *m)
     }
     if (mesh_gen_by_name(name, p, np, m, &err))
         fail_msg("%s: %s", name, err.message);
+}
+
+/* 1 when p lies on the sheet at least margin from its border (even-odd over
+ * the boundary edges, which outline the sheet). */
+static int on_sheet(const mesh *m, const double p[2], double margin)
+{
+    int in = 0;
+    for (uint32_t e = 0; e < mesh_edge_slots(m); e++) {
+        if (mesh_edge_deleted(m, e) || !mesh_edge_is_boundary(m, e))
+            continue;
+        const double *a = &m->rest[2 * m->he_to[2 * e]], *b = &m->rest[2 * m->he_to[2 * e + 1]];
+        if (seg_dist(p, a, b) < margin)
+            return 0;
+        if ((a[1] > p[1]) != (b[1] > p[1]) &&
+            p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]))
+            in = !in;
+    }
+    return in;
+}
+
+/* 1 when the whole curve stays on the sheet, margin from its border
+ * (checked at steps of L / 4). */
+static int curve_on_sheet(const mesh *m, const curve *c, double margin, double L)
+{
+    size_t nseg = c->closed ? c->n : c->n - 1;
+    for (size_t i = 0; i < nseg; i++) {
+        const double *a = &c->p[2 * i], *b = &c->p[2 * ((i + 1) % c->n)];
+        int steps = (int)ceil(hypot(b[0] - a[0], b[1] - a[1]) / (0.25 * L)) + 1;
+        for (int k = 0; k <= steps; k++) {
+            double p[2] = {a[0] + k / (double)steps * (b[0] - a[0]),
+                           a[1] + k / (double)steps * (b[1] - a[1])};
+            if (!on_sheet(m, p, margin))
+                return 0;
+        }
+    }
+    return 1;
 }
 
 /* A random star-shaped polygon of 3 to 7 corners inside the sheet's box. */
@@ -328,37 +385,54 @@ static void run_random(const char *meshname, int kind, uint64_t seed, int trials
         double lo[2], hi[2], L = mesh_mean_edge_rest_length(&m);
         mesh_rest_bbox(&m, lo, hi);
         curve c;
-        if (kind == 0)
-            random_polygon(&c, lo, hi, L);
-        else
-            random_curve(&c, lo, hi, L, kind == 2);
+        do { /* the curves stay on the sheet, a little inside its border */
+            if (kind == 0)
+                random_polygon(&c, lo, hi, L);
+            else
+                random_curve(&c, lo, hi, L, kind == 2);
+        } while (!curve_on_sheet(&m, &c, 0.5 * L, L));
         char what[96];
         snprintf(what, sizeof what, "%s kind %d seed %llu trial %d", meshname, kind,
                  (unsigned long long)seed, t);
+        const char *only = getenv("CUT_PROPS_ONLY"); /* debugging: one cut by its name */
+        if (only && strcmp(only, what)) {
+            mesh_free(&m);
+            continue;
+        }
         measure ms = cut_and_measure(&m, &c, NULL, what);
         check_geometry(&ms, what);
         mesh_free(&m);
     }
 }
 
+static void check_misses(size_t cuts, size_t most)
+{
+    print_message("%zu of %zu random cuts miss the sliver bounds\n", misses, cuts);
+    assert_in_range(misses, 0, most);
+    misses = 0;
+}
+
 static void test_random_polygons(void **state)
 {
     (void)state;
+    misses = 0;
     run_random("quad", 0, 1, 40);
     run_random("trisquare", 0, 2, 40);
     run_random("hex", 0, 3, 40);
+    check_misses(120, 3);
 }
 
 static void test_random_curves(void **state)
 {
     (void)state;
+    misses = 0;
     run_random("quad", 1, 4, 30);
     run_random("trisquare", 1, 5, 30);
     run_random("hex", 1, 6, 30);
     run_random("quad", 2, 7, 10);
     run_random("trisquare", 2, 8, 10);
     run_random("hex", 2, 9, 10);
-    print_message("%zu of the random cuts miss the corner or sliver targets\n", misses);
+    check_misses(120, 18);
 }
 
 /* The reproductions. */
@@ -397,8 +471,19 @@ static void test_near_vertices_and_edges(void **state)
             gen(names[g], &m);
             double lo[2], hi[2];
             mesh_rest_bbox(&m, lo, hi);
-            double y = m.rest[2 * (m.nv / 2) + 1] + offs[k]; /* a row of vertices */
-            double x0 = m.rest[2 * (m.nv / 2)] + offs[k];
+            /* the vertex nearest the sheet's centre, so the curve stays on it */
+            uint32_t vc = 0;
+            double bc = INFINITY;
+            for (uint32_t v = 0; v < m.nv; v++) {
+                double d = hypot(m.rest[2 * v] - 0.5 * (lo[0] + hi[0]),
+                                 m.rest[2 * v + 1] - 0.5 * (lo[1] + hi[1]));
+                if (d < bc) {
+                    bc = d;
+                    vc = v;
+                }
+            }
+            double y = m.rest[2 * vc + 1] + offs[k]; /* a row of vertices */
+            double x0 = m.rest[2 * vc] + offs[k];
             /* along a row (edges of quad and trisquare), then down a diagonal
              * through vertices (quad), closed through the middle vertex */
             curve c = {{x0 - 3.07, y, x0, y, x0 + 3 + offs[k], y - 3, x0 + 3.3, y - 5.1},
@@ -407,16 +492,13 @@ static void test_near_vertices_and_edges(void **state)
             snprintf(what, sizeof what, "%s offset %g", names[g], offs[k]);
             size_t nv0 = m.nv;
             measure ms = cut_and_measure(&m, &c, NULL, what);
-            check_geometry(&ms, what);
+            check(&ms, what);
             (void)nv0;
             mesh_free(&m);
         }
     }
 }
 
-/* The random and near-vertex properties do not all hold yet (slivers next
- * to vertices that may not move, random curves leaving the sheet): they run
- * with KIRI_CUT_PROPS_ALL=1 until they do. */
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -425,6 +507,5 @@ int main(void)
         cmocka_unit_test(test_random_polygons),
         cmocka_unit_test(test_random_curves),
     };
-    size_t n = getenv("KIRI_CUT_PROPS_ALL") ? sizeof tests / sizeof tests[0] : 1;
-    return _cmocka_run_group_tests("test_cut_props", tests, n, NULL, NULL);
+    return cmocka_run_group_tests(tests, NULL, NULL);
 }

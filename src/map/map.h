@@ -37,8 +37,11 @@ typedef struct map_options {
  *    MAP_KEEP_FLAT (so that a chord across a face strays at most about that
  *    far from the curve). Two corners closer than MAP_KEEP_MIN_SEG are more
  *    than the mesh can resolve without slivers: the one that turns less
- *    goes, and the piece between them is counted in map_result.unresolved;
- *  - each corner gets a vertex: one already there; else the nearest
+ *    goes, and the piece between them is counted in map_result.unresolved
+ *    (Douglas-Peucker runs between consecutive turning points);
+ *  - each corner gets a vertex: one already there; else a movable vertex
+ *    within MAP_KEEP_NEAR moved onto it (a split that near a vertex would
+ *    leave a sliver); else the nearest
  *    movable vertex within MAP_KEEP_CORNER_R moved onto it; else one within
  *    the snap distance used as it is; else a vertex on the face's edge
  *    (within snap of it) or a new vertex poking the face (mesh_poke_face);
@@ -53,9 +56,20 @@ typedef struct map_options {
  * before. A moved vertex takes the start shape's point at its new rest
  * position (barycentric in its old star), so a flat start stays flat and
  * a curved one keeps its surface. The walk then finds the curve through
- * those vertices, snapping only to vertices that could not move. */
+ * those vertices, snapping only to vertices that could not move: to one
+ * within the snap distance of the curve, or within MAP_KEEP_VSNAP of it
+ * when the crossing would fall within MAP_KEEP_NEAR of it along the edge
+ * (a split there would leave a sliver; the cut stays within the Hausdorff
+ * target of 0.1 L). After the walk, each movable vertex within
+ * MAP_KEEP_NEAR + 1 of the curve (on no curve) that has a face under the
+ * sliver bounds next to it moves, by at most MAP_KEEP_NEAR, to where the
+ * worst face round it is best (a search over 16 directions): the cut stays
+ * where it is and its small faces grow. Slivers between crossings close
+ * together on edges out of one vertex that may not move can remain. */
 #define MAP_KEEP_TURN 20.0
-#define MAP_KEEP_FLAT 0.02
+#define MAP_KEEP_FLAT 0.03
+#define MAP_KEEP_NEAR 0.3
+#define MAP_KEEP_VSNAP 0.07
 #define MAP_KEEP_MIN_SEG 0.25
 #define MAP_KEEP_CORNER_R 0.75
 #define MAP_KEEP_CURVE_R 0.3

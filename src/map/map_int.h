@@ -131,6 +131,9 @@ typedef struct map_walk {
  * vertex there, or poking the face), then move the vertices near the curve
  * onto it (map.h gives the rule and the tolerances). */
 int map_keep_polyline(map_walk *w, const double *pts, size_t n, int closed, kiri_error *err);
+/* After the walk of that polyline: the vertices near it on no curve with a
+ * sliver next to them move off it to where their faces are best shaped. */
+int map_keep_smooth(map_walk *w, const double *pts, size_t n, int closed, kiri_error *err);
 
 int map_walk_init(map_walk *w, mesh *m, double snap);
 void map_walk_free(map_walk *w);

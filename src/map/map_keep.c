@@ -336,6 +336,17 @@ static int place_corner(map_walk *w, const double p[2], candvec *cv, kiri_error 
     }
     double el = mesh_edge_rest_length(m, be);
     int on_edge = bt * el > w->snap && (1 - bt) * el > w->snap;
+    /* a split within MAP_KEEP_NEAR of a vertex would leave a sliver: a
+     * movable vertex that near goes to the corner instead */
+    for (size_t i = 0; i < cv->n && cv->a[i].d <= MAP_KEEP_NEAR * w->L; i++) {
+        uint32_t v = cv->a[i].v;
+        if (movable(w, v) && move_ok(w, v, p)) {
+            if (move_vertex(w, v, p))
+                return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
+            w->corners++;
+            return KIRI_OK;
+        }
+    }
     if (on_edge && bd <= w->eps) {
         if ((rc = split_at(w, be, bt, p, &nv, err)))
             return rc;
@@ -504,9 +515,16 @@ static int find_corners(map_walk *w, const double *pts, size_t n, int closed, si
                 far = i;
             }
         }
-        rk[0] = rk[far] = 1;
-        int bad = far > 0 && (dp_mark(rot, 0, far, MAP_KEEP_FLAT * w->L, rk) ||
-                              dp_mark(rot, far, n, MAP_KEEP_FLAT * w->L, rk));
+        rk[0] = rk[far] = rk[n] = 1;
+        for (size_t i = 1; i < n; i++)
+            rk[i] |= keep[(a + i) % n];
+        /* Douglas-Peucker between consecutive corners found so far */
+        int bad = 0;
+        for (size_t i = 0, j; far > 0 && i < n && !bad; i = j) {
+            for (j = i + 1; !rk[j]; j++)
+                ;
+            bad = dp_mark(rot, i, j, MAP_KEEP_FLAT * w->L, rk);
+        }
         for (size_t i = 0; i < n; i++)
             keep[(a + i) % n] |= rk[i];
         kiri_free(rot);
@@ -515,8 +533,12 @@ static int find_corners(map_walk *w, const double *pts, size_t n, int closed, si
             goto out;
     } else {
         keep[0] = keep[n - 1] = 1;
-        if (dp_mark(q, 0, n - 1, MAP_KEEP_FLAT * w->L, keep))
-            goto out;
+        for (size_t i = 0, j; i + 1 < n; i = j) {
+            for (j = i + 1; !keep[j]; j++)
+                ;
+            if (dp_mark(q, i, j, MAP_KEEP_FLAT * w->L, keep))
+                goto out;
+        }
     }
     /* the corners in order, the short pieces between them dropped */
     const double dmin = MAP_KEEP_MIN_SEG * w->L;
@@ -629,6 +651,101 @@ nomem:
     rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
 out:
     kiri_free(ks);
+    kiri_free(cv.a);
+    return rc;
+}
+
+
+/* The worst face round v with v at p (NULL: where it is), as a fraction of
+ * the sliver bounds: min over the faces of min(angle / MAP_KEEP_MIN_ANGLE,
+ * area / (MAP_KEEP_MIN_AREA * median)); <= 0 when a face would not be
+ * convex and counter-clockwise. */
+static double star_quality(const map_walk *w, uint32_t v, const double *p)
+{
+    const mesh *m = w->m;
+    double xy[2 * KEEP_MAXDEG];
+    const double amin = MAP_KEEP_MIN_ANGLE * KEEP_PI / 180, smin = MAP_KEEP_MIN_AREA * w->area_med;
+    double worst = INFINITY;
+    MESH_FOR_VERTEX_OUT(m, v, h)
+    {
+        uint32_t f = m->he_face[h];
+        size_t k = face_poly(m, f, p ? v : MESH_NONE, p, xy);
+        if (!k)
+            return 0;
+        double s, q = poly_quality(xy, k, &s);
+        if (!(q > 0) || !(s > 0))
+            return 0;
+        q /= amin;
+        s = smin > 0 ? s / smin : INFINITY;
+        q = q < s ? q : s;
+        worst = q < worst ? q : worst;
+    }
+    return worst;
+}
+
+/* The vertices near a walked curve that are on no curve and have a sliver
+ * next to them (a face under the sliver bounds, say where the curve cut a
+ * face's corner off) move off the curve to the position of their star's
+ * best worst face (a few steps of a search over directions): the cut stays
+ * where it is, its faces grow. */
+int map_keep_smooth(map_walk *w, const double *pts, size_t n, int closed, kiri_error *err)
+{
+    mesh *m = w->m;
+    candvec cv = {0};
+    int rc = KIRI_OK;
+    if (n < 2)
+        return KIRI_OK;
+    if (map_walk_sync(w))
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
+    size_t nseg = closed ? n : n - 1;
+    for (size_t k = 0; k < nseg; k++)
+        if (near_segment(w, &pts[2 * k], &pts[2 * ((k + 1) % n)], MAP_KEEP_NEAR * w->L + w->L,
+                         &cv))
+            goto nomem;
+    if (cv.n > 1)
+        qsort(cv.a, cv.n, sizeof *cv.a, cmp_cand_v);
+    for (size_t i = 0; i < cv.n; i++) {
+        uint32_t v = cv.a[i].v;
+        if ((i > 0 && cv.a[i - 1].v == v) || !movable(w, v))
+            continue;
+        double q0 = star_quality(w, v, NULL);
+        if (!(q0 < 1))
+            continue;
+        double p0[2] = {m->rest[2 * v], m->rest[2 * v + 1]}, best[2] = {p0[0], p0[1]};
+        double qb = q0;
+        for (int it = 0; it < 3; it++) {
+            double c[2] = {best[0], best[1]};
+            for (int st = 1; st <= 4; st++)
+                for (int d = 0; d < 16; d++) {
+                    double a = d * (KEEP_PI / 8), r = 0.075 * st * w->L;
+                    double p[2] = {c[0] + r * cos(a), c[1] + r * sin(a)};
+                    if (hypot(p[0] - p0[0], p[1] - p0[1]) > MAP_KEEP_NEAR * w->L)
+                        continue;
+                    double q = star_quality(w, v, p);
+                    if (q > qb) {
+                        qb = q;
+                        best[0] = p[0];
+                        best[1] = p[1];
+                    }
+                }
+        }
+        if (qb > q0) {
+            double x[3];
+            star_point(w, v, best, x);
+            memcpy(&m->x[3 * v], x, sizeof x);
+            m->rest[2 * v] = best[0];
+            m->rest[2 * v + 1] = best[1];
+            MESH_FOR_VERTEX_OUT(m, v, h)
+            {
+                if (map_grid_add_face(&w->grid, m, m->he_face[h]))
+                    goto nomem;
+            }
+        }
+    }
+    goto out;
+nomem:
+    rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
+out:
     kiri_free(cv.a);
     return rc;
 }

@@ -1,5 +1,6 @@
 /* map_walk.c - walk mode: a polyline traced segment by segment through the
  * rest plane, inserting a vertex at each edge crossing and an edge across each face. */
+#include "map/map.h"
 #include "map/map_int.h"
 
 #include "base/alloc.h"
@@ -140,8 +141,12 @@ static int segment_hits(map_walk *w, const double p[2], const double q[2],
 {
     mesh *m = w->m;
     double snap = w->snap;
+    /* keeping the drawing: a vertex within MAP_KEEP_VSNAP of the curve (one
+     * that could not move onto it) is used rather than a split next to it */
+    double vsnap = w->keep && MAP_KEEP_VSNAP * w->L > snap ? MAP_KEEP_VSNAP * w->L : snap;
+    double near = w->keep ? MAP_KEEP_NEAR * w->L : 0;
     w->faces.n = 0;
-    if (map_grid_segment_faces(&w->grid, p, q, snap + w->eps, &w->fs, &w->faces))
+    if (map_grid_segment_faces(&w->grid, p, q, vsnap + w->eps, &w->fs, &w->faces))
         return -1;
     map_stamp_next(&w->vs);
     map_stamp_next(&w->es);
@@ -157,7 +162,7 @@ static int segment_hits(map_walk *w, const double p[2], const double q[2],
             uint32_t v = m->he_to[h];
             if (!map_stamp_seen(&w->vs, v)) {
                 double u;
-                if (map_seg_dist(&m->rest[2 * v], p, q, &u) <= snap &&
+                if (map_seg_dist(&m->rest[2 * v], p, q, &u) <= vsnap &&
                     hit_push(vh, (hit){u, 0, v, MESH_NONE}))
                     return -1;
             }
@@ -176,7 +181,9 @@ static int segment_hits(map_walk *w, const double p[2], const double q[2],
                 double u = cross2(apx, apy, ex, ey) / den;
                 double t = cross2(apx, apy, dx, dy) / den;
                 if (u >= -1e-12 && u <= 1 + 1e-12 && t > 0 && t < 1 && t * el > snap &&
-                    (1 - t) * el > snap) {
+                    (1 - t) * el > snap &&
+                    !(t * el < near && map_seg_dist(a, p, q, NULL) <= vsnap) &&
+                    !((1 - t) * el < near && map_seg_dist(b, p, q, NULL) <= vsnap)) {
                     u = u < 0 ? 0 : u > 1 ? 1 : u;
                     if (hit_push(eh, (hit){u, t, MESH_NONE, e}))
                         return -1;
@@ -694,6 +701,8 @@ int map_walk_polyline(map_walk *w, const double *pts_in, size_t n, int closed, u
     tag_edge(w, c.pending, tag, n_edges);
     if (c.have_alt)
         count_gap(w, c.alt_mid);
+    if (w->keep)
+        rc = map_keep_smooth(w, pts_in, n, closed, err);
     goto out;
 nomem:
     rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory walking a curve");
