@@ -613,6 +613,45 @@ static void test_fold_creases(void **state)
     mesh_free(&m);
 }
 
+/* Two curves that cross meet at a vertex on both (walk mode keeping the
+ * drawing: a vertex the first curve moved onto itself slides along it to
+ * the crossing, rather than the second curve snapping to it). */
+static void test_crossing_curves_meet(void **state)
+{
+    (void)state;
+    const double segs[3][8] = {{0, 0.7, 4, 3.1, 0.5, 3.5, 3.5, 0.5},
+                               {0.3, 1.02, 3.7, 1.02, 1.03, 0.2, 1.03, 3.8},
+                               {0.2, 0.2, 3.8, 3.75, 0.2, 3.8, 3.8, 0.3}};
+    for (int k = 0; k < 3; k++) {
+        mesh m;
+        mesh_init(&m);
+        assert_int_equal(mesh_gen_trisquare(&m, 4, NULL), KIRI_OK);
+        size_t nv0 = m.nv;
+        tdoc d;
+        td_init(&d);
+        const double *s = segs[k];
+        td_seg(&d, SVG_MODE_FOLD, s[0], s[1], s[2], s[3]);
+        td_seg(&d, SVG_MODE_CUT, s[4], s[5], s[6], s[7]);
+        map_options o = ident();
+        map_result r;
+        map_result_init(&r);
+        apply_ok(&m, &d, &o, &r);
+        assert_on_pattern(&m, &d, nv0, 0.1); /* L = 1: the Hausdorff target */
+        /* the crossing point of the two segments is a vertex */
+        double ex = s[2] - s[0], ey = s[3] - s[1], fx = s[6] - s[4], fy = s[7] - s[5];
+        double den = ex * fy - ey * fx;
+        double t = ((s[4] - s[0]) * fy - (s[5] - s[1]) * fx) / den;
+        double x[2] = {s[0] + t * ex, s[1] + t * ey};
+        uint32_t v = mesh_nearest_rest_vertex(&m, x);
+        double dv = hypot(m.rest[2 * v] - x[0], m.rest[2 * v + 1] - x[1]);
+        if (!(dv < 1e-9))
+            fail_msg("case %d: the crossing (%g %g) is %g from the nearest vertex", k, x[0], x[1],
+                     dv);
+        map_result_free(&r);
+        mesh_free(&m);
+    }
+}
+
 /* Fix and handle regions, carried through the cut. */
 static void test_fix_handle_selection(void **state)
 {
@@ -1199,6 +1238,7 @@ int main(void)
         cmocka_unit_test(test_walk_hex),
         cmocka_unit_test(test_walk_random),
         cmocka_unit_test(test_fold_creases),
+        cmocka_unit_test(test_crossing_curves_meet),
         cmocka_unit_test(test_fix_handle_selection),
         cmocka_unit_test(test_clamp_staircase),
         cmocka_unit_test(test_clamp_triangles_near_curve),

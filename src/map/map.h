@@ -32,6 +32,10 @@ typedef struct map_options {
 
 /* How walk mode keeps the drawing (fractions of L, angles in degrees).
  * Before a curve is walked:
+ *  - where it crosses an edge of an earlier curve within MAP_KEEP_VSNAP of
+ *    that edge's end vertex, the vertex slides along the edge to the
+ *    crossing (so two curves meet at a vertex on both, not at one the
+ *    second would snap to), when its faces stay well shaped;
  *  - its corners are found: the open ends, every point where it turns by
  *    more than MAP_KEEP_TURN, and the points Douglas-Peucker keeps at
  *    MAP_KEEP_FLAT (so that a chord across a face strays at most about that

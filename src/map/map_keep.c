@@ -589,6 +589,62 @@ out:
     return rc;
 }
 
+/* Where segment p-q crosses an edge an earlier curve tagged, and a vertex
+ * of that edge lies within MAP_KEEP_VSNAP of the crossing (the walk would
+ * snap to it, leaving the meeting point off one curve), slide the vertex
+ * along the tagged edge to the crossing: it stays on the earlier curve
+ * and lands on this one. Only when the faces round it stay convex and
+ * clear of the sliver bounds (move_ok). */
+static int slide_crossings(map_walk *w, const double p[2], const double q[2])
+{
+    mesh *m = w->m;
+    w->kfaces.n = 0;
+    if (map_grid_segment_faces(&w->grid, p, q, w->eps, &w->fs, &w->kfaces))
+        return -1;
+    map_stamp_next(&w->es);
+    double dx = q[0] - p[0], dy = q[1] - p[1], dl = hypot(dx, dy);
+    for (size_t i = 0; i < w->kfaces.n; i++) {
+        uint32_t f = w->kfaces.a[i];
+        if (mesh_face_deleted(m, f))
+            continue;
+        MESH_FOR_FACE_HE(m, f, h)
+        {
+            uint32_t e = mesh_he_edge(h);
+            if (e >= w->cap_tags || !w->tags[e] || map_stamp_seen(&w->es, e))
+                continue;
+            uint32_t va = mesh_he_from(m, mesh_edge_he(e)), vb = m->he_to[mesh_edge_he(e)];
+            const double *a = &m->rest[2 * va], *b = &m->rest[2 * vb];
+            double ex = b[0] - a[0], ey = b[1] - a[1], el = hypot(ex, ey);
+            double den = cross2(dx, dy, ex, ey);
+            if (!(el > 0) || !(fabs(den) > 1e-12 * dl * el))
+                continue;
+            double apx = a[0] - p[0], apy = a[1] - p[1];
+            double u = cross2(apx, apy, ex, ey) / den, t = cross2(apx, apy, dx, dy) / den;
+            if (u < 0 || u > 1 || t < 0 || t > 1)
+                continue;
+            double x[2] = {a[0] + t * ex, a[1] + t * ey};
+            uint32_t v = t * el <= (1 - t) * el ? va : vb;
+            double d = t * el <= (1 - t) * el ? t * el : (1 - t) * el;
+            if (d <= w->eps || d > MAP_KEEP_VSNAP * w->L || v >= w->cap_pin ||
+                mesh_vertex_is_boundary(m, v) || !move_ok(w, v, x))
+                continue;
+            double x3[3];
+            star_point(w, v, x, x3);
+            memcpy(&m->x[3 * v], x3, sizeof x3);
+            m->rest[2 * v] = x[0];
+            m->rest[2 * v + 1] = x[1];
+            MESH_FOR_VERTEX_OUT(m, v, g)
+            {
+                if (map_grid_add_face(&w->grid, m, m->he_face[g]))
+                    return -1;
+            }
+            w->pin[v] = 1;
+            w->relocated++;
+        }
+    }
+    return 0;
+}
+
 int map_keep_polyline(map_walk *w, const double *pts, size_t n, int closed, kiri_error *err)
 {
     int rc = KIRI_OK;
@@ -601,6 +657,10 @@ int map_keep_polyline(map_walk *w, const double *pts, size_t n, int closed, kiri
     ks = kiri_malloc(n * sizeof *ks);
     if (!ks || find_corners(w, pts, n, closed, ks, &nk))
         goto nomem;
+    /* where it crosses an earlier curve, a vertex at the crossing */
+    for (size_t k = 0; k < (closed ? n : n - 1); k++)
+        if (slide_crossings(w, &pts[2 * k], &pts[2 * ((k + 1) % n)]))
+            goto nomem;
     for (size_t i = 0; i < nk; i++) {
         const double *p = &pts[2 * ks[i]];
         /* an open end near the border is left to the walk, which moves it
