@@ -1,0 +1,74 @@
+#!/bin/sh
+# sys_refine.sh - what needs the command line of issue 17's "same physics at
+# any resolution": kiri gen --size, and the rotating-squares design cut and
+# solved at three resolutions over one 40 x 40 sheet (test_refine.c holds
+# the scenes that need no cutting: the paper strip, the hanging cloth, units).
+. "$(dirname "$0")/syslib.sh"
+
+# ---- kiri gen --size ----------------------------------------------------------
+try "gen --size: the resolution and the size apart"
+run gen quad 100 50 --size 40 20 -o f.obj -v
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key vertices out.txt)" 5151
+assert_eq "$(key faces out.txt)" 5000
+run info f.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key rest_bbox out.txt)" "0 0 40 20"
+assert_eq "$(key bbox out.txt)" "0 0 0 40 20 0"
+try "gen --size: without it, the natural size in edge units"
+run gen hex 3 -o h.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+run info h.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key rest_bbox out.txt)" "-3 -2.59807621135 3 2.59807621135"
+run gen hex 3 --size 12 3 -o hs.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+run info hs.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key rest_bbox out.txt)" "-6 -1.5 6 1.5"
+try "gen --size: bad sizes are usage errors, and --help says so"
+run gen quad 4 4 --size 0 1 -o z.obj
+assert_eq "$rc" 2
+assert_has "$(cat err.txt)" "--size needs two sizes > 0"
+assert_absent z.obj
+run gen quad 4 4 --size 3 -o z.obj
+assert_eq "$rc" 2
+assert_absent z.obj
+run gen --help
+assert_eq "$rc" 0
+assert_has "$(cat out.txt)" "--size SX SY"
+
+# ---- rotating squares at 20 x 20, 40 x 40 and 80 x 80 over 40 x 40 ------------
+# Paper held at the left and pulled 8 to the right. Its one-cell hinges
+# (at 40 x 40) cannot turn without stretching, so paper resists: the
+# handle falls short, the edges stay within 2% of rest (before issue 17 the
+# example's edges ended 15% off), and the sheet still opens a little in
+# both directions (auxetic).
+for n in 20 40 80; do
+    try "rotating squares $n x $n over 40 x 40: paper resists, the sheet opens a little"
+    run gen quad $n $n --size 40 40 -o s$n.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    run cut s$n.obj "$pat/rotating-squares.svg" -o c$n.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    run solve c$n.obj -o o$n.obj --material paper --fix left --handle right --pull 8 0 0
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    cp out.txt solve$n.txt
+    assert_eq "$(key stop solve$n.txt)" converged
+    assert_awk 'e <= 0.02' -v e="$(key max_edge_error solve$n.txt)"
+    assert_awk 'd > 0.5' -v d="$(key handle_distance_rel solve$n.txt)"
+    run info o$n.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    key bbox out.txt | awk 'NF == 6 { print $4 - $1 - 40, $5 - $2 - 40 }' > grow$n.txt
+    assert_awk 'gx > 0.2 && gx < 8' -v gx="$(awk '{ print $1 }' grow$n.txt)"
+    assert_awk 'gy > 0.1 && gy < gx' -v gy="$(awk '{ print $2 }' grow$n.txt)" \
+        -v gx="$(awk '{ print $1 }' grow$n.txt)"
+done
+# Growth across the pull at the two finer resolutions: 0.25 and 0.40 of a
+# unit (0.52 at 160 x 160). The hinges' give converges slowly as the mesh
+# resolves the slit tips, so this is a guard against a factor, not yet the
+# issue's 10%.
+try "rotating squares: the growth across the pull at 40 and 80 within a factor 2"
+assert_awk 'b / a > 1 / 2 && b / a < 2' -v a="$(awk '{ print $2 }' grow40.txt)" \
+    -v b="$(awk '{ print $2 }' grow80.txt)"
+
+sys_finish
