@@ -302,6 +302,64 @@ static void test_split_edge(void **state)
     mesh_free(&m);
 }
 
+/* Poking a face: a vertex inside it joined to every corner (map puts a
+ * drawn corner that lies inside a face there). */
+static void test_poke_face(void **state)
+{
+    (void)state;
+    mesh m, s;
+    grid(&m, 1, 1);
+    copy_of(&s, &m);
+    kiri_error err = {0};
+    const double at[2] = {0.25, 0.5}, nan2[2] = {NAN, 0.5};
+    assert_int_equal(mesh_poke_face(&m, 1, at, NULL, NULL, &err), KIRI_ERR_INVALID);
+    assert_non_null(strstr(err.message, "face 1"));
+    assert_int_equal(mesh_poke_face(&m, 0, nan2, NULL, NULL, &err), KIRI_ERR_INVALID);
+    assert_int_equal(mesh_poke_face(&m, 0, NULL, NULL, NULL, &err), KIRI_ERR_INVALID);
+    assert_same(&m, &s);
+
+    m.fflags[0] = 1u << 4;
+    uint32_t fh = m.fhe[0], c[4], k = 0;
+    MESH_FOR_FACE_HE(&m, 0, h) { c[k++] = mesh_he_from(&m, h); }
+    uint32_t w = MESH_NONE;
+    assert_int_equal(mesh_poke_face(&m, 0, at, NULL, &w, &err), KIRI_OK);
+    assert_int_equal(w, 4);
+    expect_counts(&m, 5, 8, 4, 1, 1);
+    assert_int_equal(m.rest[2 * w], 0.25);
+    assert_int_equal(m.rest[2 * w + 1], 0.5);
+    /* the 3D point interpolated: the unit square lies flat, rest = (x, y) */
+    for (int d = 0; d < 3; d++)
+        assert_near_at(d, m.x[3 * w + d], d < 2 ? at[d] : 0.0, 1e-15);
+    double area = 0;
+    for (uint32_t f = 0; f < 4; f++) {
+        assert_int_equal(mesh_face_degree(&m, f), 3);
+        assert_int_equal(m.fflags[f], 1u << 4);
+        area += mesh_face_rest_area(&m, f);
+        int has_w = 0;
+        MESH_FOR_FACE_HE(&m, f, h) { has_w |= m.he_to[h] == w; }
+        assert_true(has_w);
+    }
+    assert_near(area, 1.0, 1e-15);
+    /* face 0 keeps its fhe halfedge; spoke i joins corner i to w */
+    assert_int_equal(m.fhe[0], fh);
+    assert_int_equal(m.he_face[fh], 0);
+    for (uint32_t i = 0; i < 4; i++) {
+        assert_int_equal(m.he_to[2 * (4 + i)], w);
+        assert_int_equal(m.he_to[2 * (4 + i) + 1], c[i]);
+    }
+    mesh_free(&m);
+    mesh_free(&s);
+
+    /* a given 3D point, an interior face of a 3 x 3 grid */
+    grid(&m, 3, 3);
+    const double at2[2] = {1.5, 1.25}, x[3] = {7, 8, 9};
+    uint32_t f = 4; /* the middle square */
+    assert_int_equal(mesh_poke_face(&m, f, at2, x, &w, NULL), KIRI_OK);
+    expect_counts(&m, 17, 28, 12, 1, 1);
+    assert_memory_equal(&m.x[3 * w], x, sizeof x);
+    mesh_free(&m);
+}
+
 static void test_split_face(void **state)
 {
     (void)state;
@@ -1378,6 +1436,7 @@ int main(void)
     const struct CMUnitTest tests[] = {
         cmocka_unit_test(test_split_edge),
         cmocka_unit_test(test_split_face),
+        cmocka_unit_test(test_poke_face),
         cmocka_unit_test(test_cut_edge_and_split_vertex),
         cmocka_unit_test(test_cut_slit_inside),
         cmocka_unit_test(test_cut_to_border),
