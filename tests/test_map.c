@@ -859,6 +859,19 @@ static void test_clamp_staircase(void **state)
         assert_int_equal(r.crossings, 0);
         assert_int_equal(r.components, 2);
         assert_true(r.edges_cut >= (size_t)(2 * W - 2) && r.edges_cut <= (size_t)(2 * W));
+        /* what clamping costs: the staircase's corners lie sqrt(1/2) L off
+         * the diagonal */
+        assert_near(r.clamp_deviation, sqrt(0.5), 1e-12);
+        map_result_free(&r);
+        mesh_free(&m);
+
+        /* along a row of edges the clamp is the drawing */
+        quad(&m, W, W);
+        td_init(&d);
+        td_seg(&d, SVG_MODE_CLAMP, 0, 1, (double)W, 1);
+        map_result_init(&r);
+        apply_ok(&m, &d, &o, &r);
+        assert_near(r.clamp_deviation, 0, 1e-12);
         map_result_free(&r);
         mesh_free(&m);
     }

@@ -351,6 +351,49 @@ static int apply_walk(apply_ctx *c, const char *const *names, kiri_error *err)
 
 /* 2. Clamp every clamp shape to the walked mesh's edges (so clamp paths
  * can use walked edges) and tag those edges for cutting. */
+/* The Hausdorff distance (both ways, rest plane) between a clamp shape and
+ * its path of edges (n of them): the path sampled at 9 points per edge, the
+ * shape at steps of L / 10. */
+static double clamp_hausdorff(const mesh *m, const shape_ref *ref, const uint32_t *edges,
+                              size_t n, double L)
+{
+    double h = 0;
+    size_t nseg = ref->closed ? ref->n : ref->n - 1;
+    if (!n || ref->n < 2)
+        return 0;
+    for (size_t i = 0; i < n; i++) {
+        const double *a = &m->rest[2 * m->he_to[mesh_edge_he(edges[i])]];
+        const double *b = &m->rest[2 * m->he_to[mesh_edge_he(edges[i]) + 1]];
+        for (int k = 0; k <= 8; k++) {
+            double p[2] = {a[0] + k / 8.0 * (b[0] - a[0]), a[1] + k / 8.0 * (b[1] - a[1])};
+            double d = INFINITY;
+            for (size_t j = 0; j < nseg; j++) {
+                double dj = map_seg_dist(p, &ref->pts[2 * j], &ref->pts[2 * ((j + 1) % ref->n)],
+                                         NULL);
+                d = dj < d ? dj : d;
+            }
+            h = d > h ? d : h;
+        }
+    }
+    for (size_t j = 0; j < nseg; j++) {
+        const double *a = &ref->pts[2 * j], *b = &ref->pts[2 * ((j + 1) % ref->n)];
+        double len = hypot(b[0] - a[0], b[1] - a[1]);
+        size_t steps = (size_t)ceil(len / (0.1 * L)) + 1;
+        for (size_t k = 0; k <= steps; k++) {
+            double p[2] = {a[0] + (double)k / (double)steps * (b[0] - a[0]),
+                           a[1] + (double)k / (double)steps * (b[1] - a[1])};
+            double d = INFINITY;
+            for (size_t i = 0; i < n; i++) {
+                double di = map_seg_dist(p, &m->rest[2 * m->he_to[mesh_edge_he(edges[i])]],
+                                         &m->rest[2 * m->he_to[mesh_edge_he(edges[i]) + 1]], NULL);
+                d = di < d ? di : d;
+            }
+            h = d > h ? d : h;
+        }
+    }
+    return h;
+}
+
 static int apply_clamp(apply_ctx *c, double weight, const char *const *names, kiri_error *err)
 {
     for (size_t i = 0; i < c->nrefs; i++) {
@@ -367,6 +410,8 @@ static int apply_clamp(apply_ctx *c, double weight, const char *const *names, ki
         for (size_t k = 0; k < c->cv.n; k++)
             c->w.tags[c->cv.a[k]] |= MAP_TAG_CUT;
         ref->touched = c->cv.n;
+        double dev = clamp_hausdorff(&c->work, ref, c->cv.a, c->cv.n, c->w.L) / c->w.L;
+        c->r.clamp_deviation = dev > c->r.clamp_deviation ? dev : c->r.clamp_deviation;
     }
     return KIRI_OK;
 }

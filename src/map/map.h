@@ -106,7 +106,8 @@ typedef struct map_result {
     double resolve_edge; /* a mean edge length that would resolve them all (the
                             shortest piece / MAP_KEEP_MIN_SEG); 0 when none */
     double clamp_deviation; /* clamp: the largest Hausdorff distance (both ways)
-                               between a clamp shape and its path, in units of L */
+                               between a clamp shape and its path, in units of L
+                               (0 without clamp shapes) */
     size_t components;  /* of the mesh after cutting */
     uint32_t *fixed;    /* vertices selected by fix shapes (all copies of split ones) */
     size_t n_fixed;
