@@ -652,6 +652,57 @@ static void test_crossing_curves_meet(void **state)
     }
 }
 
+/* The outline mode crops the sheet: a quad sheet cropped to a drawn disc is
+ * one component whose boundary lies within 0.1 L of the circle, with the
+ * disc's area; a fix shape inside keeps its vertices (renumbered). */
+static void test_outline_crop(void **state)
+{
+    (void)state;
+    for (int keep = 0; keep < 2; keep++) {
+        mesh m;
+        quad(&m, 20, 20); /* L = 1 */
+        tdoc d;
+        td_init(&d);
+        double p[128];
+        const double R = 7.3, cx = 10.2, cy = 9.9;
+        for (int i = 0; i < 64; i++) {
+            p[2 * i] = cx + R * cos(2 * M_PI * i / 64);
+            p[2 * i + 1] = cy + R * sin(2 * M_PI * i / 64);
+        }
+        td_add(&d, SVG_MODE_OUTLINE, 1, 64, p);
+        const double fix[] = {9, 9, 11, 9, 11, 11, 9, 11};
+        td_add(&d, SVG_MODE_FIX, 1, 4, fix);
+        map_options o = ident();
+        o.keep = keep;
+        map_result r;
+        map_result_init(&r);
+        apply_ok(&m, &d, &o, &r);
+        assert_int_equal(r.components, 1);
+        assert_int_equal(mesh_count_components(&m), 1);
+        assert_int_equal(mesh_count_boundary_loops(&m), 1);
+        assert_int_equal(mesh_validate(&m, NULL), KIRI_OK);
+        assert_true(mesh_is_compact(&m));
+        for (uint32_t v = 0; v < m.nv; v++) {
+            const double *q = &m.rest[2 * v];
+            double rv = hypot(q[0] - cx, q[1] - cy);
+            assert_true(rv < R + 0.1);
+            if (mesh_vertex_is_boundary(&m, v) && !(fabs(rv - R) < 0.1))
+                fail_msg("keep %d: boundary vertex %u (%g %g) is %g off the circle", keep, v,
+                         q[0], q[1], fabs(rv - R));
+        }
+        double area = mesh_total_rest_area(&m), want = M_PI * R * R;
+        if (!(fabs(area - want) < 0.02 * want))
+            fail_msg("keep %d: area %g, the disc's %g", keep, area, want);
+        assert_int_equal(r.n_fixed, 9); /* the 3 x 3 grid points in the square */
+        for (size_t i = 0; i < r.n_fixed; i++) {
+            assert_true(r.fixed[i] < m.nv);
+            assert_true(m.vflags[r.fixed[i]] & MESH_VF_FIXED);
+        }
+        map_result_free(&r);
+        mesh_free(&m);
+    }
+}
+
 /* Fix and handle regions, carried through the cut. */
 static void test_fix_handle_selection(void **state)
 {
@@ -1252,6 +1303,7 @@ int main(void)
         cmocka_unit_test(test_walk_random),
         cmocka_unit_test(test_fold_creases),
         cmocka_unit_test(test_crossing_curves_meet),
+        cmocka_unit_test(test_outline_crop),
         cmocka_unit_test(test_fix_handle_selection),
         cmocka_unit_test(test_clamp_staircase),
         cmocka_unit_test(test_clamp_triangles_near_curve),

@@ -339,18 +339,19 @@ static int apply_walk(apply_ctx *c, const char *const *names, kiri_error *err)
     for (size_t i = 0; i < c->nrefs; i++) {
         shape_ref *ref = &c->refs[i];
         svg_mode md = ref->sh->mode;
-        if (md != SVG_MODE_CUT && md != SVG_MODE_FOLD)
+        if (md != SVG_MODE_CUT && md != SVG_MODE_FOLD && md != SVG_MODE_OUTLINE)
             continue;
-        uint8_t tag = md == SVG_MODE_CUT ? MAP_TAG_CUT : MAP_TAG_FOLD;
+        uint8_t tag = md == SVG_MODE_FOLD ? MAP_TAG_FOLD : MAP_TAG_CUT;
         int rc = map_walk_polyline(&c->w, ref->pts, ref->n, ref->closed, tag, &ref->touched, err);
         if (rc)
-            return shape_error(err, rc, names, ref, md == SVG_MODE_CUT ? "cut" : "fold");
+            return shape_error(err, rc, names, ref,
+                               md == SVG_MODE_CUT    ? "cut"
+                               : md == SVG_MODE_FOLD ? "fold"
+                                                     : "outline");
     }
     return KIRI_OK;
 }
 
-/* 2. Clamp every clamp shape to the walked mesh's edges (so clamp paths
- * can use walked edges) and tag those edges for cutting. */
 /* The Hausdorff distance (both ways, rest plane) between a clamp shape and
  * its path of edges (n of them): the path sampled at 9 points per edge, the
  * shape at steps of L / 10. */
@@ -394,6 +395,8 @@ static double clamp_hausdorff(const mesh *m, const shape_ref *ref, const uint32_
     return h;
 }
 
+/* 2. Clamp every clamp shape to the walked mesh's edges (so clamp paths
+ * can use walked edges) and tag those edges for cutting. */
 static int apply_clamp(apply_ctx *c, double weight, const char *const *names, kiri_error *err)
 {
     for (size_t i = 0; i < c->nrefs; i++) {
@@ -531,6 +534,94 @@ static int apply_cut(apply_ctx *c, kiri_error *err)
     return KIRI_OK;
 }
 
+/* 1 when p lies inside the outline shapes (even-odd over all of them). */
+static int inside_outlines(const apply_ctx *c, const double p[2])
+{
+    int in = 0;
+    for (size_t i = 0; i < c->nrefs; i++) {
+        const shape_ref *ref = &c->refs[i];
+        if (ref->sh->mode != SVG_MODE_OUTLINE || ref->n < 3)
+            continue;
+        for (size_t j = 0; j < ref->n; j++) {
+            const double *a = &ref->pts[2 * j], *b = &ref->pts[2 * ((j + 1) % ref->n)];
+            if ((a[1] > p[1]) != (b[1] > p[1]) &&
+                p[0] < a[0] + (p[1] - a[1]) / (b[1] - a[1]) * (b[0] - a[0]))
+                in = !in;
+        }
+    }
+    return in;
+}
+
+/* Keep the entries of a vertex list that survive the compaction, renumbered. */
+static void remap_list(uint32_t *v, size_t *n, const mesh_remap *map)
+{
+    size_t k = 0;
+    for (size_t i = 0; i < *n; i++)
+        if (v[i] < map->nv && map->vmap[v[i]] != MESH_NONE)
+            v[k++] = map->vmap[v[i]];
+    *n = k;
+}
+
+/* 6. Crop to the outline shapes (walked as cuts): drop every component of
+ * the cut mesh whose faces lie mostly outside them (face centroids, even-odd
+ * over all outlines), then compact the mesh and renumber the selections. */
+static int apply_crop(apply_ctx *c, kiri_error *err)
+{
+    mesh *work = &c->work;
+    int any = 0;
+    for (size_t i = 0; i < c->nrefs && !any; i++)
+        any = c->refs[i].sh->mode == SVG_MODE_OUTLINE;
+    if (!any)
+        return KIRI_OK;
+    int rc = KIRI_OK;
+    uint32_t *comp = kiri_malloc((work->nv ? work->nv : 1) * sizeof *comp);
+    long *vote = NULL;
+    if (!comp)
+        return apply_nomem(err);
+    size_t nc = mesh_components(work, comp);
+    vote = kiri_calloc(nc ? nc : 1, sizeof *vote);
+    if (!vote) {
+        rc = apply_nomem(err);
+        goto out;
+    }
+    for (uint32_t f = 0; f < work->nf; f++) {
+        if (mesh_face_deleted(work, f))
+            continue;
+        double p[2] = {0, 0};
+        size_t k = 0;
+        MESH_FOR_FACE_HE(work, f, h)
+        {
+            p[0] += work->rest[2 * work->he_to[h]];
+            p[1] += work->rest[2 * work->he_to[h] + 1];
+            k++;
+        }
+        p[0] /= (double)k;
+        p[1] /= (double)k;
+        uint32_t cf = comp[work->he_to[work->fhe[f]]];
+        vote[cf] += inside_outlines(c, p) ? 1 : -1;
+    }
+    for (uint32_t f = 0; f < work->nf; f++)
+        if (!mesh_face_deleted(work, f) && vote[comp[work->he_to[work->fhe[f]]]] <= 0)
+            mesh_delete_face(work, f);
+    for (uint32_t e = 0; e < mesh_edge_slots(work); e++)
+        if (!mesh_edge_deleted(work, e) && vote[comp[work->he_to[mesh_edge_he(e)]]] <= 0)
+            mesh_delete_edge(work, e);
+    for (uint32_t v = 0; v < work->nv; v++)
+        if (!mesh_vertex_deleted(work, v) && (comp[v] == MESH_NONE || vote[comp[v]] <= 0))
+            mesh_delete_vertex(work, v);
+    mesh_remap map = {0};
+    if ((rc = mesh_compact(work, &map, err)))
+        goto out;
+    remap_list(c->r.fixed, &c->r.n_fixed, &map);
+    remap_list(c->r.handles, &c->r.n_handles, &map);
+    mesh_remap_free(&map);
+    c->r.components = mesh_count_components(work);
+out:
+    kiri_free(comp);
+    kiri_free(vote);
+    return rc;
+}
+
 /* Free everything the stages made (the work copy too). */
 static void apply_ctx_free(apply_ctx *c)
 {
@@ -578,7 +669,7 @@ int map_apply(mesh *m, const svg_doc *const *docs, const char *const *names, siz
      * the one cut comes last, after everything that reads the uncut mesh */
     if ((rc = apply_walk(&c, names, err)) || (rc = apply_clamp(&c, o.clamp_weight, names, err)) ||
         (rc = apply_creases(&c, err)) || (rc = apply_selections(&c, ndocs, names, err)) ||
-        (rc = apply_cut(&c, err)))
+        (rc = apply_cut(&c, err)) || (rc = apply_crop(&c, err)))
         goto out;
 
     /* success: swap the worked copy in */

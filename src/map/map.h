@@ -133,7 +133,7 @@ int map_read_svg(const mesh *m, const char *path, const svg_options *base,
                  const map_options *opt, svg_doc **out, kiri_error *err);
 
 /* Apply the shapes of ndocs documents to m, in this order:
- *  1. walk every cut and fold shape, document by document, shape by shape,
+ *  1. walk every cut, fold and outline shape, document by document, shape by shape,
  *     segment by segment: a vertex is inserted where the segment crosses an
  *     edge (mesh_split_edge) unless the crossing lies within the snap
  *     distance of a vertex, which is then used; a segment along an edge uses
@@ -170,6 +170,11 @@ int map_read_svg(const mesh *m, const char *path, const svg_options *base,
  *  5. cut once along every cut and clamp edge (mesh_cut_along) and carry the
  *     selections through its vertex map (all copies of a split vertex);
  *     set MESH_VF_FIXED / MESH_VF_HANDLE on them.
+ *  6. outline shapes (walked in step 1 as cuts) crop the sheet: every
+ *     component of the cut mesh whose faces lie mostly outside them (face
+ *     centroids, even-odd over all outline shapes) is dropped, the mesh is
+ *     compacted and the fix and handle lists renumbered. An outline that is
+ *     not closed on the sheet leaves it whole.
  * A document with shapes none of which touches the sheet is an error (the
  * fit or transform is almost surely wrong); a single shape that misses is
  * only counted (res->missed). names (may be NULL, or entries NULL) label the
