@@ -7,9 +7,10 @@
 # energy of a solve's out.txt, and whether it fell well below its start
 energy() { key energy out.txt; }
 
-run gen quad 10 10 -o clean.obj
 try "gen: the 10 x 10 sheet"
+run gen quad 10 10 -o clean.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(grep -c '^v ' clean.obj 2>/dev/null)" 121
 
 # ---- a sliver: vertex (1, 1) moved to 1e-9 from (0, 1), in v and vt ---------
 # It used to make one huge diagonal entry, the sheet count as unanchored, the
@@ -95,6 +96,7 @@ EOF
 try "same bytes: a 100 x 100 sheet with three slits"
 run gen quad 100 100 -o big.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(grep -c '^v ' big.obj 2>/dev/null)" 10201
 run cut big.obj slits.svg -o slits.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_awk 'e > 100' -v e="$(key edges_cut out.txt)"

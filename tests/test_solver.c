@@ -1543,6 +1543,216 @@ static void test_static_forces_and_planes(void **state)
     free(g.x);
 }
 
+/* ---- numerics at the extremes (issue 17) ---- */
+
+/* A paper-like 11 x 11 grid (edges, triangles, bending), its bottom row
+ * fixed and its top row pulled by (0, 3, 2); with sliver, point (1, 1) sits
+ * 1e-9 from (0, 1) in the rest shape. */
+static pd_solver *paper_grid(int sliver, double edge_w)
+{
+    grid g = make_grid(11, 11, 1);
+    if (sliver)
+        g.x[3 * GV(g, 1, 1)] = 1e-9;
+    pd_solver *pd = pd_new(g.n, g.x, NULL);
+    add_grid_edges(pd, &g, edge_w, 1, 1);
+    add_grid_triangles(pd, &g, 0, 1, 1, 1);
+    add_grid_bending(pd, &g, 0.05, 1, 1);
+    for (int i = 0; i < g.nx; i++) {
+        const double *p = g.x + 3 * GV(g, i, 0), *q = g.x + 3 * GV(g, i, g.ny - 1);
+        double t[3] = {q[0], q[1] + 3, q[2] + 2};
+        assert_true(pd_add_closeness(pd, GV(g, i, 0), 1e3, p, NULL) >= 0);
+        assert_true(pd_add_closeness(pd, GV(g, i, g.ny - 1), 1e2, t, NULL) >= 0);
+    }
+    free(g.x);
+    return pd;
+}
+
+/* A sliver used to make one huge diagonal entry, the sheet count as
+ * unanchored, the regularisation swamp its anchors and the solve stop
+ * "converged" at its start energy. */
+static void test_sliver_sheet(void **state)
+{
+    (void)state;
+    double e[2];
+    for (int sl = 0; sl < 2; sl++) {
+        pd_solver *pd = paper_grid(sl, 10);
+        pd_settings s;
+        pd_settings_default(&s);
+        pd_settings_preset(&s, PD_PRESET_NORMAL);
+        pd_report rep;
+        kiri_error err;
+        assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_OK);
+        assert_int_equal(rep.stop, PD_STOP_CONVERGED);
+        assert_int_equal(rep.regularised, 0);
+        assert_true(rep.energy < 0.1 * rep.energy_start);
+        /* the sliver's edge, its two thin triangles and their hinges */
+        if (sl)
+            assert_true(rep.degenerate >= 3);
+        else
+            assert_int_equal(rep.degenerate, 0);
+        e[sl] = rep.energy;
+        pd_free(&pd);
+    }
+    assert_true(fabs(e[1] - e[0]) < 0.05 * e[0]);
+}
+
+/* Edge weights of 1e10 and 1e12 against anchors of 1e3: a near-rigid
+ * sheet. Nothing is regularised, and a solve that says converged has the
+ * energy a stiff (1e6) sheet reaches. */
+static void test_huge_weights(void **state)
+{
+    (void)state;
+    pd_settings s;
+    pd_settings_default(&s);
+    pd_settings_preset(&s, PD_PRESET_NORMAL);
+    s.max_iters = 3000;
+    pd_report rep;
+    pd_solver *pd = paper_grid(0, 1e6);
+    assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+    assert_int_equal(rep.stop, PD_STOP_CONVERGED);
+    double e_ref = rep.energy;
+    pd_free(&pd);
+    /* (they used to stop "converged" after 2 iterations at 13000; they
+     * creep towards e_ref, as projective dynamics does on stiff sheets) */
+    s.max_iters = 300;
+    for (double w = 1e10; w <= 1e12; w *= 100) {
+        pd = paper_grid(0, w);
+        assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+        assert_int_equal(rep.regularised, 0);
+        assert_true(all_finite(pd));
+        assert_true(rep.energy < rep.energy_start);
+        if (rep.stop == PD_STOP_CONVERGED)
+            assert_true(fabs(rep.energy - e_ref) < 0.01 * e_ref);
+        else
+            assert_int_equal(rep.stop, PD_STOP_MAX_ITERS);
+        pd_free(&pd);
+    }
+}
+
+/* A static solve with a net load on a piece nothing holds has no minimum:
+ * refused before iterating, naming the piece; balanced forces (which only
+ * turn it) and a dynamic step are fine. */
+static void test_unbounded_refused(void **state)
+{
+    (void)state;
+    /* two 4 x 4 sheets side by side, not joined; the first fixed along a row */
+    grid g = make_grid(8, 4, 1);
+    pd_solver *pd = pd_new(g.n, g.x, NULL);
+    for (int j = 0; j < g.ny; j++)
+        for (int i = 0; i < g.nx; i++) {
+            if (i + 1 < g.nx && i != 3)
+                assert_true(pd_add_edge_strain(pd, GV(g, i, j), GV(g, i + 1, j), 1, 1, 1, NULL) >= 0);
+            if (j + 1 < g.ny)
+                assert_true(pd_add_edge_strain(pd, GV(g, i, j), GV(g, i, j + 1), 1, 1, 1, NULL) >= 0);
+            if (i + 1 < g.nx && i != 3 && j + 1 < g.ny)
+                assert_true(pd_add_edge_strain(pd, GV(g, i, j), GV(g, i + 1, j + 1), 1, 1, 1, NULL) >= 0);
+        }
+    for (int i = 0; i < 4; i++)
+        assert_true(pd_add_closeness(pd, GV(g, i, 0), 1e3, g.x + 3 * GV(g, i, 0), NULL) >= 0);
+    pd_settings s;
+    pd_settings_default(&s);
+    pd_report rep;
+    kiri_error err;
+    double grav[3] = {0, 0, -9.81};
+    assert_int_equal(pd_set_gravity(pd, grav, NULL), KIRI_OK);
+    assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_ERR_RANGE);
+    assert_int_equal(err.status, KIRI_ERR_RANGE);
+    assert_int_equal(rep.stop, PD_STOP_ERROR);
+    /* the free piece: component 1, its smallest point (4, 0) */
+    assert_non_null(strstr(err.message, "component 1 (point 4,"));
+    assert_memory_equal(pd_positions(pd), g.x, 3 * (size_t)g.n * sizeof(double)); /* untouched */
+    /* a force on one point of the free piece: the same */
+    double zero[3] = {0, 0, 0}, f[3] = {1, 0, 0}, mf[3] = {-1, 0, 0};
+    assert_int_equal(pd_set_gravity(pd, zero, NULL), KIRI_OK);
+    assert_int_equal(pd_set_force(pd, GV(g, 5, 2), f, NULL), KIRI_OK);
+    assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_ERR_RANGE);
+    /* balanced by an opposite force elsewhere on it: bounded, it solves */
+    assert_int_equal(pd_set_force(pd, GV(g, 7, 0), mf, NULL), KIRI_OK);
+    assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_OK);
+    assert_int_equal(rep.regularised, 1);
+    assert_true(all_finite(pd));
+    /* on the held piece a load is fine; dynamic mode has inertia */
+    assert_int_equal(pd_set_force(pd, GV(g, 7, 0), zero, NULL), KIRI_OK);
+    assert_int_equal(pd_set_force(pd, GV(g, 5, 2), zero, NULL), KIRI_OK);
+    assert_int_equal(pd_set_force(pd, GV(g, 1, 3), f, NULL), KIRI_OK);
+    assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_OK);
+    assert_int_equal(pd_set_gravity(pd, grav, NULL), KIRI_OK);
+    assert_int_equal(pd_set_mode(pd, PD_DYNAMIC, 0.01, 0.02, NULL), KIRI_OK);
+    assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_OK);
+    assert_true(all_finite(pd));
+    free(g.x);
+    pd_free(&pd);
+}
+
+/* A sheet already at rest under a float factor: its energy is rounding
+ * noise, and noise that rises is no reason to fall back to double. */
+static void test_float_at_rest(void **state)
+{
+    (void)state;
+    grid g = make_grid(12, 12, 1);
+    pd_solver *pd = pd_new(g.n, g.x, NULL);
+    add_grid_edges(pd, &g, 1, 1, 1);
+    add_grid_triangles(pd, &g, 0, 1, 1, 1);
+    add_grid_bending(pd, &g, 1, 1, 1);
+    for (int i = 0; i < g.nx; i++)
+        assert_true(pd_add_closeness(pd, GV(g, i, 0), 1e3, g.x + 3 * GV(g, i, 0), NULL) >= 0);
+    pd_settings s;
+    pd_settings_default(&s);
+    s.backend = PD_SOLVE_KIRI;
+    s.precision = PD_PREC_FLOAT;
+    s.accel = 0;
+    s.max_iters = 20;
+    s.tol_x = s.tol_e = 0;
+    pd_report rep;
+    assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+    assert_int_equal(rep.precision_fallback, 0);
+    assert_int_equal(rep.precision, PD_PREC_FLOAT);
+    assert_true(rep.energy < 1e-12);
+    free(g.x);
+    pd_free(&pd);
+}
+
+/* The same problem and thread count give the same bits, run after run:
+ * nothing depends on timings (the automatic threads follow sizes only, the
+ * reductions add fixed shares in order). Different thread counts agree to
+ * rounding. */
+static void test_same_bits(void **state)
+{
+    (void)state;
+    pd_solver *pd = pulled_sheet(110, 1);
+    int n3 = 3 * pd_count(pd);
+    size_t bytes = (size_t)n3 * sizeof(double);
+    double *x0 = malloc(bytes), *first = malloc(bytes), *ref = malloc(bytes);
+    memcpy(x0, pd_positions(pd), bytes);
+    const int threads[] = {0, 2, 1};
+    for (int k = 0; k < 3; k++) {
+        pd_settings s;
+        pd_settings_default(&s);
+        s.max_iters = 15;
+        s.tol_x = s.tol_e = 0;
+        s.threads = threads[k];
+        for (int run = 0; run < 3; run++) {
+            assert_int_equal(pd_set_positions(pd, x0, NULL), KIRI_OK);
+            pd_report rep;
+            assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
+            assert_int_equal(rep.iterations, 15);
+            if (run == 0)
+                memcpy(first, pd_positions(pd), bytes);
+            else
+                assert_memory_equal(pd_positions(pd), first, bytes);
+        }
+        if (k == 0)
+            memcpy(ref, first, bytes);
+        /* (rounding, grown by the acceleration over 15 iterations) */
+        for (int i = 0; i < n3; i++)
+            assert_near_at(i, first[i], ref[i], 1e-8 * 110);
+    }
+    free(x0);
+    free(first);
+    free(ref);
+    pd_free(&pd);
+}
+
 /* The same scenes, the same iterations, under each backend: the energies
  * agree to a relative 1e-9 (both solve in double; they differ by rounding). */
 static void test_backend_energies(void **state)
@@ -1628,6 +1838,11 @@ int main(void)
         cmocka_unit_test(test_cholmod_out_of_memory),
         cmocka_unit_test(test_static_forces_and_planes),
         cmocka_unit_test(test_backend_energies),
+        cmocka_unit_test(test_sliver_sheet),
+        cmocka_unit_test(test_huge_weights),
+        cmocka_unit_test(test_unbounded_refused),
+        cmocka_unit_test(test_float_at_rest),
+        cmocka_unit_test(test_same_bits),
     };
     /* the tests of the solver's behaviour, again with CHOLMOD's backend */
     const struct CMUnitTest with_cholmod[] = {
@@ -1654,6 +1869,8 @@ int main(void)
          * supernodal factor crashes when its own workspace allocation
          * fails; test_cholmod_out_of_memory covers CHOLMOD's simplicial) */
         cmocka_unit_test(test_static_forces_and_planes),
+        cmocka_unit_test(test_sliver_sheet),
+        cmocka_unit_test(test_unbounded_refused),
     };
     /* KIRI_TEST_FILTER=pattern runs some (e.g. under valgrind) */
     const char *filter = getenv("KIRI_TEST_FILTER");

@@ -130,6 +130,7 @@ pd_solver *pd_new(int n, const double *rest, kiri_error *err)
             big = fabs(lo[c]);
     }
     pd->scale = sqrt(d2);
+    pd->xmag = big;
     if (!(pd->scale > 0))
         pd->scale = big > 0 ? big : 1;
     pd->mode = PD_STATIC;
@@ -663,6 +664,40 @@ static double jacobi_step(const pd_solver *pd, const double *r)
     return mx;
 }
 
+/* The squared 2-norms of the residual and of the forces from outside the
+ * sheet's own constraints at x (iteration order): closeness pulls
+ * w (t - x) and, in static mode, gravity and the point forces. At an
+ * equilibrium the constraints' forces balance those, so the residual is a
+ * small share of them; a stalled iterate (a handle far from its target and
+ * nothing pulling back) shows a residual as large as the pull itself. */
+static void force_balance(const pd_solver *pd, const double *x, const double *r, double *r2, double *f2)
+{
+    size_t n3 = 3 * (size_t)pd->n;
+    double a = 0, b = 0;
+    for (size_t i = 0; i < n3; i++)
+        a += r[i] * r[i];
+    const int32_t *hv = pd->hidx + pd->hoff[PD_T_CLOSE];
+    for (size_t c = 0; c < pd->cnt[PD_T_CLOSE]; c++) {
+        const pd_close *k = &pd->close[c];
+        const double *p = x + 3 * (size_t)hv[c];
+        double w = k->sw * k->sw;
+        for (int q = 0; q < 3; q++)
+            b += w * w * (k->t[q] - p[q]) * (k->t[q] - p[q]);
+    }
+    if (pd->mode == PD_STATIC && (pd->has_gravity || pd->force)) {
+        const int *sp = pd->sperm;
+        for (int k = 0; k < pd->n; k++) {
+            int i = sp ? sp[k] : k;
+            double m = pd->mass ? pd->mass[i] : 1.0;
+            for (int q = 0; q < 3; q++) {
+                double f = m * pd->gravity[q] + (pd->force ? pd->force[3 * (size_t)i + q] : 0);
+                b += f * f;
+            }
+        }
+    }
+    *r2 = a, *f2 = b;
+}
+
 /* How far the residual's Jacobi step may exceed the step tolerance at
  * convergence: D^-1 K is not the identity (a point's neighbours pull on it
  * through its off-diagonal entries, a few times its own), so a true fixed
@@ -695,7 +730,20 @@ static int converged(const iter_ctx *c, int used_acc)
     }
     if (!(away <= s->tol_x * pd->scale))
         return 0;
-    return jacobi_step(pd, c->r) <= PD_JACOBI_SLACK * s->tol_x * pd->scale;
+    double jac = jacobi_step(pd, c->r);
+    if (!(jac <= PD_JACOBI_SLACK * s->tol_x * pd->scale))
+        return 0;
+    /* A residual at rounding level (a Jacobi step of 1e-12 of the
+     * coordinates' size) is a fixed point whatever else it shows; otherwise,
+     * in static mode, the forces must balance: the residual at most
+     * min(0.1, 1000 tol_x) of the outside forces. Stiff constraints make
+     * every step and every Jacobi step short, so only this sees a sheet that
+     * has stalled with a handle far from its target. */
+    if (jac <= 1e-12 * (pd->scale + pd->xmag) || pd->mode != PD_STATIC)
+        return 1;
+    double r2, f2, tol_f = fmin(0.1, 1e3 * s->tol_x);
+    force_balance(pd, c->x, c->r, &r2, &f2);
+    return r2 <= tol_f * tol_f * f2;
 }
 
 /* One iteration: the global step, the acceleration, the new point and its

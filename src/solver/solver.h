@@ -100,12 +100,22 @@ typedef struct pd_settings {
     int max_iters;         /* global steps at most (default 1000) */
     double tol_x;          /* converged when the largest vertex move of a plain step is
                               below tol_x times the rest bounding-box diagonal (1e-6) ... */
-    double tol_e;          /* ... and the energy's relative change below tol_e (1e-9) */
-    double max_seconds;    /* 0: no time limit */
+    double tol_e;          /* ... and the energy's relative change below tol_e (1e-9),
+                              and the residual r = -grad E / 2 at the new point is small:
+                              its Jacobi step max |r_i| / K_ii (K_ii the point's own
+                              stiffness, without regularisation) below 100 tol_x times
+                              the rest diagonal, so a step made short by anything but
+                              the fixed point never passes */
+    double max_seconds;    /* 0: no time limit; when hit, stop is PD_STOP_TIME */
     int accel;             /* Anderson acceleration: -1 auto (on in static mode), 0 off, 1 on */
     int accel_window;      /* history length m (default 5, at most PD_ACCEL_MAX) */
-    int threads;           /* 0: all cores where they measure faster (each stage
-                              times one thread against all as it runs); T: exactly T */
+    int threads;           /* 0: all cores; T: at most T. Either way a stage runs serially
+                              when the problem is too small to share (the local step below
+                              20000 constraint rows' work, the kiri backend's solve below
+                              its factor size thresholds): a rule on sizes, never on
+                              timings, so the same input and thread count give the same
+                              bytes. Different thread counts may differ in the last bits
+                              (a point's residual is summed in per-thread shares). */
     pd_ordering ordering;  /* fill-reducing ordering (changing it re-analyses) */
     pd_backend backend;    /* global-step implementation (changing it re-analyses) */
     pd_precision precision;
@@ -136,17 +146,21 @@ typedef struct pd_report {
     double max_closeness_dist;/* largest distance of a closeness vertex from its target */
     double rel_dx;            /* last iteration's largest vertex move / rest size */
     double rel_de;            /* last iteration's relative energy change */
-    int regularised;          /* 1: some component had no (or too weak an) anchor and got a
-                                 weak closeness to its current positions */
+    int regularised;          /* 1: some component had no anchor (no closeness constraint
+                                 of positive weight) and got a weak closeness to its current
+                                 positions, 1e-6 of each point's own diagonal entry (or every
+                                 component, when K was not positive definite as it stood) */
     int regularised_components;
     int regularised_vertices;
-    int degenerate;           /* constraints disabled: zero rest length / area */
+    int degenerate;           /* constraints disabled: a rest length, or a triangle's smallest
+                                 rest height, below 1e-6 of the rest bounding-box diagonal
+                                 (a hinge with such a triangle too) */
     int accel;                /* acceleration was on */
     int accel_rejected;       /* accelerated steps the energy safeguard refused */
     int analysed;             /* this solve (re)ran the symbolic analysis */
     int factorized;           /* this solve (re)ran the numeric factorization */
-    int threads;              /* asked for (0 in the settings: all cores, chosen per stage) */
-    int threads_local, threads_global; /* what the stages settled on */
+    int threads;              /* the threads settings.threads means (0: all cores) */
+    int threads_local, threads_global; /* what the stages use (1 where the problem is small) */
     int precision_fallback;   /* a float step raised the energy: refactored in double */
     double t_analyse, t_factorize;        /* seconds, of this solve (0 if not redone) */
     double t_pattern;                     /* t_analyse's stages: K's pattern, */
@@ -223,7 +237,11 @@ int pd_set_force(pd_solver *pd, int i, const double f[3], kiri_error *err);
 int pd_prepare(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
 /* Static mode: iterate from the current positions until a stop criterion.
  * Dynamic mode: advance one time step. rep may be NULL. On error the
- * positions are left as they were and rep->stop is PD_STOP_ERROR. */
+ * positions are left as they were and rep->stop is PD_STOP_ERROR. A static
+ * solve with gravity or forces whose sum on some component of the
+ * constraint graph is not zero while nothing anchors that component has no
+ * minimum: it fails before iterating with KIRI_ERR_RANGE, the message naming
+ * the component (numbered by its smallest point) and that point. */
 int pd_solve(pd_solver *pd, const pd_settings *s, pd_report *rep, kiri_error *err);
 
 /* The objective E at the current positions (one local step, no solve); NAN

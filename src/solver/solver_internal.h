@@ -78,6 +78,7 @@ struct pd_solver {
     double *rest;    /* 3n rest positions */
     double *v;       /* 3n velocities (dynamic) */
     double scale;    /* rest bounding-box diagonal (> 0) */
+    double xmag;     /* the rest coordinates' largest magnitude (rounding scales with it) */
 
     pd_close *close;
     pd_edges edge;
