@@ -913,6 +913,7 @@ static void test_clamp_staircase(void **state)
         /* what clamping costs: the staircase's corners lie sqrt(1/2) L off
          * the diagonal */
         assert_near(r.clamp_deviation, sqrt(0.5), 1e-12);
+        assert_int_equal(r.clamped, 1);
         map_result_free(&r);
         mesh_free(&m);
 

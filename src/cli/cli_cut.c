@@ -248,6 +248,13 @@ static void cut_report(FILE *rep, const mesh *m, const map_result *res)
     fprintf(rep, "fixed: %zu\n", res->n_fixed);
     fprintf(rep, "handles: %zu\n", res->n_handles);
     fprintf(rep, "missed: %zu\n", res->missed);
+    fprintf(rep, "relocated: %zu\n", res->relocated);
+    fprintf(rep, "corners: %zu\n", res->corners);
+    fprintf(rep, "unresolved: %zu\n", res->unresolved);
+    fprintf(rep, "unresolved_length: %.12g\n", res->unresolved_length);
+    fprintf(rep, "resolve_edge: %.12g\n", res->resolve_edge);
+    if (res->clamped)
+        fprintf(rep, "clamp_deviation: %.6g\n", res->clamp_deviation);
     fprintf(rep, "gaps: %zu\n", res->gaps);
     fprintf(rep, "vertices: %zu\n", mesh_n_vertices(m));
     fprintf(rep, "edges: %zu\n", mesh_n_edges(m));

@@ -415,6 +415,7 @@ static int apply_clamp(apply_ctx *c, double weight, const char *const *names, ki
         ref->touched = c->cv.n;
         double dev = clamp_hausdorff(&c->work, ref, c->cv.a, c->cv.n, c->w.L) / c->w.L;
         c->r.clamp_deviation = dev > c->r.clamp_deviation ? dev : c->r.clamp_deviation;
+        c->r.clamped++;
     }
     return KIRI_OK;
 }

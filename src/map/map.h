@@ -105,6 +105,7 @@ typedef struct map_result {
     double unresolved_length; /* their total length (rest plane) */
     double resolve_edge; /* a mean edge length that would resolve them all (the
                             shortest piece / MAP_KEEP_MIN_SEG); 0 when none */
+    size_t clamped;     /* clamp shapes clamped */
     double clamp_deviation; /* clamp: the largest Hausdorff distance (both ways)
                                between a clamp shape and its path, in units of L
                                (0 without clamp shapes) */
