@@ -15,7 +15,8 @@ assert_eq "$(grep -c '^v ' clean.obj 2>/dev/null)" 121
 # ---- a sliver: vertex (1, 1) moved to 1e-9 from (0, 1), in v and vt ---------
 # It used to make one huge diagonal entry, the sheet count as unanchored, the
 # regularisation swamp the anchors, and the solve stop "converged" at its
-# start energy (14300; the clean sheet reaches about 204).
+# start energy (14300 when the clean sheet reached 204, before the weights
+# became relative to the rest measures).
 awk '/^v /{n++; if (n == 13) { print "v", 1e-9, 1, 0; next } }
      /^vt /{m++; if (m == 13) { print "vt", 1e-9, 1; next } } { print }' clean.obj >sliver.obj
 try "sliver: the clean sheet"
@@ -23,7 +24,7 @@ run solve clean.obj -o c.obj --material paper --fix bottom --handle top --pull 0
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key stop out.txt)" converged
 e_clean=$(energy)
-assert_awk 'e > 150 && e < 250' -v e="$e_clean"
+assert_awk 'e > 0 && e < 0.9 * s' -v e="$e_clean" -v s="$(key energy_start out.txt)"
 try "sliver: the sheet with a 1e-9 sliver ends within 5% of the clean energy"
 run solve sliver.obj -o s.obj --material paper --fix bottom --handle top --pull 0 3 2
 assert_eq "$rc" 0 "$(cat err.txt)"
@@ -55,8 +56,8 @@ assert_eq "$rc" 0 "$(cat err.txt)"
 run solve near.obj -o ns.obj --material paper --fix bottom --handle top --pull 0 3 2
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key regularised out.txt)" no
-# (the slivers the cut makes are dropped, so the sheet is a little softer)
-assert_awk 'e < 0.1 * s && e > 0.8 * x && e < 1.05 * x' -v e="$(energy)" \
+# (the slivers the cut makes are dropped: the same sheet within 5%)
+assert_awk 'e < 0.9 * s && e > 0.95 * x && e < 1.05 * x' -v e="$(energy)" \
     -v s="$(key energy_start out.txt)" -v x="$e_exact"
 
 # ---- a free piece under static gravity ---------------------------------------

@@ -152,9 +152,9 @@ typedef struct pd_report {
                                  component, when K was not positive definite as it stood) */
     int regularised_components;
     int regularised_vertices;
-    int degenerate;           /* constraints disabled: a rest length, or a triangle's smallest
-                                 rest height, below 1e-6 of the rest bounding-box diagonal
-                                 (a hinge with such a triangle too) */
+    int degenerate;           /* constraints disabled at pd_add_*: a rest length below 1e-8 of
+                                 the rest bounding-box diagonal, or a triangle (a hinge's
+                                 too) whose height is below 1e-6 of its longest edge */
     int accel;                /* acceleration was on */
     int accel_rejected;       /* accelerated steps the energy safeguard refused */
     int analysed;             /* this solve (re)ran the symbolic analysis */

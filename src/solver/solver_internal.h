@@ -229,10 +229,6 @@ void pd_from_order(const pd_solver *pd, const double *xo, double *x);
  * constraint graph), then its values with the masses and the
  * regularisation of weak components (every component with reg_all). ---- */
 int pd_matrix_pattern(pd_solver *pd, kiri_error *err);
-/* An element whose rest length, or a triangle whose smallest rest height, is
- * below this share of the rest size (bounding-box diagonal) is degenerate:
- * disabled when the pattern is built, and counted (pd_report.degenerate). */
-#define PD_DEGENERATE_REL 1e-6
 /* anchored (ncomp) = 1 for each component of the constraint graph that a
  * closeness constraint of positive weight holds, else 0 (after the pattern). */
 void pd_matrix_anchored(const pd_solver *pd, int *anchored);

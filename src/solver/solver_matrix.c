@@ -5,7 +5,6 @@
 #include "solver/solver_internal.h"
 
 #include "base/alloc.h"
-#include "base/vec3.h"
 
 #include <assert.h>
 #include <limits.h>
@@ -201,59 +200,6 @@ static int pattern_components(int n, const int *Ap, const int *Ai, int *comp)
 }
 
 /* ------------------------------------------------------------------------ */
-/* Degenerate elements, relative to the sheet: an edge shorter than
- * PD_DEGENERATE_REL of the rest size (bounding-box diagonal), a triangle
- * whose smallest rest height is, a hinge with such an edge or triangle. Their
- * rows would scale with 1 / length or 1 / area (a cotangent grows as the
- * height shrinks), so one sliver would outweigh the whole sheet in K and its
- * factor; they are disabled (rest measure 0, as pd_add_* marks an exact
- * zero) and counted in pd->degenerate. Done once per pattern, before it is
- * read; an element already disabled is not counted again. */
-
-static const double *rest_of(const pd_solver *pd, int i) { return pd->rest + 3 * (size_t)i; }
-
-/* The smallest height of rest triangle (a, b, c), relative to lim: 1 when
- * it is below lim (or the triangle has no area). */
-static int thin_triangle(const pd_solver *pd, int a, int b, int c, double lim)
-{
-    double e1[3], e2[3], e3[3], cr[3];
-    sub3(rest_of(pd, b), rest_of(pd, a), e1);
-    sub3(rest_of(pd, c), rest_of(pd, a), e2);
-    sub3(rest_of(pd, c), rest_of(pd, b), e3);
-    double lmax = fmax(norm3(e1), fmax(norm3(e2), norm3(e3)));
-    cross3(e1, e2, cr);
-    double area2 = norm3(cr); /* twice the area: the height over the longest edge is area2 / lmax */
-    return !(lmax > lim) || !(area2 > lim * lmax);
-}
-
-static void drop_degenerate(pd_solver *pd)
-{
-    double lim = PD_DEGENERATE_REL * pd->scale;
-    pd_edges *e = &pd->edge;
-    for (size_t c = 0; c < pd->cnt[PD_T_EDGE]; c++)
-        if (e->rest[c] > 0 && e->rest[c] < lim) {
-            e->rest[c] = 0;
-            pd->degenerate++;
-        }
-    for (int ty = PD_T_TRI; ty <= PD_T_AREA; ty++) {
-        pd_tri *arr = ty == PD_T_TRI ? pd->tri : pd->area;
-        for (size_t c = 0; c < pd->cnt[ty]; c++)
-            if (arr[c].sa > 0 && thin_triangle(pd, arr[c].v[0], arr[c].v[1], arr[c].v[2], lim)) {
-                arr[c].sa = 0;
-                pd->degenerate++;
-            }
-    }
-    for (size_t c = 0; c < pd->cnt[PD_T_BEND]; c++) {
-        pd_bend *b = &pd->bend[c];
-        if (b->sc > 0 && (thin_triangle(pd, b->v[0], b->v[1], b->v[2], lim) ||
-                          thin_triangle(pd, b->v[1], b->v[0], b->v[3], lim))) {
-            b->sc = 0;
-            pd->degenerate++;
-        }
-    }
-}
-
-/* ------------------------------------------------------------------------ */
 /* Anchoring and loads. */
 
 void pd_matrix_anchored(const pd_solver *pd, int *anchored)
@@ -350,7 +296,6 @@ int pd_matrix_pattern(pd_solver *pd, kiri_error *err)
         goto out;
     }
     int *rows = col + n + 1;
-    drop_degenerate(pd);
     memset(col, 0, ((size_t)n + 1) * sizeof(int));
     pattern_pass(pd, col, NULL);
     /* col[j] = where column j starts, each with one more for its diagonal */
