@@ -32,6 +32,23 @@ assert_eq "$(key stop out.txt)" converged
 assert_eq "$(key regularised out.txt)" no
 assert_awk 'e > 0.95 * c && e < 1.05 * c' -v e="$(energy)" -v c="$e_clean"
 
+# ---- a sheet scaled to 1e-6 ---------------------------------------------------
+# Every v and vt times 1e-6, the pull alike: the same shape to 1e-6 of the
+# sheet's size, the same energy (weights are relative to the rest measures),
+# and no false convergence from tolerances that were absolute.
+awk '/^v /{ print "v", $2 * 1e-6, $3 * 1e-6, $4 * 1e-6; next }
+     /^vt /{ print "vt", $2 * 1e-6, $3 * 1e-6; next } { print }' clean.obj >tiny.obj
+try "tiny: the sheet at 1e-6 gives the unit sheet's shape and energy"
+run solve tiny.obj -o t.obj --material paper --fix bottom --handle top --pull 0 3e-6 2e-6
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_eq "$(key stop out.txt)" converged
+assert_awk 'e > 0.999999 * c && e < 1.000001 * c' -v e="$(energy)" -v c="$e_clean"
+# the largest coordinate difference, rescaled, over the sheet's diagonal (14.1)
+d=$(awk '/^v /{ if (FNR == NR) { n++; a[n] = $2 " " $3 " " $4 } else { m++; split(a[m], p, " ");
+        for (k = 1; k <= 3; k++) { x = $(k + 1) / 1e-6 - p[k]; if (x < 0) x = -x; if (x > mx) mx = x } } }
+        END { if (m == 0 || m != n) print "none"; else printf "%.3g\n", mx / 14.1 }' c.obj t.obj)
+assert_awk 'd < 1e-6' -v d="$d"
+
 # ---- kiri cut --snap 0 with a line 1e-9 off a grid line ----------------------
 cat >near.svg <<'EOF'
 <svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 10 10" width="10" height="10">
@@ -109,5 +126,21 @@ for i in 1 2 3; do
 done
 assert_eq "$(cksum <run2.obj)" "$(cksum <run1.obj)"
 assert_eq "$(cksum <run3.obj)" "$(cksum <run1.obj)"
+# An asked thread count gives the same bytes run after run too; one thread
+# and two sum a point's residual in different shares, so they agree to
+# rounding only (a difference that the 40 accelerated iterations grow).
+try "same bytes: --threads 1 and 2, each twice"
+for t in 1 2; do
+    for i in 1 2; do
+        run solve slits.obj -o t$t.$i.obj --fix bottom --handle top --pull 0 30 10 --iters 40 --threads $t
+        assert_eq "$rc" 0 "$(cat err.txt)"
+        assert_eq "$(key iterations out.txt)" 40
+    done
+    assert_eq "$(cksum <t$t.2.obj)" "$(cksum <t$t.1.obj)"
+done
+d=$(awk '/^v /{ if (FNR == NR) { n++; a[n] = $2 " " $3 " " $4 } else { m++; split(a[m], p, " ");
+        for (k = 1; k <= 3; k++) { x = $(k + 1) - p[k]; if (x < 0) x = -x; if (x > mx) mx = x } } }
+        END { if (m == 0 || m != n) print "none"; else printf "%.3g\n", mx }' t1.1.obj t2.1.obj)
+assert_awk 'd < 1e-4' -v d="$d"
 
 sys_finish
