@@ -1,8 +1,13 @@
 #!/bin/sh
 # net-garland.sh - the net garland: a 40 x 20 paper strip cut with rows of
 # staggered slits (patterns/net-garland.svg), held at the left and pulled 15
-# units to the right. Its strips twist out of the plane as real paper does;
-# the small --perturb ripple lets the solver leave the flat symmetric state.
+# units to the right. Its strips twist out of the plane as real paper does,
+# into a net: about 54 long and 4 deep, edges within 1% (max_edge_error
+# ~0.01), the handle ~2 short of its target. --perturb 0.01 lifts the start
+# by up to 1% of the sheet's size so the solver leaves the flat symmetric
+# state (the default ripple, 1e-4 of it, leaves the strip flat and locked).
+# Paper this stiff does not settle within the 1000 iterations (stop:
+# max_iters, under a second); the shape is already the net.
 # Usage: sh examples/net-garland.sh [OUTDIR]   (kiri on PATH, or KIRI=...)
 set -e
 here=$(dirname "$0")

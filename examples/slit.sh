@@ -1,6 +1,9 @@
 #!/bin/sh
 # slit.sh - a single central slit in a 20 x 20 cloth sheet, held at the
-# bottom and pulled up by 6: the slit opens into an eye.
+# bottom and pulled up by 6: the slit opens into an eye. Cloth stretches at
+# most 5% (max_edge_error ~0.06), so the sheet resists the pull (the handle
+# stops ~4.9 short, handle_distance_rel ~0.82) and the eye is a thin one:
+# about 0.34 wide at the middle of the slit's 8 units.
 # Usage: sh examples/slit.sh [OUTDIR]   (kiri on PATH, or KIRI=...)
 set -e
 here=$(dirname "$0")
