@@ -197,7 +197,8 @@ static void test_pattern_keys(void **state)
                             "    - file: cut.svg\n"
                             "    - file: cut.svg\n"
                             "      mode: clamp\n"
-                            "      colors: {black: fix, 'rgb(255,0,255)': handle, '#0f0': ignore}\n");
+                            "      colors: {black: fix, 'rgb(255,0,255)': handle, '#0f0': ignore,"
+                            " red: outline}\n");
     scene_mesh *m = &d->meshes[0];
     assert_int_equal(m->npatterns, 2);
     assert_string_equal(m->patterns[0].file, SCENES "cut.svg");
@@ -205,13 +206,15 @@ static void test_pattern_keys(void **state)
     assert_false(m->patterns[0].has_fit);
     assert_int_equal(m->patterns[0].ncolors, 0);
     assert_int_equal(m->patterns[1].mode, SVG_MODE_CLAMP);
-    assert_int_equal(m->patterns[1].ncolors, 3);
+    assert_int_equal(m->patterns[1].ncolors, 4);
     assert_int_equal(m->patterns[1].colors[0].rgb, 0);
     assert_int_equal(m->patterns[1].colors[0].mode, SVG_MODE_FIX);
     assert_int_equal(m->patterns[1].colors[1].rgb, 0xff00ff);
     assert_int_equal(m->patterns[1].colors[1].mode, SVG_MODE_HANDLE);
     assert_int_equal(m->patterns[1].colors[2].rgb, 0x00ff00);
     assert_int_equal(m->patterns[1].colors[2].mode, SVG_MODE_SKIP);
+    assert_int_equal(m->patterns[1].colors[3].rgb, 0xff0000); /* issue 16's outline mode */
+    assert_int_equal(m->patterns[1].colors[3].mode, SVG_MODE_OUTLINE);
     scene_free(&d);
 }
 

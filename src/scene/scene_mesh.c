@@ -18,7 +18,7 @@ static const char *const pattern_keys[P_COUNT] = {"file", "mode", "fit", "colors
 enum { PL_TRANSLATE, PL_ROTATE, PL_SCALE, PL_COUNT };
 static const char *const place_keys[PL_COUNT] = {"translate", "rotate", "scale"};
 
-static const char *const mode_words[] = {"cut", "clamp", "fold", "fix", "handle", "ignore"};
+static const char *const mode_words[] = {"cut", "clamp", "fold", "fix", "handle", "outline", "ignore"};
 
 void scene_mesh_free(scene_mesh *m)
 {
