@@ -583,6 +583,7 @@ typedef struct iter_ctx {
     int T, accel;
     double *x, *r;
     double E;       /* the energy at x */
+    double r0_2;    /* the squared norm of the residual at the solve's start */
     pd_local_out lo;
     aa_state st;
 } iter_ctx;
@@ -669,7 +670,9 @@ static double jacobi_step(const pd_solver *pd, const double *r)
  * w (t - x) and, in static mode, gravity and the point forces. At an
  * equilibrium the constraints' forces balance those, so the residual is a
  * small share of them; a stalled iterate (a handle far from its target and
- * nothing pulling back) shows a residual as large as the pull itself. */
+ * nothing pulling back) shows a residual as large as the pull itself. A
+ * sheet with no outside force (a free one relaxing) is measured against
+ * its residual at the start instead. */
 static void force_balance(const pd_solver *pd, const double *x, const double *r, double *r2, double *f2)
 {
     size_t n3 = 3 * (size_t)pd->n;
@@ -736,14 +739,15 @@ static int converged(const iter_ctx *c, int used_acc)
     /* A residual at rounding level (a Jacobi step of 1e-12 of the
      * coordinates' size) is a fixed point whatever else it shows; otherwise,
      * in static mode, the forces must balance: the residual at most
-     * min(0.1, 1000 tol_x) of the outside forces. Stiff constraints make
+     * min(0.1, 1000 tol_x) of the outside forces (or of the residual the
+     * solve started from, when that is larger). Stiff constraints make
      * every step and every Jacobi step short, so only this sees a sheet that
      * has stalled with a handle far from its target. */
     if (jac <= 1e-12 * (pd->scale + pd->xmag) || pd->mode != PD_STATIC)
         return 1;
     double r2, f2, tol_f = fmin(0.1, 1e3 * s->tol_x);
     force_balance(pd, c->x, c->r, &r2, &f2);
-    return r2 <= tol_f * tol_f * f2;
+    return r2 <= tol_f * tol_f * fmax(f2, c->r0_2);
 }
 
 /* One iteration: the global step, the acceleration, the new point and its
@@ -844,6 +848,8 @@ int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_er
     if (pd->mode == PD_DYNAMIC)
         predict(pd, c.x);
     c.E = rep.energy_start = timed_evaluate(&c, 0, &c.lo);
+    for (size_t i = 0; i < n3; i++)
+        c.r0_2 += c.r[i] * c.r[i];
     c.st.m = m;
     rep.stop = PD_STOP_MAX_ITERS;
     for (int it = 0, stop = 0; !stop; it++) {
