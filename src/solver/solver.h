@@ -104,8 +104,12 @@ typedef struct pd_settings {
                               and the residual r = -grad E / 2 at the new point is small:
                               its Jacobi step max |r_i| / K_ii (K_ii the point's own
                               stiffness, without regularisation) below 100 tol_x times
-                              the rest diagonal, so a step made short by anything but
-                              the fixed point never passes */
+                              the rest diagonal, and in static mode its norm at most
+                              min(0.1, 1000 tol_x) of the outside forces (closeness pulls,
+                              gravity, point forces) or of the starting residual, whichever
+                              is larger, unless r is at rounding level. So a step made short
+                              by stiffness or regularisation never passes for a fixed point
+                              (stiff sheets then say max_iters, not converged) */
     double max_seconds;    /* 0: no time limit; when hit, stop is PD_STOP_TIME */
     int accel;             /* Anderson acceleration: -1 auto (on in static mode), 0 off, 1 on */
     int accel_window;      /* history length m (default 5, at most PD_ACCEL_MAX) */
