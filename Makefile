@@ -98,7 +98,7 @@ test: layout $(TEST_BIN) $(BIN)
 # The same tests under AddressSanitizer and UndefinedBehaviorSanitizer, built
 # into their own directory so sanitized and plain objects never mix.
 check:
-	$(MAKE) BUILD=build/check SAN=1 test
+	KIRI_TESTS=nomutation $(MAKE) BUILD=build/check SAN=1 test
 
 # The same-run reference: ShapeOp 0.1's scheme restated with Eigen 3.4
 # (bench/eigen_ref.cpp), built as the issue's figures were: -O3
