@@ -488,6 +488,53 @@ static void test_energy_monotone(void **state)
     }
 }
 
+/* A record that still holds an earlier failure comes back from every
+ * succeeding call saying KIRI_OK (error.h's contract). */
+static void stale(kiri_error *err)
+{
+    kiri_fail(err, KIRI_ERR_NUMERIC, "an earlier failure");
+}
+
+static void test_error_cleared_on_entry(void **state)
+{
+    (void)state;
+    const double x[9] = {0, 0, 0, 1, 0, 0, 0, 1, 0};
+    kiri_error err;
+    stale(&err);
+    pd_solver *pd = pd_new(3, x, &err);
+    assert_non_null(pd);
+    assert_int_equal(err.status, KIRI_OK);
+    const double t0[3] = {0, 0, 0}, t1[3] = {2, 0, 0};
+    const int tri[3] = {0, 1, 2};
+    stale(&err);
+    assert_true(pd_add_edge_strain(pd, 0, 1, 1, 1, 1, &err) >= 0);
+    assert_int_equal(err.status, KIRI_OK);
+    stale(&err);
+    assert_true(pd_add_triangle_strain(pd, tri[0], tri[1], tri[2], 1, 1, 1, &err) >= 0);
+    assert_int_equal(err.status, KIRI_OK);
+    stale(&err);
+    assert_true(pd_add_closeness(pd, 0, 10, t0, &err) >= 0);
+    assert_int_equal(err.status, KIRI_OK);
+    stale(&err);
+    pd_id h = pd_add_closeness(pd, 1, 2, t1, &err);
+    assert_true(h >= 0);
+    assert_int_equal(err.status, KIRI_OK);
+    stale(&err);
+    assert_int_equal(pd_set_weight(pd, h, 3, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    pd_settings s;
+    pd_settings_default(&s);
+    pd_report rep;
+    stale(&err);
+    assert_int_equal(pd_prepare(pd, &s, &rep, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    stale(&err);
+    assert_int_equal(pd_solve(pd, &s, &rep, &err), KIRI_OK);
+    assert_int_equal(err.status, KIRI_OK);
+    assert_string_equal(err.message, "");
+    pd_free(&pd);
+}
+
 static void test_single_edge_handle(void **state)
 {
     (void)state;
@@ -1805,6 +1852,7 @@ static int under_cholmod(void **state)
 int main(void)
 {
     const struct CMUnitTest tests[] = {
+        cmocka_unit_test(test_error_cleared_on_entry),
         cmocka_unit_test(test_proj_length),
         cmocka_unit_test(test_proj_strain),
         cmocka_unit_test(test_proj_area),

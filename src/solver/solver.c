@@ -91,6 +91,7 @@ const char *pd_backend_name(pd_backend b)
 
 pd_solver *pd_new(int n, const double *rest, kiri_error *err)
 {
+    kiri_error_clear(err);
     if (n < 1 || n > PD_ID_MASK || !rest) {
         kiri_fail(err, KIRI_ERR_INVALID, "solver needs 1 to %d points, got %d", PD_ID_MASK, n);
         return NULL;
@@ -210,6 +211,7 @@ const double *pd_velocities(const pd_solver *pd) { return pd->v; }
 
 int pd_set_positions(pd_solver *pd, const double *x, kiri_error *err)
 {
+    kiri_error_clear(err);
     for (int i = 0; i < pd->n; i++)
         if (!finite3(x + 3 * (size_t)i))
             return kiri_fail(err, KIRI_ERR_NUMERIC, "point %d has a non-finite coordinate", i);
@@ -525,6 +527,7 @@ static void fill_report_common(pd_solver *pd, pd_report *rep, const pd_local_out
 
 int pd_prepare(pd_solver *pd, const pd_settings *s_in, pd_report *rep, kiri_error *err)
 {
+    kiri_error_clear(err);
     pd_settings s;
     if (s_in)
         s = *s_in;
@@ -813,6 +816,7 @@ static pd_stop stop_before(const pd_settings *s, int it, double t_start)
 
 int pd_solve(pd_solver *pd, const pd_settings *s_in, pd_report *rep_out, kiri_error *err)
 {
+    kiri_error_clear(err);
     pd_settings s;
     if (s_in)
         s = *s_in;

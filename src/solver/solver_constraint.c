@@ -117,6 +117,7 @@ static double cross_norm(const double *a, const double *b)
 
 pd_id pd_add_closeness(pd_solver *pd, int i, double weight, const double target[3], kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc;
     if ((rc = check_vertices(pd, &i, 1, "closeness", err)) || (rc = check_weight(weight, "closeness", err)))
         return rc;
@@ -136,6 +137,7 @@ pd_id pd_add_closeness(pd_solver *pd, int i, double weight, const double target[
 pd_id pd_add_edge_strain(pd_solver *pd, int i, int j, double weight, double min, double max,
                          kiri_error *err)
 {
+    kiri_error_clear(err);
     int v[2] = {i, j}, rc;
     if ((rc = check_vertices(pd, v, 2, "edge strain", err)) || (rc = check_weight(weight, "edge strain", err)) ||
         (rc = check_range(min, max, "edge strain", err)))
@@ -202,18 +204,21 @@ static pd_id add_tri(pd_solver *pd, int type, int i, int j, int l, double weight
 pd_id pd_add_triangle_strain(pd_solver *pd, int i, int j, int k, double weight, double min, double max,
                              kiri_error *err)
 {
+    kiri_error_clear(err);
     return add_tri(pd, PD_T_TRI, i, j, k, weight, min, max, err);
 }
 
 pd_id pd_add_area(pd_solver *pd, int i, int j, int k, double weight, double min, double max,
                   kiri_error *err)
 {
+    kiri_error_clear(err);
     return add_tri(pd, PD_T_AREA, i, j, k, weight, min, max, err);
 }
 
 pd_id pd_add_bending(pd_solver *pd, int i, int j, int k, int l, double weight, double min, double max,
                      kiri_error *err)
 {
+    kiri_error_clear(err);
     int v[4] = {i, j, k, l}, rc;
     if ((rc = check_vertices(pd, v, 4, "bending", err)) || (rc = check_weight(weight, "bending", err)) ||
         (rc = check_range(min, max, "bending", err)))
@@ -281,11 +286,13 @@ static pd_id add_quad(pd_solver *pd, int type, const int v[4], double weight, ki
 
 pd_id pd_add_rectangle(pd_solver *pd, const int v[4], double weight, kiri_error *err)
 {
+    kiri_error_clear(err);
     return add_quad(pd, PD_T_RECT, v, weight, err);
 }
 
 pd_id pd_add_parallelogram(pd_solver *pd, const int v[4], double weight, kiri_error *err)
 {
+    kiri_error_clear(err);
     return add_quad(pd, PD_T_PARA, v, weight, err);
 }
 
@@ -297,6 +304,7 @@ static int int_cmp(const void *a, const void *b)
 
 pd_id pd_add_plane(pd_solver *pd, const int *v, int count, double weight, kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc;
     if (!v || count < 3)
         return kiri_fail(err, KIRI_ERR_INVALID, "plane: needs at least 3 points, got %d",
@@ -354,6 +362,7 @@ static int lookup(const pd_solver *pd, pd_id id, int *type, size_t *idx, kiri_er
 
 int pd_set_weight(pd_solver *pd, pd_id id, double weight, kiri_error *err)
 {
+    kiri_error_clear(err);
     int type = 0, rc;
     size_t k = 0;
     if ((rc = lookup(pd, id, &type, &k, err)) || (rc = check_weight(weight, type_names[type], err)))
@@ -378,6 +387,7 @@ int pd_set_weight(pd_solver *pd, pd_id id, double weight, kiri_error *err)
 
 int pd_set_range(pd_solver *pd, pd_id id, double min, double max, kiri_error *err)
 {
+    kiri_error_clear(err);
     int type = 0, rc;
     size_t k = 0;
     if ((rc = lookup(pd, id, &type, &k, err)) || (rc = check_range(min, max, type_names[type], err)))
@@ -396,6 +406,7 @@ int pd_set_range(pd_solver *pd, pd_id id, double min, double max, kiri_error *er
 
 int pd_set_target(pd_solver *pd, pd_id id, const double target[3], kiri_error *err)
 {
+    kiri_error_clear(err);
     int type = 0, rc;
     size_t k = 0;
     if ((rc = lookup(pd, id, &type, &k, err)))
@@ -411,6 +422,7 @@ int pd_set_target(pd_solver *pd, pd_id id, const double target[3], kiri_error *e
 
 int pd_set_mode(pd_solver *pd, pd_mode mode, double h, double damping, kiri_error *err)
 {
+    kiri_error_clear(err);
     if (mode != PD_STATIC && mode != PD_DYNAMIC)
         return kiri_fail(err, KIRI_ERR_INVALID, "unknown solver mode %d", (int)mode);
     if (mode == PD_DYNAMIC) {
@@ -431,6 +443,7 @@ int pd_set_mode(pd_solver *pd, pd_mode mode, double h, double damping, kiri_erro
 
 int pd_set_masses(pd_solver *pd, const double *mass, kiri_error *err)
 {
+    kiri_error_clear(err);
     for (int i = 0; i < pd->n; i++)
         if (!isfinite(mass[i]) || mass[i] <= 0)
             return kiri_fail(err, KIRI_ERR_RANGE, "mass of point %d is %g, must be > 0", i,
@@ -444,6 +457,7 @@ int pd_set_masses(pd_solver *pd, const double *mass, kiri_error *err)
 
 int pd_masses_from_triangles(pd_solver *pd, const int *tri, int ntri, double density, kiri_error *err)
 {
+    kiri_error_clear(err);
     if (!isfinite(density) || density <= 0)
         return kiri_fail(err, KIRI_ERR_RANGE, "density %g must be > 0", density);
     double *m = kiri_calloc((size_t)pd->n, sizeof(double));
@@ -475,6 +489,7 @@ out:
 
 int pd_set_gravity(pd_solver *pd, const double g[3], kiri_error *err)
 {
+    kiri_error_clear(err);
     if (!g || !finite3(g))
         return kiri_fail(err, KIRI_ERR_NUMERIC, "gravity must be finite");
     memcpy(pd->gravity, g, sizeof pd->gravity);
@@ -484,6 +499,7 @@ int pd_set_gravity(pd_solver *pd, const double g[3], kiri_error *err)
 
 int pd_set_force(pd_solver *pd, int i, const double f[3], kiri_error *err)
 {
+    kiri_error_clear(err);
     int rc;
     if ((rc = check_vertices(pd, &i, 1, "force", err)))
         return rc;
