@@ -59,8 +59,13 @@ static void cut_help(FILE *f)
             "prints key: value lines: shapes (polylines read, per mode: shapes: cut=12\n"
             "fold=3, or none), crossings (vertices inserted), snapped, face_splits,\n"
             "edges_cut, cut_length (rest-plane length of the edges cut), creases, fixed,\n"
-            "handles, missed (shapes that touched nothing), gaps, vertices, edges, faces,\n"
-            "boundary_loops, components, valid (yes, or no and why).\n\n"
+            "handles, missed (shapes that touched nothing), gaps, relocated (vertices\n"
+            "moved onto a curve), corners (drawn corners given a vertex), unresolved\n"
+            "and unresolved_length (pieces too short for the mesh), resolve_edge (an\n"
+            "edge length that would resolve them), clamp_deviation (when clamp shapes\n"
+            "were cut: the largest distance of their edge path from the drawing, in\n"
+            "edge lengths), vertices, edges, faces, boundary_loops, components, valid\n"
+            "(yes, or no and why).\n\n"
             "exit codes: 0 cut and written; 1 bad input (kiri: file:line: message on\n"
             "stderr, nothing written); 2 usage error.\n");
 }
