@@ -71,4 +71,37 @@ try "rotating squares: the growth across the pull at 40 and 80 within a factor 2
 assert_awk 'b / a > 1 / 2 && b / a < 2' -v a="$(awk '{ print $2 }' grow40.txt)" \
     -v b="$(awk '{ print $2 }' grow80.txt)"
 
+# ---- rotating squares in cloth at 40 x 40, 80 x 80 and 120 x 120 ---------------
+# Cloth may stretch its 5%, so its hinges give and the squares turn: the
+# sheet grows across the pull and, auxetic, along it too. The growth is a
+# property of the design, not of the mesh: at the two finer resolutions it
+# agrees within 10% (measured: 4.67 and 4.77 across, 2.22 and 2.31 along;
+# 4.42 and 1.94 at 40 x 40). (These resolutions put every slit end on a
+# grid vertex: the pattern's hinges are 2.5 of its 100 units.)
+for n in 40 80 120; do
+    try "rotating squares in cloth, $n x $n over 40 x 40: the sheet opens both ways"
+    run gen quad $n $n --size 40 40 -o cs$n.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    run cut cs$n.obj "$pat/rotating-squares.svg" -o cc$n.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    run solve cc$n.obj -o co$n.obj --material cloth --fix left --handle right --pull 8 0 0
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    cp out.txt csolve$n.txt
+    assert_eq "$(key stop csolve$n.txt)" converged
+    # cloth's limit is 5%; at the slit tips, where the stress concentrates,
+    # finer meshes see up to 1.7% more (0.051, 0.061, 0.067 measured)
+    assert_awk 'e <= 0.08' -v e="$(key max_edge_error csolve$n.txt)"
+    run info co$n.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    key bbox out.txt | awk 'NF == 6 { print $4 - $1 - 40, $5 - $2 - 40 }' > cgrow$n.txt
+    assert_awk 'gx > 3 && gx < 8' -v gx="$(awk '{ print $1 }' cgrow$n.txt)"
+    assert_awk 'gy > 1 && gy < gx' -v gy="$(awk '{ print $2 }' cgrow$n.txt)" \
+        -v gx="$(awk '{ print $1 }' cgrow$n.txt)"
+done
+try "rotating squares in cloth: the growth across and along the pull at 80 and 120 within 10%"
+assert_awk 'b / a > 0.9 && b / a < 1 / 0.9' -v a="$(awk '{ print $1 }' cgrow80.txt)" \
+    -v b="$(awk '{ print $1 }' cgrow120.txt)"
+assert_awk 'b / a > 0.9 && b / a < 1 / 0.9' -v a="$(awk '{ print $2 }' cgrow80.txt)" \
+    -v b="$(awk '{ print $2 }' cgrow120.txt)"
+
 sys_finish
