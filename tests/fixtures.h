@@ -22,6 +22,25 @@
                      got_, want_, tol_);                                                    \
     } while (0)
 
+/* In a loop over index i: |a - b| < tol (assert_close_at) or <= tol
+ * (assert_within_at), else fail naming the index, both values and the
+ * tolerance (a NaN fails both). Include <cmocka.h> first. */
+#ifdef cmocka_unit_test
+#define assert_close_at(i, a, b, tol) \
+    fixture_check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 1, __FILE__, __LINE__)
+#define assert_within_at(i, a, b, tol) \
+    fixture_check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 0, __FILE__, __LINE__)
+static inline void fixture_check_close(size_t i, double a, double b, double tol, int strict, const char *file,
+                                       int line)
+{
+    double d = fabs(a - b);
+    if (strict ? !(d < tol) : !(d <= tol)) {
+        print_error("index %zu: %.17g and %.17g differ by %g, over the tolerance %g\n", i, a, b, d, tol);
+        _fail(file, line);
+    }
+}
+#endif
+
 /* nx x ny unit quads over [0,nx] x [0,ny], z = 0, counter-clockwise.
  * Vertex (i,j) is j*(nx+1)+i, face (i,j) is j*nx+i. */
 int fixture_quad_grid(mesh *m, int nx, int ny);

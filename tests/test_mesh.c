@@ -25,14 +25,6 @@ static void check_near(double a, double b, double tol, const char *file, int lin
         _fail(file, line);
     }
 }
-/* In a loop: the same, naming the index that failed. */
-#define assert_near_at(i, a, b, tol)                                                               \
-    do {                                                                                           \
-        double a_ = (double)(a), b_ = (double)(b), t_ = (double)(tol);                             \
-        if (!(fabs(a_ - b_) <= t_))                                                                \
-            print_error("index %zu:\n", (size_t)(i));                                             \
-        check_near(a_, b_, t_, __FILE__, __LINE__);                                                \
-    } while (0)
 
 /* Build from a flat list of faces of equal degree. */
 static int build(mesh *m, size_t nv, const double *x, size_t nf, size_t deg, const uint32_t *fv,

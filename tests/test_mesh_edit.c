@@ -24,14 +24,6 @@ static void check_near(double a, double b, double tol, const char *file, int lin
         _fail(file, line);
     }
 }
-/* In a loop: the same, naming the index that failed. */
-#define assert_near_at(i, a, b, tol)                                                               \
-    do {                                                                                           \
-        double a_ = (double)(a), b_ = (double)(b), t_ = (double)(tol);                             \
-        if (!(fabs(a_ - b_) <= t_))                                                                \
-            print_error("index %zu:\n", (size_t)(i));                                             \
-        check_near(a_, b_, t_, __FILE__, __LINE__);                                                \
-    } while (0)
 #include <stdlib.h>
 #include <string.h>
 
@@ -267,7 +259,7 @@ static void test_split_edge(void **state)
     assert_int_equal(m.he_to[2 * e2 + 1], w);
     assert_int_equal(m.he_to[2 * e + 1], a);
     for (int k = 0; k < 3; k++)
-        assert_near_at(k, m.x[3 * w + k], 0.75 * m.x[3 * a + k] + 0.25 * m.x[3 * b + k], 1e-15);
+        assert_within_at(k, m.x[3 * w + k], 0.75 * m.x[3 * a + k] + 0.25 * m.x[3 * b + k], 1e-15);
     assert_near(m.rest[2 * w + 1], 0.75 * m.rest[2 * a + 1] + 0.25 * m.rest[2 * b + 1],
                        1e-15);
     assert_int_equal(m.vflags[w], MESH_VF_FIXED);
@@ -329,7 +321,7 @@ static void test_poke_face(void **state)
     assert_int_equal(m.rest[2 * w + 1], 0.5);
     /* the 3D point interpolated: the unit square lies flat, rest = (x, y) */
     for (int d = 0; d < 3; d++)
-        assert_near_at(d, m.x[3 * w + d], d < 2 ? at[d] : 0.0, 1e-15);
+        assert_within_at(d, m.x[3 * w + d], d < 2 ? at[d] : 0.0, 1e-15);
     double area = 0;
     for (uint32_t f = 0; f < 4; f++) {
         assert_int_equal(mesh_face_degree(&m, f), 3);
@@ -386,7 +378,7 @@ static void test_split_face(void **state)
     assert_int_equal(m.he_face[2 * e + 1], 1);
     for (uint32_t g = 0; g < 2; g++) {
         assert_int_equal(mesh_face_degree(&m, g), 3);
-        assert_near_at(g, mesh_face_rest_area(&m, g), 0.5, 1e-15);
+        assert_within_at(g, mesh_face_rest_area(&m, g), 0.5, 1e-15);
     }
     /* face 0 keeps corners 3, 2, 0; vertex 1 is only in the new face */
     MESH_FOR_FACE_HE(&m, 0, h) { assert_int_not_equal(m.he_to[h], 1); }

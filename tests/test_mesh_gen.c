@@ -11,24 +11,14 @@
 #include "mesh/mesh.h"
 #include "mesh/mesh_gen.h"
 
+#include "fixtures.h"
+
 #include <limits.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
 
-/* In a loop: |a - b| < tol (assert_close_at) or <= tol (assert_within_at),
- * else fail naming the index, both values and the tolerance. */
-#define assert_close_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 1, __FILE__, __LINE__)
-#define assert_within_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 0, __FILE__, __LINE__)
-static void check_close(size_t i, double a, double b, double tol, int strict, const char *file, int line)
-{
-    double d = fabs(a - b);
-    if (strict ? !(d < tol) : !(d <= tol)) {
-        print_error("index %zu: %.17g and %.17g differ by %g, over the tolerance %g\n", i, a, b, d, tol);
-        _fail(file, line);
-    }
-}
 
 #define TOL 1e-12
 

@@ -35,15 +35,6 @@ static void settings_for_test(pd_settings *s)
 }
 #define pd_settings_default settings_for_test
 
-/* In a loop over index i: |a - b| < tol, else the test fails naming i,
- * both values and the tolerance; a NaN fails. (fixtures.h's assert_near_i
- * is the same for <= tol.) */
-#define assert_near_at(i, a, b, tol)                                                                               \
-    do {                                                                                                           \
-        if (!(fabs((a) - (b)) < (tol)))                                                                            \
-            fail_msg("index %ld: %.17g vs %.17g, |difference| %.3g not < %.3g", (long)(i), (double)(a),           \
-                     (double)(b), fabs((double)(a) - (double)(b)), (double)(tol));                                 \
-    } while (0)
 
 static uint64_t rng_state = 88172645463325252ull;
 static double urand(void) { return fixture_urand(&rng_state); }
@@ -356,7 +347,7 @@ static void test_proj_quads(void **state)
                 pd_proj_parallelogram(y, p);
             /* a parallelogram: p0 + p2 = p1 + p3; a rectangle also has p1 - p0 orthogonal to p2 - p1 */
             for (int c = 0; c < 3; c++)
-                assert_near_at(c, p[c] + p[6 + c] - p[3 + c] - p[9 + c], 0, 1e-12);
+                assert_close_at(c, p[c] + p[6 + c] - p[3 + c] - p[9 + c], 0, 1e-12);
             if (rect) {
                 double a[3], b[3];
                 for (int c = 0; c < 3; c++)
@@ -559,8 +550,8 @@ static void test_single_edge_handle(void **state)
         double a = F / wf, b = D - F / wh;
         const double *p = pd_positions(pd);
         for (int c = 0; c < 3; c++) {
-            assert_near_at(c, p[c], a * u[c], 1e-9);
-            assert_near_at(c, p[3 + c], b * u[c], 1e-9);
+            assert_close_at(c, p[c], a * u[c], 1e-9);
+            assert_close_at(c, p[3 + c], b * u[c], 1e-9);
         }
         assert_true(fabs(dist(p, p + 3, 3) - (b - a)) < 1e-9);
         assert_int_equal(rep.regularised, 0);
@@ -873,8 +864,8 @@ static void test_scaled_coordinates(void **state)
     scaled_sheet(1e-6, b, &rb);
     scaled_sheet(1e6, c, &rc);
     for (int i = 0; i < 192; i++) {
-        assert_near_at(i, b[i] / 1e-6, a[i], 1e-6);
-        assert_near_at(i, c[i] / 1e6, a[i], 1e-6);
+        assert_close_at(i, b[i] / 1e-6, a[i], 1e-6);
+        assert_close_at(i, c[i] / 1e6, a[i], 1e-6);
     }
     assert_true(fabs(rb.energy - ra.energy) < 1e-9 * ra.energy);
     assert_true(fabs(rc.energy - ra.energy) < 1e-9 * ra.energy);
@@ -920,7 +911,7 @@ static void test_all_fixed_none_fixed(void **state)
     assert_int_equal(rep.regularised, 0);
     const double *p = pd_positions(pd);
     for (int i = 0; i < 3 * g.n; i++)
-        assert_near_at(i, p[i], t[i], 1e-6);
+        assert_close_at(i, p[i], t[i], 1e-6);
     pd_free(&pd);
     /* nothing fixed: two components, neither anchored; stays at its rest state */
     pd = pd_new(g.n, g.x, NULL);
@@ -937,7 +928,7 @@ static void test_all_fixed_none_fixed(void **state)
     assert_true(rep.energy < 1e-20);
     p = pd_positions(pd);
     for (int i = 0; i < 3 * g.n; i++)
-        assert_near_at(i, p[i], g.x[i], 1e-12);
+        assert_close_at(i, p[i], g.x[i], 1e-12);
     free(t);
     free(g.x);
     pd_free(&pd);
@@ -1046,7 +1037,7 @@ static void test_accel_same_answer(void **state)
         assert_true(ra.iterations < rp.iterations);
         const double *xa = pd_positions(pd);
         for (int i = 0; i < n3; i++)
-            assert_near_at(i, xa[i], xp[i], 1e-6);
+            assert_close_at(i, xa[i], xp[i], 1e-6);
         assert_true(fabs(ra.energy - rp.energy) <= 1e-9 * (1 + rp.energy));
         free(x0);
         free(xp);
@@ -1109,7 +1100,7 @@ static void test_accel_dynamic(void **state)
         pd_free(&pd);
     }
     for (int i = 0; i < 3 * 24; i++)
-        assert_near_at(i, xs[0][i], xs[1][i], 1e-8);
+        assert_close_at(i, xs[0][i], xs[1][i], 1e-8);
 }
 
 static void test_backends_agree(void **state)
@@ -1137,7 +1128,7 @@ static void test_backends_agree(void **state)
             memcpy(ref, pd_positions(pd), sizeof ref);
         else
             for (int i = 0; i < 300; i++)
-                assert_near_at(i, pd_positions(pd)[i], ref[i], 1e-6);
+                assert_close_at(i, pd_positions(pd)[i], ref[i], 1e-6);
         pd_free(&pd);
     }
 }
@@ -1167,7 +1158,7 @@ static void test_parallel_solve(void **state)
         assert_true(rep.parallel_share > 0.5);
         assert_true(rep.nnz_factor >= 100000); /* big enough to run in parallel */
         for (int i = 0; i < n3; i++)
-            assert_near_at(i, pd_positions(pd)[i], x1[i], 1e-9);
+            assert_close_at(i, pd_positions(pd)[i], x1[i], 1e-9);
     }
     /* the float copy of the factor (in place), serial and parallel: the same
      * iterates but for float rounding; then back to double */
@@ -1179,7 +1170,7 @@ static void test_parallel_solve(void **state)
         assert_int_equal(rep.precision, s.precision);
         assert_int_equal(rep.factorized, k == 2); /* float from double in place; back needs a refactor */
         for (int i = 0; i < n3; i++)
-            assert_near_at(i, pd_positions(pd)[i], x1[i], k == 2 ? 1e-9 : 1e-4);
+            assert_close_at(i, pd_positions(pd)[i], x1[i], k == 2 ? 1e-9 : 1e-4);
     }
     free(x0);
     free(x1);
@@ -1585,7 +1576,7 @@ static void test_static_forces_and_planes(void **state)
     assert_int_equal(pd_set_force(pd, 0, f, NULL), KIRI_OK);
     assert_int_equal(pd_solve(pd, &s, &rep, NULL), KIRI_OK);
     for (int c = 0; c < 3; c++)
-        assert_near_at(c, pd_positions(pd)[c], f[c] / 4, 1e-12);
+        assert_close_at(c, pd_positions(pd)[c], f[c] / 4, 1e-12);
     pd_free(&pd);
     free(g.x);
 }
@@ -1792,7 +1783,7 @@ static void test_same_bits(void **state)
             memcpy(ref, first, bytes);
         /* (rounding, grown by the acceleration over 15 iterations) */
         for (int i = 0; i < n3; i++)
-            assert_near_at(i, first[i], ref[i], 1e-8 * 110);
+            assert_close_at(i, first[i], ref[i], 1e-8 * 110);
     }
     free(x0);
     free(first);

@@ -15,18 +15,8 @@
 #include "base/alloc.h"
 #include "svg/svg.h"
 
-/* In a loop: |a - b| < tol (assert_close_at) or <= tol (assert_within_at),
- * else fail naming the index, both values and the tolerance. */
-#define assert_close_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 1, __FILE__, __LINE__)
-#define assert_within_at(i, a, b, tol) check_close((size_t)(i), (double)(a), (double)(b), (double)(tol), 0, __FILE__, __LINE__)
-static void check_close(size_t i, double a, double b, double tol, int strict, const char *file, int line)
-{
-    double d = fabs(a - b);
-    if (strict ? !(d < tol) : !(d <= tol)) {
-        print_error("index %zu: %.17g and %.17g differ by %g, over the tolerance %g\n", i, a, b, d, tol);
-        _fail(file, line);
-    }
-}
+#include "fixtures.h"
+
 
 #define PI 3.14159265358979323846
 #define HEAD "<svg xmlns=\"http://www.w3.org/2000/svg\" viewBox=\"0 0 100 100\">"
