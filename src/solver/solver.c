@@ -453,6 +453,7 @@ static double *aa_step(pd_solver *pd, aa_state *st, double *x, const double *f, 
     double part[KIRI_MAX_THREADS][2 * PD_ACCEL_MAX];
     int nt = n3 > 30000 && threads > 1 ? (threads < KIRI_MAX_THREADS ? threads : KIRI_MAX_THREADS) : 1;
     int team = 1;
+    (void)nt; /* (without OpenMP the pragma goes, and with it nt's one use) */
 #pragma omp parallel num_threads(nt) if (nt > 1)
     {
         int t, nthr;
