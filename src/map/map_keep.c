@@ -628,18 +628,8 @@ static int slide_crossings(map_walk *w, const double p[2], const double q[2])
             if (d <= w->eps || d > MAP_KEEP_VSNAP * w->L || v >= w->cap_pin ||
                 mesh_vertex_is_boundary(m, v) || !move_ok(w, v, x))
                 continue;
-            double x3[3];
-            star_point(w, v, x, x3);
-            memcpy(&m->x[3 * v], x3, sizeof x3);
-            m->rest[2 * v] = x[0];
-            m->rest[2 * v + 1] = x[1];
-            MESH_FOR_VERTEX_OUT(m, v, g)
-            {
-                if (map_grid_add_face(&w->grid, m, m->he_face[g]))
-                    return -1;
-            }
-            w->pin[v] = 1;
-            w->relocated++;
+            if (move_vertex(w, v, x))
+                return -1;
         }
     }
     return 0;
