@@ -39,6 +39,23 @@ assert_eq "$rc" 0
 assert_has "$(cat out.txt)" "--size SX SY"
 
 # ---- rotating squares at 20 x 20, 40 x 40 and 80 x 80 over 40 x 40 ------------
+# open_squares N MATERIAL TAG: the rotating-squares design on an N x N sheet
+# of 40 x 40, held at the left and pulled 8 to the right; the report goes to
+# TAGsolveN.txt and the growth across and along the pull to TAGgrowN.txt.
+open_squares() {
+    run gen quad $1 $1 --size 40 40 -o $3s$1.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    run cut $3s$1.obj "$pat/rotating-squares.svg" -o $3c$1.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    run solve $3c$1.obj -o $3o$1.obj --material $2 --fix left --handle right --pull 8 0 0
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    cp out.txt $3solve$1.txt
+    assert_eq "$(key stop $3solve$1.txt)" converged
+    run info $3o$1.obj
+    assert_eq "$rc" 0 "$(cat err.txt)"
+    key bbox out.txt | awk 'NF == 6 { print $4 - $1 - 40, $5 - $2 - 40 }' > $3grow$1.txt
+}
+
 # Paper held at the left and pulled 8 to the right. Its one-cell hinges
 # (at 40 x 40) cannot turn without stretching, so paper resists: the
 # handle falls short, the edges stay within 2% of rest (before issue 17 the
@@ -46,19 +63,9 @@ assert_has "$(cat out.txt)" "--size SX SY"
 # both directions (auxetic).
 for n in 20 40 80; do
     try "rotating squares $n x $n over 40 x 40: paper resists, the sheet opens a little"
-    run gen quad $n $n --size 40 40 -o s$n.obj
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    run cut s$n.obj "$pat/rotating-squares.svg" -o c$n.obj
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    run solve c$n.obj -o o$n.obj --material paper --fix left --handle right --pull 8 0 0
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    cp out.txt solve$n.txt
-    assert_eq "$(key stop solve$n.txt)" converged
+    open_squares $n paper ""
     assert_awk 'e <= 0.02' -v e="$(key max_edge_error solve$n.txt)"
     assert_awk 'd > 0.5' -v d="$(key handle_distance_rel solve$n.txt)"
-    run info o$n.obj
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    key bbox out.txt | awk 'NF == 6 { print $4 - $1 - 40, $5 - $2 - 40 }' > grow$n.txt
     assert_awk 'gx > 0.2 && gx < 8' -v gx="$(awk '{ print $1 }' grow$n.txt)"
     assert_awk 'gy > 0.1 && gy < gx' -v gy="$(awk '{ print $2 }' grow$n.txt)" \
         -v gx="$(awk '{ print $1 }' grow$n.txt)"
@@ -80,20 +87,10 @@ assert_awk 'b / a > 1 / 2 && b / a < 2' -v a="$(awk '{ print $2 }' grow40.txt)" 
 # grid vertex: the pattern's hinges are 2.5 of its 100 units.)
 for n in 40 80 120; do
     try "rotating squares in cloth, $n x $n over 40 x 40: the sheet opens both ways"
-    run gen quad $n $n --size 40 40 -o cs$n.obj
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    run cut cs$n.obj "$pat/rotating-squares.svg" -o cc$n.obj
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    run solve cc$n.obj -o co$n.obj --material cloth --fix left --handle right --pull 8 0 0
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    cp out.txt csolve$n.txt
-    assert_eq "$(key stop csolve$n.txt)" converged
+    open_squares $n cloth c
     # cloth's limit is 5%; at the slit tips, where the stress concentrates,
     # finer meshes see up to 1.7% more (0.051, 0.061, 0.067 measured)
     assert_awk 'e <= 0.08' -v e="$(key max_edge_error csolve$n.txt)"
-    run info co$n.obj
-    assert_eq "$rc" 0 "$(cat err.txt)"
-    key bbox out.txt | awk 'NF == 6 { print $4 - $1 - 40, $5 - $2 - 40 }' > cgrow$n.txt
     assert_awk 'gx > 3 && gx < 8' -v gx="$(awk '{ print $1 }' cgrow$n.txt)"
     assert_awk 'gy > 1 && gy < gx' -v gy="$(awk '{ print $2 }' cgrow$n.txt)" \
         -v gx="$(awk '{ print $1 }' cgrow$n.txt)"
