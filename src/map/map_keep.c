@@ -123,9 +123,9 @@ static void star_point(const map_walk *w, uint32_t v, const double p[2], double 
     }
 }
 
-/* Move v to p in the rest plane (and to the matching point of the start
- * shape), list its faces in the grid cells they now reach, pin it. */
-static int move_vertex(map_walk *w, uint32_t v, const double p[2])
+/* Put v at p in the rest plane (and at the matching point of the start
+ * shape), and list its faces in the grid cells they now reach. */
+static int place_vertex(map_walk *w, uint32_t v, const double p[2])
 {
     mesh *m = w->m;
     double x[3];
@@ -138,6 +138,14 @@ static int move_vertex(map_walk *w, uint32_t v, const double p[2])
         if (map_grid_add_face(&w->grid, m, m->he_face[h]))
             return -1;
     }
+    return 0;
+}
+
+/* Move v onto a curve at p (place_vertex), pin it there and count it. */
+static int move_vertex(map_walk *w, uint32_t v, const double p[2])
+{
+    if (place_vertex(w, v, p))
+        return -1;
     w->pin[v] = 1;
     w->relocated++;
     return 0;
@@ -779,18 +787,8 @@ int map_keep_smooth(map_walk *w, const double *pts, size_t n, int closed, kiri_e
                     }
                 }
         }
-        if (qb > q0) {
-            double x[3];
-            star_point(w, v, best, x);
-            memcpy(&m->x[3 * v], x, sizeof x);
-            m->rest[2 * v] = best[0];
-            m->rest[2 * v + 1] = best[1];
-            MESH_FOR_VERTEX_OUT(m, v, h)
-            {
-                if (map_grid_add_face(&w->grid, m, m->he_face[h]))
-                    goto nomem;
-            }
-        }
+        if (qb > q0 && place_vertex(w, v, best))
+            goto nomem;
     }
     goto out;
 nomem:
