@@ -220,8 +220,19 @@ static void test_flags_and_creases(void **state)
                 assert_true(o.rest[2 * a] >= 1 - 1e-12 && o.rest[2 * b] >= 1 - 1e-12);
             }
         }
-        for (uint32_t f = 0; f < o.nf; f++)
-            nface += o.fflags[f] == (1u << 3);
+        for (uint32_t f = 0; f < o.nf; f++) {
+            if (o.fflags[f] != (1u << 3))
+                continue;
+            nface++;
+            /* face 5 is a half of cell [0,1] x [1,2]: its children stay near it */
+            double c[2] = {0, 0};
+            MESH_FOR_FACE_HE(&o, f, h)
+            {
+                c[0] += o.rest[2 * o.he_to[h]] / 3;
+                c[1] += o.rest[2 * o.he_to[h] + 1] / 3;
+            }
+            assert_true(c[0] > -0.2 && c[0] < 1.2 && c[1] > 0.8 && c[1] < 2.2);
+        }
         assert_int_equal(ncrease, 2u << l);
         assert_int_equal(ncut, 1u << l);
         assert_int_equal(nface, (size_t)1 << (2 * l));
