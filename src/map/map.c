@@ -50,10 +50,17 @@ int map_fit(const mesh *m, const svg_doc *doc, const map_options *opt, double t[
         memcpy(t, a, 6 * sizeof *t);
         return KIRI_OK;
     }
-    if (mesh_n_vertices(m) == 0)
-        return kiri_fail(err, KIRI_ERR_INVALID, "the mesh is empty");
     double lo[2], hi[2];
-    mesh_rest_bbox(m, lo, hi);
+    if (o.has_fit_rect) {
+        lo[0] = o.fit_rect[0], lo[1] = o.fit_rect[1], hi[0] = o.fit_rect[2], hi[1] = o.fit_rect[3];
+        for (int k = 0; k < 4; k++)
+            if (!isfinite(o.fit_rect[k]))
+                return kiri_fail(err, KIRI_ERR_INVALID, "the pattern's fit rectangle is not finite");
+    } else {
+        if (mesh_n_vertices(m) == 0)
+            return kiri_fail(err, KIRI_ERR_INVALID, "the mesh is empty");
+        mesh_rest_bbox(m, lo, hi);
+    }
     double W = hi[0] - lo[0], H = hi[1] - lo[1];
     if (!(doc->vb_w > 0) && !(doc->vb_h > 0))
         return kiri_fail(err, KIRI_ERR_INVALID, "the pattern's viewBox is empty: nothing to fit to the sheet");

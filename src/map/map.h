@@ -17,7 +17,10 @@
  * rest-plane bounding box, aspect kept, centred, SVG's y axis (down) flipped
  * to the rest plane's (up). With has_transform 1, `transform` maps user units
  * to the rest plane for every document (SVG matrix order a b c d e f:
- * x' = a x + c y + e, y' = b x + d y + f; no automatic flip). */
+ * x' = a x + c y + e, y' = b x + d y + f; no automatic flip). With
+ * has_fit_rect 1 (and no transform), the viewBox is fitted the same way to
+ * the rest-plane rectangle fit_rect (u0 v0 u1 v1) instead of the mesh's
+ * bounding box: a scene's `fit:`. */
 typedef struct map_options {
     double snap;         /* walk: a crossing within snap * L of a vertex uses the vertex */
     double clamp_weight; /* clamp: cost of an edge = length + weight * distance from the curve */
@@ -28,6 +31,8 @@ typedef struct map_options {
                             are dropped) */
     int has_transform;
     double transform[6];
+    int has_fit_rect;
+    double fit_rect[4];
 } map_options;
 
 /* How walk mode keeps the drawing (fractions of L, angles in degrees).
