@@ -265,7 +265,7 @@ static void test_constraint_types_and_defaults(void **state)
         assert_int_equal(d->constraints[i].loc.column, 5);
     }
     const scene_constraint *k = d->constraints;
-    assert_true(k[0].weight == 1000 && k[1].weight == 100 && k[2].weight == 1);
+    assert_true(k[0].weight == 1e6 && k[1].weight == 100 && k[2].weight == 1);
     assert_true(k[3].weight == 0 && k[5].weight == 0.5 && k[8].weight == 3);
     assert_true(k[2].range[0] == 1 && k[2].range[1] == 1);
     assert_true(k[3].range[0] == 0.9 && k[3].range[1] == 1.1);

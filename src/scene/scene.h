@@ -171,7 +171,8 @@ typedef struct scene_constraint {
     char *name; /* unique among the sets; default set0, set1, ... (by position) */
     scene_loc loc;
     scene_ctype type;
-    double weight;   /* >= 0; default 1000 fixed, 100 handle, 1 otherwise */
+    double weight;   /* >= 0; default PHYSICS_FIX_W (1e6) fixed, PHYSICS_HANDLE_W
+                        (1e2) handle, 1 otherwise: physics.h's k */
     double range[2]; /* 0 <= lo <= hi; default 1 1; only types with a range */
     scene_sel on;    /* default all; fixed and handle must say */
     int has_to;      /* handle: 1 target position to, 0 offset move (default 0 0 0) */

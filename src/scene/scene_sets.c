@@ -2,6 +2,8 @@
  * or re-weight them; names are checked here, so a later stage never meets one unknown. */
 #include "scene/scene_int.h"
 
+#include "physics/physics.h"
+
 #include "base/alloc.h"
 
 #include <stdio.h>
@@ -76,7 +78,9 @@ static int read_constraint(scene_ctx *c, yaml_node_t *n, size_t index, scene_con
     scene_path_pop(c, mark);
     k->type = (scene_ctype)w;
     const char *tn = type_words[w];
-    k->weight = k->type == SCENE_C_FIXED ? 1e3 : k->type == SCENE_C_HANDLE ? 1e2 : 1;
+    k->weight = k->type == SCENE_C_FIXED    ? PHYSICS_FIX_W
+                : k->type == SCENE_C_HANDLE ? PHYSICS_HANDLE_W
+                                            : 1;
     k->range[0] = k->range[1] = 1;
     if (vals[C_RANGE] && !scene_ctype_has_range(k->type))
         return scene_fail(c, keys[C_RANGE], KIRI_ERR_PARSE, "%s %s set takes no range",
