@@ -18,6 +18,8 @@ int cli_info(int argc, char **argv);
 int cli_cut(int argc, char **argv);
 int cli_bench(int argc, char **argv);
 int cli_solve(int argc, char **argv);
+/* kiri solve SCENE.yaml (cli_scene.c); cli_solve hands a scene over. */
+int cli_solve_scene(int argc, char **argv);
 
 /* A command's argv read with getopt_long, in the order typed (options and
  * operands interleaved, nothing reordered, so the first mistake is the one

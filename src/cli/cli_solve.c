@@ -479,8 +479,18 @@ static void solve_mark(mesh *m, const physics_scene *sc)
  * prints only the error and leaves an old OUT.obj intact (mesh_obj_write
  * replaces it atomically). With -o - the OBJ goes to standard output and
  * the report to standard error, as in gen and cut. */
+/* Does argument a name a scene file (SCENE.yaml or .yml)? */
+static int is_scene(const char *a)
+{
+    size_t n = strlen(a);
+    return a[0] != '-' && ((n > 5 && !strcmp(a + n - 5, ".yaml")) || (n > 4 && !strcmp(a + n - 4, ".yml")));
+}
+
 int cli_solve(int argc, char **argv)
 {
+    for (int i = 1; i < argc; i++)
+        if (is_scene(argv[i]))
+            return cli_solve_scene(argc, argv);
     struct solve_args sa;
     int rc = solve_parse(argc, argv, &sa);
     if (rc >= 0)

@@ -1,0 +1,569 @@
+/* pipe_build.c - the build stages of a scene: each mesh generated or read,
+ * subdivided, cut by its patterns and scaled; then all of them combined into
+ * one sheet, placed in 3D and glued (pipeline.h says the rules). */
+#include "pipeline/pipe_int.h"
+
+#include "base/alloc.h"
+#include "map/map.h"
+#include "mesh/mesh_edit.h"
+#include "mesh/mesh_gen.h"
+#include "mesh/mesh_obj.h"
+#include "mesh/mesh_subdiv.h"
+
+#include <math.h>
+#include <stdarg.h>
+#include <stdio.h>
+#include <string.h>
+#include <time.h>
+
+double pipe_now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
+}
+
+void pipe_count(pipe_stats *st, pipe_stage s, double t0) { pipe_count_ms(st, s, pipe_now_ms() - t0); }
+
+void pipe_count_ms(pipe_stats *st, pipe_stage s, double ms)
+{
+    if (!(st->last >> s & 1))
+        st->runs[s]++; /* once per call, however many meshes it spans */
+    st->ms[s] += ms;
+    st->last |= 1u << s;
+    st->last_ms[s] += ms;
+}
+
+int pipe_scene_fail(kiri_error *err, const scene_desc *d, scene_loc loc, kiri_status st,
+                    const char *fmt, ...)
+{
+    char msg[sizeof err->message];
+    va_list ap;
+    va_start(ap, fmt);
+    vsnprintf(msg, sizeof msg, fmt, ap);
+    va_end(ap);
+    return kiri_error_set(err, st, d->name, loc.line, loc.column, "%s", msg);
+}
+
+/* A callee's error moved to the scene's place, its message kept behind what
+ * the scene entry was ("meshes[0] 'sheet': ..."). Errors that name a file
+ * of their own (a pattern, an OBJ) keep it: the fault is there. */
+static int at_scene(kiri_error *err, const scene_desc *d, scene_loc loc, int rc, const char *what)
+{
+    if (!err)
+        return rc;
+    if (err->file[0] && strcmp(err->file, d->name))
+        return rc;
+    char msg[sizeof err->message];
+    snprintf(msg, sizeof msg, "%s", err->message);
+    return kiri_error_set(err, rc, d->name, loc.line, loc.column, "%s: %s", what, msg);
+}
+
+void pipe_sheet_free(pipe_built *s)
+{
+    mesh_free(&s->m);
+    kiri_free(s->vbits);
+    kiri_free(s->mbox);
+    kiri_free(s->minfo);
+    for (size_t i = 0; i < s->npats; i++)
+        svg_doc_free(&s->pats[i].doc);
+    kiri_free(s->pats);
+    memset(s, 0, sizeof *s);
+}
+
+/* ---- one mesh ------------------------------------------------------------ */
+
+static void scale_mesh(mesh *m, double s)
+{
+    if (s == 1)
+        return;
+    for (size_t v = 0; v < m->nv; v++) {
+        m->rest[2 * v] *= s, m->rest[2 * v + 1] *= s;
+        for (int a = 0; a < 3; a++)
+            m->x[3 * v + a] *= s;
+    }
+}
+
+/* t = g after t (2D affine maps in SVG order a b c d e f). */
+static void affine_then(double t[6], const double g[6])
+{
+    double r[6];
+    r[0] = g[0] * t[0] + g[2] * t[1];
+    r[1] = g[1] * t[0] + g[3] * t[1];
+    r[2] = g[0] * t[2] + g[2] * t[3];
+    r[3] = g[1] * t[2] + g[3] * t[3];
+    r[4] = g[0] * t[4] + g[2] * t[5] + g[4];
+    r[5] = g[1] * t[4] + g[3] * t[5] + g[5];
+    memcpy(t, r, sizeof r);
+}
+
+/* The options a pattern entry is read and placed with. */
+static void pattern_options(const scene_pattern *p, map_options *o, svg_options *so)
+{
+    *o = map_options_default();
+    if (p->has_fit) {
+        o->has_fit_rect = 1;
+        memcpy(o->fit_rect, p->fit, sizeof o->fit_rect);
+    }
+    *so = svg_options_default();
+    so->unmatched_mode = p->mode;
+    for (size_t k = 0; k < p->ncolors; k++)
+        svg_options_set_color(so, p->colors[k].rgb, p->colors[k].mode);
+}
+
+static int same_fit(const scene_pattern *a, const scene_pattern *b)
+{
+    return a->has_fit == b->has_fit && (!a->has_fit || !memcmp(a->fit, b->fit, sizeof a->fit));
+}
+
+/* Read mesh i's patterns into pats[first..] and cut them into m, patterns
+ * with the same fit together (one map_apply), the others one after another. */
+static int cut_patterns(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size_t first,
+                        pipe_stats *st, kiri_error *err)
+{
+    const scene_mesh *sm = &d->meshes[i];
+    pipe_mesh_info *mi = &s->minfo[i];
+    double t0 = pipe_now_ms();
+    for (size_t k = 0; k < sm->npatterns; k++) {
+        const scene_pattern *p = &sm->patterns[k];
+        pipe_pattern *pp = &s->pats[first + k];
+        map_options o;
+        svg_options so;
+        pattern_options(p, &o, &so);
+        pp->mesh = i;
+        int rc = map_read_svg(m, p->file, &so, &o, &pp->doc, err);
+        if (!rc && pp->doc->nshapes)
+            rc = map_fit(m, pp->doc, &o, pp->t, err);
+        if (rc)
+            return rc;
+        s->npats = first + k + 1;
+        for (size_t j = 0; j < pp->doc->nshapes; j++) {
+            svg_mode md = pp->doc->shapes[j].mode;
+            if (md >= 0 && md < SVG_MODE_COUNT)
+                mi->shapes[md]++;
+        }
+        mi->shapes[SVG_MODE_COUNT] += pp->doc->nignored;
+    }
+    if (sm->npatterns)
+        pipe_count(st, PIPE_PATTERNS, t0);
+    t0 = pipe_now_ms();
+    for (size_t k = 0; k < sm->npatterns;) {
+        size_t n = 1;
+        while (k + n < sm->npatterns && same_fit(&sm->patterns[k], &sm->patterns[k + n]))
+            n++;
+        const svg_doc *docs[64];
+        const char *names[64];
+        if (n > 64)
+            n = 64;
+        for (size_t j = 0; j < n; j++) {
+            docs[j] = s->pats[first + k + j].doc;
+            names[j] = sm->patterns[k + j].file;
+        }
+        map_options o;
+        svg_options so;
+        pattern_options(&sm->patterns[k], &o, &so);
+        map_result res;
+        map_result_init(&res);
+        int rc = map_apply(m, docs, names, n, &o, &res, err);
+        if (!rc) {
+            mi->edges_cut += res.edges_cut;
+            mi->creases += res.creases;
+            mi->crossings += res.crossings;
+            mi->relocated += res.relocated;
+            mi->corners += res.corners;
+            mi->unresolved += res.unresolved;
+            mi->missed += res.missed;
+            mi->cut_length += res.cut_length;
+            mi->unresolved_length += res.unresolved_length;
+            if (res.clamp_deviation > mi->clamp_deviation)
+                mi->clamp_deviation = res.clamp_deviation;
+        }
+        map_result_free(&res);
+        if (rc)
+            return rc;
+        k += n;
+    }
+    if (sm->npatterns)
+        pipe_count(st, PIPE_CUT, t0);
+    return KIRI_OK;
+}
+
+/* Mesh i: generated or read, subdivided, cut, scaled (rest and 3D). */
+static int build_one(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size_t first,
+                     pipe_stats *st, kiri_error *err)
+{
+    const scene_mesh *sm = &d->meshes[i];
+    char what[96];
+    snprintf(what, sizeof what, "meshes[%zu] '%s'", i, sm->name);
+    double t0 = pipe_now_ms();
+    int rc;
+    if (sm->source == SCENE_SRC_OBJ)
+        rc = mesh_obj_read(sm->obj, m, err);
+    else
+        rc = mesh_gen_sized(sm->gen_kind, sm->gen_params, sm->gen_nparams,
+                            sm->has_size ? sm->size[0] : 0, sm->has_size ? sm->size[1] : 0, m, err);
+    if (rc)
+        return at_scene(err, d, sm->loc, rc, what);
+    if (sm->subdivide > 0) {
+        mesh sub;
+        mesh_init(&sub);
+        rc = mesh_subdivide_loop(m, (int)sm->subdivide, &sub, err);
+        if (rc)
+            return at_scene(err, d, sm->loc, rc, what);
+        mesh_free(m);
+        *m = sub;
+    }
+    pipe_count(st, PIPE_MESH, t0);
+    if ((rc = cut_patterns(d, i, m, s, first, st, err)))
+        return rc;
+    if (!mesh_is_compact(m) && (rc = mesh_compact(m, NULL, err)))
+        return rc;
+    scale_mesh(m, sm->scale);
+    const double g[6] = {sm->scale, 0, 0, sm->scale, 0, 0};
+    for (size_t k = 0; k < sm->npatterns; k++)
+        affine_then(s->pats[first + k].t, g);
+    pipe_mesh_info *mi = &s->minfo[i];
+    mi->name = sm->name;
+    mi->vertices = mesh_n_vertices(m);
+    mi->faces = mesh_n_faces(m);
+    mi->components = mesh_count_components(m);
+    return KIRI_OK;
+}
+
+/* ---- placing in 3D ------------------------------------------------------- */
+
+/* x' = R x + T with R = Rz Ry Rx (degrees), on vertices [v0, v0 + n). */
+static void place(mesh *m, size_t v0, size_t n, const scene_mesh *sm)
+{
+    const double deg = 3.14159265358979323846 / 180;
+    double cx = cos(sm->rotate[0] * deg), sx = sin(sm->rotate[0] * deg);
+    double cy = cos(sm->rotate[1] * deg), sy = sin(sm->rotate[1] * deg);
+    double cz = cos(sm->rotate[2] * deg), sz = sin(sm->rotate[2] * deg);
+    for (size_t v = v0; v < v0 + n; v++) {
+        double *p = &m->x[3 * v];
+        double a = p[0], b = cx * p[1] - sx * p[2], c = sx * p[1] + cx * p[2]; /* Rx */
+        double a2 = cy * a + sy * c, c2 = -sy * a + cy * c;                  /* Ry */
+        double a3 = cz * a2 - sz * b, b3 = sz * a2 + cz * b;                 /* Rz */
+        p[0] = a3 + sm->translate[0];
+        p[1] = b3 + sm->translate[1];
+        p[2] = c2 + sm->translate[2];
+    }
+}
+
+static void mesh_boxes(pipe_built *s)
+{
+    for (size_t i = 0; i < s->nm; i++) {
+        double *b = s->mbox[i];
+        b[0] = b[1] = INFINITY, b[2] = b[3] = -INFINITY;
+    }
+    for (uint32_t v = 0; v < s->m.nv; v++) {
+        if (mesh_vertex_deleted(&s->m, v))
+            continue;
+        for (size_t i = 0; i < s->nm; i++)
+            if (s->vbits[v] >> i & 1) {
+                double *b = s->mbox[i], u = s->m.rest[2 * v], w = s->m.rest[2 * v + 1];
+                b[0] = fmin(b[0], u), b[1] = fmin(b[1], w);
+                b[2] = fmax(b[2], u), b[3] = fmax(b[3], w);
+            }
+    }
+}
+
+/* ---- glue ---------------------------------------------------------------- */
+
+/* The selected vertices as one path along boundary halfedges, in the
+ * direction of those halfedges. *path (kiri_malloc) and *n. */
+static int boundary_path(const mesh *m, const unsigned char *sel, uint32_t **path, size_t *n,
+                         const char *which, kiri_error *err)
+{
+    size_t nsel = 0;
+    for (uint32_t v = 0; v < m->nv; v++)
+        nsel += sel[v] && !mesh_vertex_deleted(m, v);
+    uint32_t *next = kiri_malloc((m->nv ? m->nv : 1) * sizeof *next);
+    unsigned char *has_in = kiri_calloc(m->nv ? m->nv : 1, 1);
+    uint32_t *p = kiri_malloc((nsel ? nsel : 1) * sizeof *p);
+    int rc = KIRI_OK;
+    if (!next || !has_in || !p) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory gluing");
+        goto out;
+    }
+    for (uint32_t v = 0; v < m->nv; v++)
+        next[v] = MESH_NONE;
+    size_t nlinks = 0;
+    for (uint32_t h = 0; h < m->nh; h++) {
+        if (mesh_edge_deleted(m, h >> 1) || !mesh_he_is_boundary(m, h))
+            continue;
+        uint32_t a = mesh_he_from(m, h), b = m->he_to[h];
+        if (!sel[a] || !sel[b])
+            continue;
+        if (next[a] != MESH_NONE || has_in[b]) {
+            rc = kiri_fail(err, KIRI_ERR_TOPOLOGY,
+                           "the %s run branches at vertex %u (a hinge or several boundaries): "
+                           "select one boundary path",
+                           which, next[a] != MESH_NONE ? a : b);
+            goto out;
+        }
+        next[a] = b, has_in[b] = 1, nlinks++;
+    }
+    uint32_t start = MESH_NONE;
+    for (uint32_t v = 0; v < m->nv && start == MESH_NONE; v++)
+        if (next[v] != MESH_NONE && !has_in[v])
+            start = v;
+    if (start == MESH_NONE) {
+        rc = kiri_fail(err, KIRI_ERR_TOPOLOGY,
+                       nlinks ? "the %s run is a closed loop: select an open boundary path"
+                              : "the %s run has no boundary edge: select vertices along a boundary",
+                       which);
+        goto out;
+    }
+    size_t k = 0;
+    for (uint32_t v = start; v != MESH_NONE; v = next[v])
+        p[k++] = v;
+    if (k != nsel) {
+        rc = kiri_fail(err, KIRI_ERR_TOPOLOGY,
+                       "the %s run is not one boundary path: %zu of its %zu vertices follow "
+                       "each other along the boundary",
+                       which, k, nsel);
+        goto out;
+    }
+    *path = p, *n = k, p = NULL;
+out:
+    kiri_free(next);
+    kiri_free(has_in);
+    kiri_free(p);
+    return rc;
+}
+
+/* The lowest mesh all of path's vertices belong to, or -1. */
+static int path_mesh(const pipe_built *s, const uint32_t *path, size_t n)
+{
+    uint64_t bits = ~(uint64_t)0;
+    for (size_t k = 0; k < n; k++)
+        bits &= s->vbits[path[k]];
+    for (int i = 0; i < 64; i++)
+        if (bits >> i & 1)
+            return i;
+    return -1;
+}
+
+/* The rigid map (rotation or reflection, then translation) taking the
+ * points b[k] nearest to a[k] in least squares: the 2D Procrustes problem
+ * (Kabsch; the reflection kept when it fits better). g in SVG order. */
+static void procrustes(const double *ra, const double *rb, size_t n, double g[6])
+{
+    double ca[2] = {0, 0}, cb[2] = {0, 0};
+    for (size_t k = 0; k < n; k++)
+        for (int t = 0; t < 2; t++)
+            ca[t] += ra[2 * k + t] / (double)n, cb[t] += rb[2 * k + t] / (double)n;
+    /* cross-covariance of the centred points, H = sum b a^T */
+    double sxx = 0, sxy = 0, syx = 0, syy = 0;
+    for (size_t k = 0; k < n; k++) {
+        double bx = rb[2 * k] - cb[0], by = rb[2 * k + 1] - cb[1];
+        double ax = ra[2 * k] - ca[0], ay = ra[2 * k + 1] - ca[1];
+        sxx += bx * ax, sxy += bx * ay, syx += by * ax, syy += by * ay;
+    }
+    /* rotation by th maximising trace(R H): th = atan2(sxy - syx, sxx + syy);
+     * reflection [cos p, sin p; sin p, -cos p] maximising: p = atan2(sxy + syx, sxx - syy). */
+    double rot = hypot(sxx + syy, sxy - syx), ref = hypot(sxx - syy, sxy + syx);
+    double m00, m01, m10, m11;
+    if (ref > rot * (1 + 1e-12)) {
+        double p = atan2(sxy + syx, sxx - syy);
+        m00 = cos(p), m01 = sin(p), m10 = sin(p), m11 = -cos(p);
+    } else {
+        double th = atan2(sxy - syx, sxx + syy);
+        m00 = cos(th), m01 = -sin(th), m10 = sin(th), m11 = cos(th);
+    }
+    /* a = M (b - cb) + ca */
+    g[0] = m00, g[1] = m10, g[2] = m01, g[3] = m11;
+    g[4] = ca[0] - (m00 * cb[0] + m01 * cb[1]);
+    g[5] = ca[1] - (m10 * cb[0] + m11 * cb[1]);
+}
+
+static void apply_affine(const double g[6], double *p)
+{
+    double x = p[0], y = p[1];
+    p[0] = g[0] * x + g[2] * y + g[4];
+    p[1] = g[1] * x + g[3] * y + g[5];
+}
+
+/* One glue entry: both runs found, the second mesh's rest moved onto the
+ * first's when it may move, then stitched. moved[i]: mesh i's rest frame
+ * is settled (it took part in a glue). */
+static int glue_one(const scene_desc *d, size_t gi, pipe_built *s, unsigned char *moved,
+                    kiri_error *err)
+{
+    const scene_glue *gl = &d->glue[gi];
+    pipe_masks ma = {0}, mb = {0};
+    uint32_t *pa = NULL, *pb = NULL;
+    double *ra = NULL, *rb = NULL;
+    size_t na = 0, nb = 0;
+    char what[48];
+    snprintf(what, sizeof what, "glue[%zu]", gi);
+    int rc = pipe_select(s, d, &gl->a, &ma, err);
+    if (!rc)
+        rc = pipe_select(s, d, &gl->b, &mb, err);
+    if (rc)
+        goto out;
+    if ((rc = boundary_path(&s->m, ma.v, &pa, &na, "first", err)) ||
+        (rc = boundary_path(&s->m, mb.v, &pb, &nb, "second", err))) {
+        rc = at_scene(err, d, gl->loc, rc, what);
+        goto out;
+    }
+    if (na != nb) {
+        rc = pipe_scene_fail(err, d, gl->loc, KIRI_ERR_RANGE,
+                             "%s: the runs have %zu and %zu vertices; glue pairs them one to one",
+                             what, na, nb);
+        goto out;
+    }
+    if (na < 2) {
+        rc = pipe_scene_fail(err, d, gl->loc, KIRI_ERR_RANGE, "%s: a run needs 2 vertices or more",
+                             what);
+        goto out;
+    }
+    /* the first run along its boundary, the second against its own */
+    for (size_t k = 0; k < nb / 2; k++) {
+        uint32_t t = pb[k];
+        pb[k] = pb[nb - 1 - k], pb[nb - 1 - k] = t;
+    }
+    ra = kiri_malloc(2 * na * sizeof *ra);
+    rb = kiri_malloc(2 * na * sizeof *rb);
+    if (!ra || !rb) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory gluing");
+        goto out;
+    }
+    for (size_t k = 0; k < na; k++)
+        for (int t = 0; t < 2; t++)
+            ra[2 * k + t] = s->m.rest[2 * pa[k] + t], rb[2 * k + t] = s->m.rest[2 * pb[k] + t];
+    int ia = path_mesh(s, pa, na), ib = path_mesh(s, pb, na);
+    if (ib >= 0 && ib != ia && !moved[ib]) {
+        double g[6];
+        procrustes(ra, rb, na, g);
+        for (uint32_t v = 0; v < s->m.nv; v++)
+            if (s->vbits[v] >> ib & 1)
+                apply_affine(g, &s->m.rest[2 * v]);
+        for (size_t k = 0; k < s->npats; k++)
+            if (s->pats[k].mesh == (size_t)ib)
+                affine_then(s->pats[k].t, g);
+        for (size_t k = 0; k < na; k++)
+            apply_affine(g, &rb[2 * k]);
+    }
+    if (ia >= 0)
+        moved[ia] = 1;
+    if (ib >= 0)
+        moved[ib] = 1;
+    double lo[2], hi[2];
+    mesh_rest_bbox(&s->m, lo, hi);
+    double size = hypot(hi[0] - lo[0], hi[1] - lo[1]), gap = 0;
+    for (size_t k = 0; k < na; k++)
+        gap = fmax(gap, hypot(ra[2 * k] - rb[2 * k], ra[2 * k + 1] - rb[2 * k + 1]));
+    if (gap > 1e-6 * size) {
+        rc = pipe_scene_fail(err, d, gl->loc, KIRI_ERR_RANGE,
+                             "%s: the runs differ at rest by up to %g (the sheet is %g across): "
+                             "glued edges must have the same rest lengths",
+                             what, gap, size);
+        goto out;
+    }
+    s->glue_rest_gap = fmax(s->glue_rest_gap, gap);
+    for (size_t k = 0; k < na; k++) {
+        s->vbits[pa[k]] |= s->vbits[pb[k]];
+        s->m.vflags[pa[k]] |= s->m.vflags[pb[k]] & (MESH_VF_FIXED | MESH_VF_HANDLE);
+    }
+    if ((rc = mesh_glue(&s->m, pa, pb, na, err)))
+        rc = at_scene(err, d, gl->loc, rc, what);
+out:
+    pipe_masks_free(&ma);
+    pipe_masks_free(&mb);
+    kiri_free(pa);
+    kiri_free(pb);
+    kiri_free(ra);
+    kiri_free(rb);
+    return rc;
+}
+
+/* Compact the sheet, carrying the vertex bits. */
+static int compact_sheet(pipe_built *s, kiri_error *err)
+{
+    if (mesh_is_compact(&s->m))
+        return KIRI_OK;
+    mesh_remap map;
+    size_t old = s->m.nv;
+    int rc = mesh_compact(&s->m, &map, err);
+    if (rc)
+        return rc;
+    for (size_t v = 0; v < old; v++)
+        if (map.vmap[v] != MESH_NONE)
+            s->vbits[map.vmap[v]] = s->vbits[v];
+    mesh_remap_free(&map);
+    return KIRI_OK;
+}
+
+/* ---- the whole sheet ----------------------------------------------------- */
+
+int pipe_build_sheet(const scene_desc *d, pipe_built *s, pipe_stats *st, kiri_error *err)
+{
+    kiri_error_clear(err);
+    memset(s, 0, sizeof *s);
+    mesh_init(&s->m);
+    if (d->nmeshes > PIPE_MAX_MESHES)
+        return pipe_scene_fail(err, d, d->meshes[PIPE_MAX_MESHES].loc, KIRI_ERR_RANGE,
+                               "a scene holds at most %d meshes", PIPE_MAX_MESHES);
+    size_t npats = 0;
+    for (size_t i = 0; i < d->nmeshes; i++)
+        npats += d->meshes[i].npatterns;
+    s->nm = d->nmeshes;
+    s->minfo = kiri_calloc(d->nmeshes, sizeof *s->minfo);
+    s->mbox = kiri_calloc(d->nmeshes, sizeof *s->mbox);
+    s->pats = kiri_calloc(npats ? npats : 1, sizeof *s->pats);
+    mesh *parts = kiri_calloc(d->nmeshes, sizeof *parts);
+    const mesh **list = kiri_calloc(d->nmeshes, sizeof *list);
+    mesh_offsets *off = kiri_calloc(d->nmeshes, sizeof *off);
+    unsigned char *moved = kiri_calloc(d->nmeshes, 1);
+    int rc = KIRI_OK;
+    if (!s->minfo || !s->mbox || !s->pats || !parts || !list || !off || !moved) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building the scene");
+        goto out;
+    }
+    for (size_t i = 0; i < d->nmeshes; i++)
+        mesh_init(&parts[i]);
+    size_t first = 0;
+    for (size_t i = 0; i < d->nmeshes && !rc; i++) {
+        rc = build_one(d, i, &parts[i], s, first, st, err);
+        first += d->meshes[i].npatterns;
+        list[i] = &parts[i];
+    }
+    if (rc)
+        goto out;
+    double t0 = pipe_now_ms();
+    if ((rc = mesh_combine(list, d->nmeshes, &s->m, off, err)))
+        goto out;
+    s->vbits = kiri_calloc(s->m.nv ? s->m.nv : 1, sizeof *s->vbits);
+    if (!s->vbits) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building the scene");
+        goto out;
+    }
+    for (size_t i = 0; i < d->nmeshes; i++) {
+        for (size_t v = 0; v < parts[i].nv; v++)
+            s->vbits[off[i].v0 + v] = (uint64_t)1 << i;
+        place(&s->m, off[i].v0, parts[i].nv, &d->meshes[i]);
+    }
+    mesh_boxes(s);
+    for (size_t g = 0; g < d->nglue && !rc; g++)
+        if (!(rc = glue_one(d, g, s, moved, err)))
+            mesh_boxes(s);
+    if (!rc)
+        rc = compact_sheet(s, err);
+    if (!rc) {
+        mesh_boxes(s);
+        s->components = mesh_count_components(&s->m);
+        pipe_count(st, PIPE_CUT, t0);
+    }
+out:
+    for (size_t i = 0; parts && i < d->nmeshes; i++)
+        mesh_free(&parts[i]);
+    kiri_free(parts);
+    kiri_free(list);
+    kiri_free(off);
+    kiri_free(moved);
+    if (rc)
+        pipe_sheet_free(s);
+    return rc;
+}

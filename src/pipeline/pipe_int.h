@@ -1,0 +1,73 @@
+/* pipe_int.h - what the pipeline's files share: the pipeline's record, the
+ * sheet being built, selector evaluation. Private to src/pipeline/. */
+#ifndef KIRI_PIPE_INT_H
+#define KIRI_PIPE_INT_H
+
+#include "pipeline/pipeline.h"
+
+#include "svg/svg.h"
+
+#include <stdint.h>
+
+/* At most this many meshes in one scene (a vertex records the meshes it
+ * belongs to as bits). */
+#define PIPE_MAX_MESHES 64
+
+/* A pattern read and placed: its document and the user-unit -> rest-plane
+ * map it was fitted with, on mesh `mesh`. */
+typedef struct pipe_pattern {
+    svg_doc *doc;
+    double t[6];
+    size_t mesh;
+} pipe_pattern;
+
+/* The sheet as the build stages leave it. */
+typedef struct pipe_built {
+    mesh m;               /* combined, glued, compact */
+    uint64_t *vbits;      /* nv: bit i set when the vertex belongs to mesh i */
+    double (*mbox)[4];    /* per mesh: its rest box u0 v0 u1 v1 (after glue moves) */
+    size_t nm;
+    pipe_mesh_info *minfo;
+    pipe_pattern *pats;
+    size_t npats;
+    size_t components;
+    double glue_rest_gap; /* largest rest distance of a glued pair before merging, after the move */
+} pipe_built;
+
+void pipe_sheet_free(pipe_built *s);
+
+/* Build the sheet of desc (stages mesh, patterns, cut), counting into st. */
+int pipe_build_sheet(const scene_desc *desc, pipe_built *out, pipe_stats *st, kiri_error *err);
+
+/* Selection masks over the sheet's slots. */
+typedef struct pipe_masks {
+    unsigned char *v, *e, *f;
+    size_t nv, ne, nf;
+} pipe_masks;
+
+int pipe_masks_alloc(pipe_masks *mk, const mesh *m, kiri_error *err);
+void pipe_masks_free(pipe_masks *mk);
+size_t pipe_masks_count_v(const pipe_masks *mk);
+
+/* Evaluate selector sel on the sheet into mk (allocated here). */
+int pipe_select(const pipe_built *s, const scene_desc *desc, const scene_sel *sel, pipe_masks *mk,
+                kiri_error *err);
+
+/* An error at a place in the scene file: file = the scene, line and column
+ * of loc, the message formatted after the given prefix. */
+int pipe_scene_fail(kiri_error *err, const scene_desc *d, scene_loc loc, kiri_status st,
+                    const char *fmt, ...)
+#if defined(__GNUC__)
+    __attribute__((format(printf, 5, 6)))
+#endif
+    ;
+
+/* Milliseconds since an arbitrary start. */
+double pipe_now_ms(void);
+/* Count stage s, started at t0 (pipe_now_ms), as run in this call (its
+ * runs go up once per call: st->last is cleared when a call begins). */
+void pipe_count(pipe_stats *st, pipe_stage s, double t0);
+/* The same with the time already known. */
+void pipe_count_ms(pipe_stats *st, pipe_stage s, double ms);
+
+#endif
