@@ -325,6 +325,12 @@ static void scene_report(FILE *f, int json, const char *scene, const pipeline *p
     fprintf(f, json ? "%.3f" : "%.3f\n", secs);
     put_str(&o, "obj", pipe_obj_written(p) ? pipe_obj_written(p) : "none");
     put_str(&o, "layout", pipe_layout_written(p) ? pipe_layout_written(p) : "none");
+    if (pipe_layout_written(p)) {
+        const mesh_layout_stats *ls = pipe_layout_stats(p);
+        put_num(&o, "layout_cut_length", ls->length[MESH_LAYOUT_CUT]);
+        put_int(&o, "layout_paths", (long)(ls->paths[MESH_LAYOUT_CUT] + ls->paths[MESH_LAYOUT_FOLD] +
+                                           ls->paths[MESH_LAYOUT_OUTLINE]));
+    }
     if (verr->status == KIRI_OK) {
         put_str(&o, "valid", "yes");
     } else {
@@ -358,6 +364,15 @@ int cli_solve_scene(int argc, char **argv)
         fprintf(stderr, "\r\033[K");
     if (failed)
         goto fail;
+    for (size_t i = 0; i < pipe_nwarnings(p); i++) {
+        char buf[1100];
+        const kiri_error *w = pipe_warning_at(p, i);
+        kiri_error_format(w, buf, sizeof buf);
+        char *colon = strstr(buf, w->message);
+        if (colon)
+            *colon = 0;
+        fprintf(stderr, "%swarning: %s\n", buf, w->message);
+    }
     mesh_validate(pipe_sheet(p), &verr);
     if (pipe_export(p, sa.out, &err))
         goto fail;

@@ -68,6 +68,7 @@ void pipe_sheet_free(pipe_built *s)
     for (size_t i = 0; i < s->npats; i++)
         svg_doc_free(&s->pats[i].doc);
     kiri_free(s->pats);
+    kiri_free(s->warnings);
     memset(s, 0, sizeof *s);
 }
 
@@ -116,6 +117,22 @@ static int same_fit(const scene_pattern *a, const scene_pattern *b)
     return a->has_fit == b->has_fit && (!a->has_fit || !memcmp(a->fit, b->fit, sizeof a->fit));
 }
 
+/* Append doc's warnings to the sheet's, each naming the pattern file. */
+static int keep_warnings(pipe_built *s, const char *file, const svg_doc *doc, kiri_error *err)
+{
+    if (!doc->nwarnings)
+        return KIRI_OK;
+    kiri_error *w = kiri_realloc_array(s->warnings, s->nwarnings + doc->nwarnings, sizeof *w);
+    if (!w)
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
+    s->warnings = w;
+    for (size_t k = 0; k < doc->nwarnings; k++) {
+        const svg_warning *sw = &doc->warnings[k];
+        kiri_error_set(&w[s->nwarnings++], KIRI_OK, file, sw->line, sw->column, "%s", sw->message);
+    }
+    return KIRI_OK;
+}
+
 /* Read mesh i's patterns into pats[first..] and cut them into m, patterns
  * with the same fit together (one map_apply), the others one after another. */
 static int cut_patterns(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size_t first,
@@ -137,6 +154,8 @@ static int cut_patterns(const scene_desc *d, size_t i, mesh *m, pipe_built *s, s
         if (rc)
             return rc;
         s->npats = first + k + 1;
+        if ((rc = keep_warnings(s, p->file, pp->doc, err)))
+            return rc;
         for (size_t j = 0; j < pp->doc->nshapes; j++) {
             svg_mode md = pp->doc->shapes[j].mode;
             if (md >= 0 && md < SVG_MODE_COUNT)

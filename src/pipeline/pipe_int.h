@@ -31,6 +31,8 @@ typedef struct pipe_built {
     pipe_pattern *pats;
     size_t npats;
     size_t components;
+    kiri_error *warnings; /* the patterns' warnings (svg_doc.warnings), file = the pattern */
+    size_t nwarnings;
     double glue_rest_gap; /* largest rest distance of a glued pair before merging, after the move */
 } pipe_built;
 

@@ -3,6 +3,7 @@
 #include "pipeline/pipe_int.h"
 
 #include "base/alloc.h"
+#include "mesh/mesh_layout.h"
 #include "mesh/mesh_obj.h"
 
 #include <math.h>
@@ -26,6 +27,7 @@ struct pipeline {
     pipe_solve_info *solves;
     size_t n_fixed, n_handles, n_creases;
     char *obj_written, *layout_written;
+    mesh_layout_stats layout_stats;
     pipe_stats stats;
     const pipe_options *opt; /* during a run */
     long step_now;
@@ -542,6 +544,31 @@ int pipe_export(pipeline *p, const char *obj_path, kiri_error *err)
             p->obj_written = dup_str(obj);
         }
     }
+    const char *layout = p->desc->export_layout;
+    if (!rc && layout) {
+        mesh_layout_options lo = mesh_layout_options_default();
+        /* in the first pattern's units: the inverse of its fit */
+        const pipe_pattern *pp = p->sheet.npats ? &p->sheet.pats[0] : NULL;
+        if (pp && pp->doc && pp->doc->nshapes) {
+            const double *t = pp->t;
+            double det = t[0] * t[3] - t[1] * t[2];
+            if (det != 0 && isfinite(det)) {
+                double *a = lo.transform;
+                a[0] = t[3] / det, a[1] = -t[1] / det, a[2] = -t[2] / det, a[3] = t[0] / det;
+                a[4] = -(a[0] * t[4] + a[2] * t[5]);
+                a[5] = -(a[1] * t[4] + a[3] * t[5]);
+                lo.has_transform = 1;
+                const svg_doc *doc = pp->doc;
+                if (doc->width_mm > 0 && doc->vb_w > 0 && fabs(doc->width_mm - doc->vb_w) <= 1e-9 * doc->vb_w)
+                    lo.unit = "mm";
+            }
+        }
+        rc = mesh_layout_write(&p->sheet.m, layout, &lo, &p->layout_stats, err);
+        if (!rc) {
+            kiri_free(p->layout_written);
+            p->layout_written = dup_str(layout);
+        }
+    }
     pipe_count(&p->stats, PIPE_EXPORT, t0);
     return rc;
 }
@@ -564,12 +591,15 @@ size_t pipe_n_fixed(const pipeline *p) { return p->n_fixed; }
 size_t pipe_n_handles(const pipeline *p) { return p->n_handles; }
 size_t pipe_n_creases(const pipeline *p) { return p->n_creases; }
 size_t pipe_components(const pipeline *p) { return p->sheet.components; }
+size_t pipe_nwarnings(const pipeline *p) { return p->sheet.nwarnings; }
+const kiri_error *pipe_warning_at(const pipeline *p, size_t i) { return &p->sheet.warnings[i]; }
 const char *pipe_material_name(const pipeline *p)
 {
     return p->desc && p->desc->material ? p->desc->material : "none";
 }
 const char *pipe_obj_written(const pipeline *p) { return p->obj_written; }
 const char *pipe_layout_written(const pipeline *p) { return p->layout_written; }
+const mesh_layout_stats *pipe_layout_stats(const pipeline *p) { return &p->layout_stats; }
 
 /* ---- shape figures ------------------------------------------------------- */
 

@@ -58,6 +58,7 @@
 
 #include "base/error.h"
 #include "mesh/mesh.h"
+#include "mesh/mesh_layout.h"
 #include "physics/physics_measure.h"
 #include "physics/physics_sets.h"
 #include "scene/scene.h"
@@ -149,7 +150,11 @@ int pipe_run_scene(pipeline *p, scene_desc *desc, const pipe_options *o, kiri_er
 
 /* Write the scene's exports (obj_path non-NULL overrides export.obj; "-"
  * writes the OBJ to stdout). Nothing to export is fine. Each file is
- * written atomically. */
+ * written atomically. The OBJ carries the fixed and handle vertices the
+ * sets hold and the creases (mesh_obj.h's `# kiri:` block). The layout SVG
+ * (mesh_layout.h) is drawn in the first pattern's user units (the inverse of
+ * its fit; in mm when the pattern's width says its user unit is 1 mm), or in
+ * rest units, y flipped, when the scene has no pattern. */
 int pipe_export(pipeline *p, const char *obj_path, kiri_error *err);
 
 /* What the pipeline holds (valid until the next call that changes it). */
@@ -169,9 +174,15 @@ size_t pipe_n_fixed(const pipeline *p);
 size_t pipe_n_handles(const pipeline *p);
 size_t pipe_n_creases(const pipeline *p);
 size_t pipe_components(const pipeline *p);
+/* The patterns' warnings (an open colour-derived fix shape left out, ...):
+ * file, line, column of the element and the message. */
+size_t pipe_nwarnings(const pipeline *p);
+const kiri_error *pipe_warning_at(const pipeline *p, size_t i);
 const char *pipe_material_name(const pipeline *p); /* "none" without one */
 const char *pipe_obj_written(const pipeline *p);    /* NULL before pipe_export */
 const char *pipe_layout_written(const pipeline *p);
+/* What the layout export drew (zeros before one). */
+const mesh_layout_stats *pipe_layout_stats(const pipeline *p);
 
 /* Shape figures of the solved sheet for reports (pipe_measure has the
  * strains): the bounding box's extents, the extent normal to the best-fit
