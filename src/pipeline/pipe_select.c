@@ -44,6 +44,7 @@ typedef struct sel_ctx {
     const scene_desc *d;
     double tol; /* for sides: 1e-9 of the sheet's size */
     uint32_t *comp; /* components, numbered by lowest vertex (lazily) */
+    long scope;     /* >= 0: inside a map with mesh: NAME, sides are that mesh's */
 } sel_ctx;
 
 /* Edges with both ends picked, faces with every corner picked. */
@@ -151,7 +152,7 @@ static int vertex_leaf(sel_ctx *c, const scene_sel *sel, uint32_t v, int *in, ki
     case SCENE_SEL_SIDE: {
         *in = 0;
         for (size_t i = 0; i < c->s->nm && !*in; i++) {
-            if (!(c->s->vbits[v] >> i & 1))
+            if (!(c->s->vbits[v] >> i & 1) || (c->scope >= 0 && (long)i != c->scope))
                 continue;
             const double *b = c->s->mbox[i];
             switch (sel->u.side) {
@@ -183,9 +184,24 @@ static int vertex_leaf(sel_ctx *c, const scene_sel *sel, uint32_t v, int *in, ki
 }
 
 static int eval(sel_ctx *c, const scene_sel *sel, pipe_masks *mk, kiri_error *err);
+static int eval_list_kids(sel_ctx *c, const scene_sel *sel, pipe_masks *mk, kiri_error *err);
 
 /* Combine the kids of AND / ANY into mk. */
 static int eval_list(sel_ctx *c, const scene_sel *sel, pipe_masks *mk, kiri_error *err)
+{
+    /* {mesh: a, side: right} means a's right side, even where a vertex
+     * glued onto a also lies on another mesh's right side */
+    long outer = c->scope;
+    if (sel->kind == SCENE_SEL_AND)
+        for (size_t k = 0; k < sel->u.list.n; k++)
+            if (sel->u.list.kids[k].kind == SCENE_SEL_MESH)
+                c->scope = (long)sel->u.list.kids[k].u.mesh;
+    int rc = eval_list_kids(c, sel, mk, err);
+    c->scope = outer;
+    return rc;
+}
+
+static int eval_list_kids(sel_ctx *c, const scene_sel *sel, pipe_masks *mk, kiri_error *err)
 {
     int rc = eval(c, &sel->u.list.kids[0], mk, err);
     for (size_t k = 1; k < sel->u.list.n && !rc; k++) {
@@ -278,7 +294,7 @@ int pipe_select(const pipe_built *s, const scene_desc *d, const scene_sel *sel, 
     double lo[2], hi[2];
     mesh_rest_bbox(&s->m, lo, hi);
     double size = hypot(hi[0] - lo[0], hi[1] - lo[1]);
-    sel_ctx c = {s, &s->m, d, 1e-9 * (size > 0 ? size : 1), NULL};
+    sel_ctx c = {s, &s->m, d, 1e-9 * (size > 0 ? size : 1), NULL, -1};
     int rc = pipe_masks_alloc(mk, &s->m, err);
     if (!rc)
         rc = eval(&c, sel, mk, err);

@@ -37,7 +37,8 @@
  * and the faces with a boundary edge; creases takes the crease edges and
  * their ends, no face; several keys intersect, any: unites, not:
  * complements, element by element. A side is the side of each mesh's own
- * rest bounding box (within 1e-9 of the sheet's size); {mesh: NAME}
+ * rest bounding box (within 1e-9 of the sheet's size), of NAME's alone in a
+ * map that also says mesh: NAME; {mesh: NAME}
  * includes vertices glued onto that mesh; {component: N} numbers the
  * sheet's components by their lowest vertex; {pattern: fix|handle} takes
  * the vertices the patterns' fix or handle shapes hold (with id: those of
