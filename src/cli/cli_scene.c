@@ -13,7 +13,8 @@
 static void scene_usage_line(FILE *f)
 {
     fprintf(f, "usage: kiri solve SCENE.yaml [-o OUT.obj] [--preset draft|normal|exact] [--json]\n"
-               "                  [--steps K] [--threads T] [--max-seconds S]\n");
+               "                  [--accel on|off] [--iters N] [--steps K] [--threads T]\n"
+               "                  [--max-seconds S]\n");
 }
 
 static void scene_help(FILE *f)
@@ -28,6 +29,8 @@ static void scene_help(FILE *f)
             "                      the report then goes to stderr)\n"
             "  --preset P          draft, normal or exact instead of the scene's solve.preset\n"
             "  --json              print the report as one JSON object\n"
+            "  --accel on|off      Anderson acceleration instead of the scene's solve.accel\n"
+            "  --iters N           at most N iterations per solve\n"
             "  --steps K           run only the first K step runs (each repeat counts one)\n"
             "  --threads T         at most T threads (default: all cores)\n"
             "  --max-seconds S     stop each solve after S seconds (stop: max_seconds)\n\n"
@@ -47,7 +50,7 @@ static void scene_help(FILE *f)
             "message on stderr; nothing written, old exports intact); 2 usage error.\n");
 }
 
-enum { OPT_PRESET = 256, OPT_JSON, OPT_STEPS, OPT_THREADS, OPT_MAX_SECONDS };
+enum { OPT_PRESET = 256, OPT_JSON, OPT_STEPS, OPT_THREADS, OPT_MAX_SECONDS, OPT_ACCEL, OPT_ITERS };
 
 static const struct option scene_options[] = {
     {"help", no_argument, NULL, 'h'},
@@ -57,6 +60,8 @@ static const struct option scene_options[] = {
     {"steps", required_argument, NULL, OPT_STEPS},
     {"threads", required_argument, NULL, OPT_THREADS},
     {"max-seconds", required_argument, NULL, OPT_MAX_SECONDS},
+    {"accel", required_argument, NULL, OPT_ACCEL},
+    {"iters", required_argument, NULL, OPT_ITERS},
     {NULL, 0, NULL, 0},
 };
 
@@ -122,6 +127,18 @@ static int scene_parse(int argc, char **argv, struct scene_args *sa)
                 sa->o.threads = (int)num;
             break;
         case OPT_MAX_SECONDS: code = scene_number(&a, 0, &sa->o.max_seconds); break;
+        case OPT_ITERS:
+            if (!(code = scene_number(&a, 1, &num)))
+                sa->o.max_iters = num > 1e9 ? 1000000000 : (int)num;
+            break;
+        case OPT_ACCEL:
+            if (a.value && !strcmp(a.value, "on"))
+                sa->o.accel = 1;
+            else if (a.value && !strcmp(a.value, "off"))
+                sa->o.accel = 0;
+            else
+                code = scene_usage_error("--accel is on or off, not", a.value ? a.value : "nothing");
+            break;
         case CLI_ARG_OPERAND:
             if (sa->scene)
                 code = scene_usage_error("one scene at a time; extra", a.value);

@@ -61,6 +61,7 @@ void pipe_options_default(pipe_options *o)
 {
     memset(o, 0, sizeof *o);
     o->preset = -1;
+    o->accel = -1;
     o->max_step_runs = -1;
 }
 
@@ -258,7 +259,9 @@ static void settings_of(pipeline *p, const pipe_options *o)
         s->max_iters = (int)ss->max_iters;
     if (ss->has_tolerance)
         s->tol_x = ss->tolerance;
-    s->accel = ss->accel ? 1 : 0;
+    if (o->max_iters > 0)
+        s->max_iters = o->max_iters;
+    s->accel = o->accel >= 0 ? o->accel : ss->accel ? 1 : 0;
     s->threads = o->threads;
     s->max_seconds = o->max_seconds;
     s->progress = progress_cb;

@@ -118,6 +118,8 @@ typedef struct pipe_set_info {
 /* How a solve runs: the scene's solve section, overridden here. */
 typedef struct pipe_options {
     int preset;         /* -1: the scene's; else PD_PRESET_* */
+    int accel;          /* -1: the scene's; 0 off, 1 on */
+    int max_iters;      /* 0: the scene's (or the preset's); N: at most N per solve */
     int threads;        /* pd_settings.threads */
     double max_seconds; /* 0: none */
     long max_step_runs; /* -1: every step; K: only the first K step runs */
