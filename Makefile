@@ -113,6 +113,7 @@ $(EIGEN_REF): bench/eigen_ref.cpp
 
 bench: $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
 	sh bench/bench.sh $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
+	sh bench/examples.sh $(BIN)
 
 FUZZ_SECONDS ?= 60
 FUZZ_SRC := $(wildcard tests/fuzz_*.c)
