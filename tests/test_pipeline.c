@@ -440,17 +440,12 @@ static void test_glue_lantern(void **state)
     pipe_free(&p);
 }
 
-/* KNOWN BUG, skipped: pipe_build.c procrustes() breaks the tie between a
- * rotation and a reflection towards the rotation. Straight (collinear) runs
- * fit both exactly, so the flipped b of a lantern glued by its left side is
- * turned 180 degrees in its rest plane (to u in [-4, 0]) instead of
- * mirrored onto a's (as its 3D placement lies): glue[1] then fails ("the
- * first run is not one boundary path": {mesh: a, side: right} also takes
- * the seam, now b's right side). Expected: one component of 40 vertices. */
+/* Straight runs alone fit a turn and a mirror equally: the flipped b of a
+ * lantern glued by both sides is mirrored onto a (its 3D placement) only
+ * because the alignment is fitted over both glue entries together. */
 static void test_glue_lantern_straight_runs(void **state)
 {
     (void)state;
-    skip();
     pipeline *p = run_ok("meshes:\n"
                          "  - {name: a, generate: [quad, 4, 4], size: [4, 4]}\n"
                          "  - {name: b, generate: [quad, 4, 4], size: [4, 4],\n"

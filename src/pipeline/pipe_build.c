@@ -404,16 +404,19 @@ static void apply_affine(const double g[6], double *p)
     p[1] = g[1] * x + g[3] * y + g[5];
 }
 
-/* One glue entry: both runs found, the second mesh's rest moved onto the
- * first's when it may move, then stitched. moved[i]: mesh i's rest frame
- * is settled (it took part in a glue). */
-static int glue_one(const scene_desc *d, size_t gi, pipe_built *s, unsigned char *moved,
-                    kiri_error *err)
+/* A glue entry's two runs, found before anything is merged. */
+typedef struct glue_run {
+    uint32_t *pa, *pb; /* pb already against its boundary: pa[k] pairs pb[k] */
+    size_t n;
+    int ia, ib; /* the meshes of the runs (-1: mixed) */
+} glue_run;
+
+/* Find glue entry gi's runs on the sheet as it stands. */
+static int glue_find(const scene_desc *d, size_t gi, const pipe_built *s, glue_run *r,
+                     kiri_error *err)
 {
     const scene_glue *gl = &d->glue[gi];
     pipe_masks ma = {0}, mb = {0};
-    uint32_t *pa = NULL, *pb = NULL;
-    double *ra = NULL, *rb = NULL;
     size_t na = 0, nb = 0;
     char what[48];
     snprintf(what, sizeof what, "glue[%zu]", gi);
@@ -422,8 +425,8 @@ static int glue_one(const scene_desc *d, size_t gi, pipe_built *s, unsigned char
         rc = pipe_select(s, d, &gl->b, &mb, err);
     if (rc)
         goto out;
-    if ((rc = boundary_path(&s->m, ma.v, &pa, &na, "first", err)) ||
-        (rc = boundary_path(&s->m, mb.v, &pb, &nb, "second", err))) {
+    if ((rc = boundary_path(&s->m, ma.v, &r->pa, &na, "first", err)) ||
+        (rc = boundary_path(&s->m, mb.v, &r->pb, &nb, "second", err))) {
         rc = at_scene(err, d, gl->loc, rc, what);
         goto out;
     }
@@ -440,61 +443,164 @@ static int glue_one(const scene_desc *d, size_t gi, pipe_built *s, unsigned char
     }
     /* the first run along its boundary, the second against its own */
     for (size_t k = 0; k < nb / 2; k++) {
-        uint32_t t = pb[k];
-        pb[k] = pb[nb - 1 - k], pb[nb - 1 - k] = t;
+        uint32_t t = r->pb[k];
+        r->pb[k] = r->pb[nb - 1 - k], r->pb[nb - 1 - k] = t;
     }
-    ra = kiri_malloc(2 * na * sizeof *ra);
-    rb = kiri_malloc(2 * na * sizeof *rb);
-    if (!ra || !rb) {
-        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory gluing");
-        goto out;
-    }
-    for (size_t k = 0; k < na; k++)
-        for (int t = 0; t < 2; t++)
-            ra[2 * k + t] = s->m.rest[2 * pa[k] + t], rb[2 * k + t] = s->m.rest[2 * pb[k] + t];
-    int ia = path_mesh(s, pa, na), ib = path_mesh(s, pb, na);
-    if (ib >= 0 && ib != ia && !moved[ib]) {
-        double g[6];
-        procrustes(ra, rb, na, g);
-        for (uint32_t v = 0; v < s->m.nv; v++)
-            if (s->vbits[v] >> ib & 1)
-                apply_affine(g, &s->m.rest[2 * v]);
-        for (size_t k = 0; k < s->npats; k++)
-            if (s->pats[k].mesh == (size_t)ib)
-                affine_then(s->pats[k].t, g);
-        for (size_t k = 0; k < na; k++)
-            apply_affine(g, &rb[2 * k]);
-    }
-    if (ia >= 0)
-        moved[ia] = 1;
-    if (ib >= 0)
-        moved[ib] = 1;
-    double lo[2], hi[2];
-    mesh_rest_bbox(&s->m, lo, hi);
-    double size = hypot(hi[0] - lo[0], hi[1] - lo[1]), gap = 0;
-    for (size_t k = 0; k < na; k++)
-        gap = fmax(gap, hypot(ra[2 * k] - rb[2 * k], ra[2 * k + 1] - rb[2 * k + 1]));
-    if (gap > 1e-6 * size) {
-        rc = pipe_scene_fail(err, d, gl->loc, KIRI_ERR_RANGE,
-                             "%s: the runs differ at rest by up to %g (the sheet is %g across): "
-                             "glued edges must have the same rest lengths",
-                             what, gap, size);
-        goto out;
-    }
-    s->glue_rest_gap = fmax(s->glue_rest_gap, gap);
-    for (size_t k = 0; k < na; k++) {
-        s->vbits[pa[k]] |= s->vbits[pb[k]];
-        s->m.vflags[pa[k]] |= s->m.vflags[pb[k]] & (MESH_VF_FIXED | MESH_VF_HANDLE);
-    }
-    if ((rc = mesh_glue(&s->m, pa, pb, na, err)))
-        rc = at_scene(err, d, gl->loc, rc, what);
+    r->n = na;
+    r->ia = path_mesh(s, r->pa, na);
+    r->ib = path_mesh(s, r->pb, na);
 out:
     pipe_masks_free(&ma);
     pipe_masks_free(&mb);
-    kiri_free(pa);
-    kiri_free(pb);
+    return rc;
+}
+
+/* Move mesh ib's rest plane onto ia's, fitted over the pairs of every glue
+ * entry between the two (both sides of a lantern together: straight runs
+ * alone cannot tell a turn from a mirror). */
+static int glue_align(pipe_built *s, const glue_run *runs, size_t nruns, int ia, int ib,
+                      kiri_error *err)
+{
+    size_t n = 0;
+    for (size_t g = 0; g < nruns; g++)
+        if ((runs[g].ia == ia && runs[g].ib == ib) || (runs[g].ia == ib && runs[g].ib == ia))
+            n += runs[g].n;
+    double *ra = kiri_malloc(2 * n * sizeof *ra), *rb = kiri_malloc(2 * n * sizeof *rb);
+    if (!ra || !rb) {
+        kiri_free(ra);
+        kiri_free(rb);
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory gluing");
+    }
+    size_t k = 0;
+    for (size_t g = 0; g < nruns; g++) {
+        const glue_run *r = &runs[g];
+        int fwd = r->ia == ia && r->ib == ib;
+        if (!fwd && !(r->ia == ib && r->ib == ia))
+            continue;
+        for (size_t j = 0; j < r->n; j++, k++) {
+            uint32_t va = fwd ? r->pa[j] : r->pb[j], vb = fwd ? r->pb[j] : r->pa[j];
+            for (int t = 0; t < 2; t++)
+                ra[2 * k + t] = s->m.rest[2 * va + t], rb[2 * k + t] = s->m.rest[2 * vb + t];
+        }
+    }
+    double g6[6];
+    procrustes(ra, rb, n, g6);
     kiri_free(ra);
     kiri_free(rb);
+    for (uint32_t v = 0; v < s->m.nv; v++)
+        if (s->vbits[v] >> ib & 1)
+            apply_affine(g6, &s->m.rest[2 * v]);
+    for (size_t j = 0; j < s->npats; j++)
+        if (s->pats[j].mesh == (size_t)ib)
+            affine_then(s->pats[j].t, g6);
+    return KIRI_OK;
+}
+
+/* Where vertex v went: the vertex it was merged into, and so on. */
+static uint32_t survivor(uint32_t *into, uint32_t v)
+{
+    while (into[v] != v)
+        v = into[v] = into[into[v]];
+    return v;
+}
+
+/* Stitch glue entry gi's runs (vertices mapped through earlier merges). */
+static int glue_merge(const scene_desc *d, size_t gi, pipe_built *s, glue_run *r, uint32_t *into,
+                      kiri_error *err)
+{
+    const scene_glue *gl = &d->glue[gi];
+    char what[48];
+    snprintf(what, sizeof what, "glue[%zu]", gi);
+    for (size_t k = 0; k < r->n; k++)
+        r->pa[k] = survivor(into, r->pa[k]), r->pb[k] = survivor(into, r->pb[k]);
+    double lo[2], hi[2];
+    mesh_rest_bbox(&s->m, lo, hi);
+    double size = hypot(hi[0] - lo[0], hi[1] - lo[1]), gap = 0;
+    for (size_t k = 0; k < r->n; k++) {
+        const double *a = &s->m.rest[2 * r->pa[k]], *b = &s->m.rest[2 * r->pb[k]];
+        gap = fmax(gap, hypot(a[0] - b[0], a[1] - b[1]));
+    }
+    if (gap > 1e-6 * size)
+        return pipe_scene_fail(err, d, gl->loc, KIRI_ERR_RANGE,
+                               "%s: the runs differ at rest by up to %g (the sheet is %g across): "
+                               "glued edges must have the same rest lengths",
+                               what, gap, size);
+    s->glue_rest_gap = fmax(s->glue_rest_gap, gap);
+    for (size_t k = 0; k < r->n; k++) {
+        s->vbits[r->pa[k]] |= s->vbits[r->pb[k]];
+        s->m.vflags[r->pa[k]] |= s->m.vflags[r->pb[k]] & (MESH_VF_FIXED | MESH_VF_HANDLE);
+    }
+    int rc = mesh_glue(&s->m, r->pa, r->pb, r->n, err);
+    if (rc)
+        return at_scene(err, d, gl->loc, rc, what);
+    for (size_t k = 0; k < r->n; k++)
+        if (r->pb[k] != r->pa[k])
+            into[r->pb[k]] = r->pa[k];
+    return KIRI_OK;
+}
+
+/* Every glue entry in order, each on the sheet the ones before it left (its
+ * selectors see the meshes they moved and merged): its runs found; the
+ * second mesh, unless already settled (it took part in an earlier glue),
+ * moved rigidly onto the first, fitted over this entry's pairs and those of
+ * the later entries between the same two meshes that can be found on the
+ * sheet as it stands (the two sides of a lantern together: straight runs
+ * alone cannot tell a turn from a mirror); then stitched. */
+static int glue_all(const scene_desc *d, pipe_built *s, kiri_error *err)
+{
+    if (!d->nglue)
+        return KIRI_OK;
+    glue_run *runs = kiri_calloc(d->nglue, sizeof *runs);
+    unsigned char *moved = kiri_calloc(s->nm, 1);
+    uint32_t *into = kiri_malloc((s->m.nv ? s->m.nv : 1) * sizeof *into);
+    int rc = KIRI_OK;
+    if (!runs || !moved || !into) {
+        rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory gluing");
+        goto out;
+    }
+    for (uint32_t v = 0; v < s->m.nv; v++)
+        into[v] = v;
+    for (size_t g = 0; g < d->nglue && !rc; g++) {
+        if ((rc = glue_find(d, g, s, &runs[g], err)))
+            break;
+        int ia = runs[g].ia, ib = runs[g].ib;
+        if (ib >= 0 && ia != ib && !moved[ib]) {
+            size_t n = 1;
+            for (size_t h = g + 1; h < d->nglue; h++) {
+                glue_run t;
+                memset(&t, 0, sizeof t);
+                if (glue_find(d, h, s, &t, NULL) == KIRI_OK &&
+                    ((t.ia == ia && t.ib == ib) || (t.ia == ib && t.ib == ia))) {
+                    runs[g + n++] = t; /* borrowed slots, freed below */
+                    continue;
+                }
+                kiri_free(t.pa);
+                kiri_free(t.pb);
+            }
+            rc = glue_align(s, &runs[g], n, ia, ib, err);
+            for (size_t h = g + 1; h < g + n; h++) {
+                kiri_free(runs[h].pa);
+                kiri_free(runs[h].pb);
+                memset(&runs[h], 0, sizeof runs[h]);
+            }
+        }
+        if (ia >= 0)
+            moved[ia] = 1;
+        if (ib >= 0)
+            moved[ib] = 1;
+        if (!rc)
+            rc = glue_merge(d, g, s, &runs[g], into, err);
+        if (!rc)
+            mesh_boxes(s);
+    }
+out:
+    for (size_t g = 0; runs && g < d->nglue; g++) {
+        kiri_free(runs[g].pa);
+        kiri_free(runs[g].pb);
+    }
+    kiri_free(runs);
+    kiri_free(moved);
+    kiri_free(into);
     return rc;
 }
 
@@ -535,9 +641,8 @@ int pipe_build_sheet(const scene_desc *d, pipe_built *s, pipe_stats *st, kiri_er
     mesh *parts = kiri_calloc(d->nmeshes, sizeof *parts);
     const mesh **list = kiri_calloc(d->nmeshes, sizeof *list);
     mesh_offsets *off = kiri_calloc(d->nmeshes, sizeof *off);
-    unsigned char *moved = kiri_calloc(d->nmeshes, 1);
     int rc = KIRI_OK;
-    if (!s->minfo || !s->mbox || !s->pats || !parts || !list || !off || !moved) {
+    if (!s->minfo || !s->mbox || !s->pats || !parts || !list || !off) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building the scene");
         goto out;
     }
@@ -565,9 +670,7 @@ int pipe_build_sheet(const scene_desc *d, pipe_built *s, pipe_stats *st, kiri_er
         place(&s->m, off[i].v0, parts[i].nv, &d->meshes[i]);
     }
     mesh_boxes(s);
-    for (size_t g = 0; g < d->nglue && !rc; g++)
-        if (!(rc = glue_one(d, g, s, moved, err)))
-            mesh_boxes(s);
+    rc = glue_all(d, s, err);
     if (!rc)
         rc = compact_sheet(s, err);
     if (!rc) {
@@ -581,7 +684,6 @@ out:
     kiri_free(parts);
     kiri_free(list);
     kiri_free(off);
-    kiri_free(moved);
     if (rc)
         pipe_sheet_free(s);
     return rc;

@@ -23,11 +23,15 @@
  * that form one path along the boundary; the runs are paired in order
  * (the first run along its boundary direction, the second against its
  * own, which is what keeps the glued sheet consistently oriented) and must
- * have the same number of vertices. Before merging, the second mesh's rest
- * plane is moved rigidly (a rotation, or a reflection when that fits
- * better, and a translation: least squares over the pairs) onto the
+ * have the same number of vertices. Glue entries run in order, each on the
+ * sheet the ones before it left (its selectors see the rest planes they
+ * moved and the vertices they merged). Before merging, the second mesh's
+ * rest plane is moved rigidly (a rotation, or a reflection when that fits
+ * better, and a translation: least squares over the pairs of this entry and
+ * of the later ones between the same two meshes, so that a lantern's two
+ * straight seams together decide between a turn and a mirror) onto the
  * first's, so glued vertices coincide at rest; a mesh glued to itself, or
- * one already moved by an earlier glue, is not moved, and runs that then
+ * one already settled by an earlier glue, is not moved, and runs that then
  * still differ at rest by more than 1e-6 of the sheet's size are an error.
  *
  * Selectors are evaluated on the sheet to masks over vertices, edges and
