@@ -159,14 +159,14 @@ struct progress {
     double last;
 };
 
-static int scene_progress(void *data, long step, int iteration, double energy, double seconds)
+static int scene_progress(void *data, const pipe_progress *pp)
 {
     struct progress *pr = data;
-    if (seconds - pr->last < 0.1 && iteration > 1)
+    if (pp->seconds - pr->last < 0.1 && pp->iteration > 1)
         return 0;
-    pr->last = seconds;
-    fprintf(stderr, "\r\033[Kstep %ld  iteration %d  energy %.6g  %.3g ms/iter", step, iteration,
-            energy, iteration > 0 ? 1e3 * seconds / iteration : 0.0);
+    pr->last = pp->seconds;
+    fprintf(stderr, "\r\033[Kstep %ld  iteration %d  energy %.6g  %.3g ms/iter", pp->step,
+            pp->iteration, pp->energy, pp->iteration > 0 ? 1e3 * pp->seconds / pp->iteration : 0.0);
     fflush(stderr);
     return 0;
 }

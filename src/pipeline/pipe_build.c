@@ -69,6 +69,9 @@ void pipe_sheet_free(pipe_built *s)
         svg_doc_free(&s->pats[i].doc);
     kiri_free(s->pats);
     kiri_free(s->warnings);
+    for (size_t i = 0; s->base && i < s->nm; i++)
+        mesh_free(&s->base[i]);
+    kiri_free(s->base);
     memset(s, 0, sizeof *s);
 }
 
@@ -207,15 +210,24 @@ static int cut_patterns(const scene_desc *d, size_t i, mesh *m, pipe_built *s, s
     return KIRI_OK;
 }
 
-/* Mesh i: generated or read, subdivided, cut, scaled (rest and 3D). */
+static int build_cut(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size_t first,
+                     pipe_stats *st, kiri_error *err);
+
+/* Mesh i: generated or read, subdivided (or reuse, the same mesh built
+ * before), a copy kept in s->base[i], then cut and scaled (rest and 3D). */
 static int build_one(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size_t first,
-                     pipe_stats *st, kiri_error *err)
+                     const mesh *reuse, pipe_stats *st, kiri_error *err)
 {
     const scene_mesh *sm = &d->meshes[i];
     char what[96];
     snprintf(what, sizeof what, "meshes[%zu] '%s'", i, sm->name);
     double t0 = pipe_now_ms();
     int rc;
+    if (reuse) { /* the same mesh section as the last build: its mesh again */
+        if ((rc = mesh_copy(m, reuse, err)) || (rc = mesh_copy(&s->base[i], m, err)))
+            return rc;
+        return build_cut(d, i, m, s, first, st, err);
+    }
     if (sm->source == SCENE_SRC_OBJ)
         rc = mesh_obj_read(sm->obj, m, err);
     else
@@ -232,7 +244,18 @@ static int build_one(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size
         mesh_free(m);
         *m = sub;
     }
+    if ((rc = mesh_copy(&s->base[i], m, err)))
+        return rc;
     pipe_count(st, PIPE_MESH, t0);
+    return build_cut(d, i, m, s, first, st, err);
+}
+
+/* Mesh i from its generated (or read) mesh m on: cut, scaled. */
+static int build_cut(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size_t first,
+                     pipe_stats *st, kiri_error *err)
+{
+    const scene_mesh *sm = &d->meshes[i];
+    int rc;
     if ((rc = cut_patterns(d, i, m, s, first, st, err)))
         return rc;
     if (!mesh_is_compact(m) && (rc = mesh_compact(m, NULL, err)))
@@ -623,7 +646,8 @@ static int compact_sheet(pipe_built *s, kiri_error *err)
 
 /* ---- the whole sheet ----------------------------------------------------- */
 
-int pipe_build_sheet(const scene_desc *d, pipe_built *s, pipe_stats *st, kiri_error *err)
+int pipe_build_sheet(const scene_desc *d, pipe_built *s, const mesh *const *reuse, pipe_stats *st,
+                     kiri_error *err)
 {
     kiri_error_clear(err);
     memset(s, 0, sizeof *s);
@@ -638,19 +662,20 @@ int pipe_build_sheet(const scene_desc *d, pipe_built *s, pipe_stats *st, kiri_er
     s->minfo = kiri_calloc(d->nmeshes, sizeof *s->minfo);
     s->mbox = kiri_calloc(d->nmeshes, sizeof *s->mbox);
     s->pats = kiri_calloc(npats ? npats : 1, sizeof *s->pats);
+    s->base = kiri_calloc(d->nmeshes, sizeof *s->base);
     mesh *parts = kiri_calloc(d->nmeshes, sizeof *parts);
     const mesh **list = kiri_calloc(d->nmeshes, sizeof *list);
     mesh_offsets *off = kiri_calloc(d->nmeshes, sizeof *off);
     int rc = KIRI_OK;
-    if (!s->minfo || !s->mbox || !s->pats || !parts || !list || !off) {
+    if (!s->minfo || !s->mbox || !s->pats || !s->base || !parts || !list || !off) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building the scene");
         goto out;
     }
     for (size_t i = 0; i < d->nmeshes; i++)
-        mesh_init(&parts[i]);
+        mesh_init(&parts[i]), mesh_init(&s->base[i]);
     size_t first = 0;
     for (size_t i = 0; i < d->nmeshes && !rc; i++) {
-        rc = build_one(d, i, &parts[i], s, first, st, err);
+        rc = build_one(d, i, &parts[i], s, first, reuse ? reuse[i] : NULL, st, err);
         first += d->meshes[i].npatterns;
         list[i] = &parts[i];
     }

@@ -10,28 +10,7 @@
 #include <stdio.h>
 #include <string.h>
 
-struct pipeline {
-    scene_desc *desc;
-    pipe_built sheet;
-    size_t nsets;
-    pipe_set_info *sets;
-    physics_set_built *built;
-    pd_solver *pd;
-    physics_measures rm;
-    double *x0;         /* the start shape the targets refer to (unrippled) */
-    pd_settings set;
-    int dynamic_steps;
-    pd_report rep;
-    physics_measure meas;
-    size_t nsolves;
-    pipe_solve_info *solves;
-    size_t n_fixed, n_handles, n_creases;
-    char *obj_written, *layout_written;
-    mesh_layout_stats layout_stats;
-    pipe_stats stats;
-    const pipe_options *opt; /* during a run */
-    long step_now;
-};
+
 
 static const char *const stage_names[PIPE_NSTAGES] = {
     "mesh", "patterns", "cut", "select", "constraints", "analyse", "factorize", "solve", "export"};
@@ -71,11 +50,13 @@ pipeline *pipe_new(kiri_error *err)
     pipeline *p = kiri_calloc(1, sizeof *p);
     if (!p)
         kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
+    else
+        p->preset_live = p->accel_live = -1;
     return p;
 }
 
 /* Everything a scene built (not the counters). */
-static void release(pipeline *p)
+void pipe_release(pipeline *p)
 {
     scene_free(&p->desc);
     pipe_sheet_free(&p->sheet);
@@ -89,16 +70,22 @@ static void release(pipeline *p)
     kiri_free(p->solves);
     kiri_free(p->obj_written);
     kiri_free(p->layout_written);
+    kiri_free(p->off);
+    for (size_t i = 0; i < p->nfiles; i++)
+        kiri_free(p->files[i]);
+    kiri_free(p->files);
     pipe_stats st = p->stats;
+    int preset = p->preset_live, accel = p->accel_live;
     memset(p, 0, sizeof *p);
     p->stats = st;
+    p->preset_live = preset, p->accel_live = accel;
 }
 
 void pipe_free(pipeline **pp)
 {
     if (!pp || !*pp)
         return;
-    release(*pp);
+    pipe_release(*pp);
     kiri_free(*pp);
     *pp = NULL;
 }
@@ -240,17 +227,21 @@ static int build_sets(pipeline *p, const physics_material_set *ms, kiri_error *e
 static int progress_cb(void *data, int iteration, double energy, double seconds)
 {
     pipeline *p = data;
-    return p->opt && p->opt->progress
-               ? p->opt->progress(p->opt->progress_data, p->step_now, iteration, energy, seconds)
-               : 0;
+    if (!p->opt || !p->opt->progress)
+        return 0;
+    pipe_progress pr = {p->step_now, iteration, energy, seconds, p};
+    return p->opt->progress(p->opt->progress_data, &pr);
 }
 
-static void settings_of(pipeline *p, const pipe_options *o)
+const double *pipe_live_positions(pipeline *p) { return p->pd ? pd_positions(p->pd) : NULL; }
+
+void pipe_settings(pipeline *p, const pipe_options *o)
 {
     const scene_solve *ss = &p->desc->solve;
     pd_settings *s = &p->set;
     pd_settings_default(s);
-    int preset = o->preset >= 0 ? o->preset
+    int preset = p->preset_live >= 0 ? p->preset_live
+                 : o->preset >= 0            ? o->preset
                  : ss->preset == SCENE_DRAFT ? PD_PRESET_DRAFT
                  : ss->preset == SCENE_EXACT ? PD_PRESET_EXACT
                                              : PD_PRESET_NORMAL;
@@ -261,7 +252,9 @@ static void settings_of(pipeline *p, const pipe_options *o)
         s->tol_x = ss->tolerance;
     if (o->max_iters > 0)
         s->max_iters = o->max_iters;
-    s->accel = o->accel >= 0 ? o->accel : ss->accel ? 1 : 0;
+    s->accel = p->accel_live >= 0 ? p->accel_live : o->accel >= 0 ? o->accel : ss->accel ? 1 : 0;
+    s->cancel = o->cancel;
+    p->opt = o;
     s->threads = o->threads;
     s->max_seconds = o->max_seconds;
     s->progress = progress_cb;
@@ -270,7 +263,7 @@ static void settings_of(pipeline *p, const pipe_options *o)
 }
 
 /* One solve: static, or the dynamic mode's time steps. */
-static int solve_once(pipeline *p, long step, unsigned extra, kiri_error *err)
+int pipe_solve_once(pipeline *p, long step, unsigned extra, kiri_error *err)
 {
     pipe_solve_info info;
     memset(&info, 0, sizeof info);
@@ -351,7 +344,7 @@ static int run_steps(pipeline *p, const pipe_options *o, kiri_error *err)
                     !(rc = physics_set_range(p->pd, &p->built[i], e->range[0], e->range[1], err)))
                     s->lo = e->range[0], s->hi = e->range[1];
             }
-            if (rc || (rc = solve_once(p, ++runs, extra, err)))
+            if (rc || (rc = pipe_solve_once(p, ++runs, extra, err)))
                 return rc;
             if (p->rep.stop == PD_STOP_CANCELLED)
                 return KIRI_OK;
@@ -427,8 +420,8 @@ static void mark(pipeline *p)
         p->n_creases += !mesh_edge_deleted(m, (uint32_t)e) && (m->eflags[e] & MESH_EF_CREASE);
 }
 
-/* Build the solver for the sheet p->sheet and run the scene. */
-static int run(pipeline *p, const pipe_options *o, kiri_error *err)
+int pipe_run_built(pipeline *p, const pipe_options *o, const double *warm, int with_steps,
+                   kiri_error *err)
 {
     const scene_desc *d = p->desc;
     mesh *m = &p->sheet.m;
@@ -457,14 +450,17 @@ static int run(pipeline *p, const pipe_options *o, kiri_error *err)
         kiri_free(start);
         return rc;
     }
-    p->pd = physics_solver_new(m, start, err);
+    p->pd = physics_solver_new(m, warm ? warm : start, err);
     kiri_free(start);
     if (!p->pd)
         return err ? err->status : KIRI_ERR_NOMEM;
+    p->off = kiri_calloc(p->nsets ? p->nsets : 1, 1);
+    if (!p->off)
+        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
     pipe_count(&p->stats, PIPE_CONSTRAINTS, t0);
     if ((rc = build_sets(p, ms, err)))
         return rc;
-    settings_of(p, o);
+    pipe_settings(p, o);
     t0 = pipe_now_ms();
     double g[3] = {d->gravity[0], d->gravity[1], d->gravity[2]};
     int has_g = g[0] != 0 || g[1] != 0 || g[2] != 0;
@@ -479,10 +475,16 @@ static int run(pipeline *p, const pipe_options *o, kiri_error *err)
             return rc;
     }
     pipe_count(&p->stats, PIPE_CONSTRAINTS, t0);
-    if ((rc = solve_once(p, 0, p->stats.last & ((1u << PIPE_ANALYSE) - 1), err)))
+    if ((rc = pipe_solve_once(p, 0, p->stats.last & ((1u << PIPE_ANALYSE) - 1), err)))
         return rc;
-    if (p->rep.stop != PD_STOP_CANCELLED && (rc = run_steps(p, o, err)))
+    if (with_steps && p->rep.stop != PD_STOP_CANCELLED && (rc = run_steps(p, o, err)))
         return rc;
+    return pipe_finish(p, err);
+}
+
+int pipe_finish(pipeline *p, kiri_error *err)
+{
+    mesh *m = &p->sheet.m;
     memcpy(m->x, pd_positions(p->pd), 3 * m->nv * sizeof *m->x);
     mark(p);
     return measure(p, err);
@@ -504,17 +506,20 @@ int pipe_run_scene(pipeline *p, scene_desc *desc, const pipe_options *o, kiri_er
     next.stats.last = 0;
     memset(next.stats.last_ms, 0, sizeof next.stats.last_ms);
     next.opt = o;
-    int rc = pipe_build_sheet(desc, &next.sheet, &next.stats, err);
+    next.preset_live = next.accel_live = -1;
+    int rc = pipe_build_sheet(desc, &next.sheet, NULL, &next.stats, err);
     if (!rc)
-        rc = run(&next, o, err);
+        rc = pipe_run_built(&next, o, NULL, 1, err);
+    if (!rc)
+        rc = pipe_list_files(&next, err);
     next.opt = NULL;
     if (rc) {
         pipe_stats st = next.stats;
-        release(&next);
+        pipe_release(&next);
         p->stats = st; /* what the failed run cost is still counted */
         return rc;
     }
-    release(p);
+    pipe_release(p);
     *p = next;
     return KIRI_OK;
 }

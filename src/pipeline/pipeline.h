@@ -69,6 +69,7 @@
 #include "scene/scene.h"
 #include "solver/solver.h"
 
+#include <stdatomic.h>
 #include <stddef.h>
 
 typedef enum pipe_stage {
@@ -119,6 +120,17 @@ typedef struct pipe_set_info {
     int scene_index;   /* index into scene_desc.constraints, -1 for a material's */
 } pipe_set_info;
 
+typedef struct pipeline pipeline;
+
+/* What a progress callback is told. */
+typedef struct pipe_progress {
+    long step;        /* step run (0: the initial solve) */
+    int iteration;
+    double energy, seconds;
+    pipeline *live;   /* the pipeline being solved: pipe_live_positions(live)
+                         gives this iteration's positions */
+} pipe_progress;
+
 /* How a solve runs: the scene's solve section, overridden here. */
 typedef struct pipe_options {
     int preset;         /* -1: the scene's; else PD_PRESET_* */
@@ -127,11 +139,12 @@ typedef struct pipe_options {
     int threads;        /* pd_settings.threads */
     double max_seconds; /* 0: none */
     long max_step_runs; /* -1: every step; K: only the first K step runs */
-    /* Called after every solver iteration (NULL: none): step run index (0
-     * the initial solve), iteration, energy, seconds so far; return
-     * nonzero to cancel. */
-    int (*progress)(void *data, long step, int iteration, double energy, double seconds);
+    /* Called after every solver iteration (NULL: none), see pipe_progress;
+     * return nonzero to cancel. */
+    int (*progress)(void *data, const struct pipe_progress *pr);
     void *progress_data;
+    atomic_int *cancel; /* when non-NULL and nonzero: the solve stops at its next
+                           iteration (stop: cancelled); the result so far is kept */
 } pipe_options;
 
 void pipe_options_default(pipe_options *o);
@@ -144,8 +157,6 @@ typedef struct pipe_solve_info {
     double energy, max_violation, seconds;
     unsigned stages;  /* bits of pipe_stage this solve ran */
 } pipe_solve_info;
-
-typedef struct pipeline pipeline;
 
 pipeline *pipe_new(kiri_error *err);
 void pipe_free(pipeline **p);
@@ -190,6 +201,56 @@ const char *pipe_obj_written(const pipeline *p);    /* NULL before pipe_export *
 const char *pipe_layout_written(const pipeline *p);
 /* What the layout export drew (zeros before one). */
 const mesh_layout_stats *pipe_layout_stats(const pipeline *p);
+
+/* ---- live changes (the watcher and the front end) ------------------------
+ * Each takes the shortest path through the stages (DESIGN's table) and
+ * counts what it ran in pipe_stats (last: this call's stages):
+ *   pipe_update with a new scene: the stages from the first one the change
+ *     touches (a mesh section: all; a pattern's entry or the patterns read
+ *     (changed files): patterns onward, the generated meshes reused; glue or
+ *     a selector or a set's type: select onward; only weights, ranges and
+ *     moves: no rebuild, the weights refactored numerically, warm-started);
+ *   pipe_set_weight / pipe_set_enabled: numeric refactorization, warm start;
+ *   pipe_set_range, pipe_move_handle, pipe_set_preset, pipe_set_accel:
+ *     iterations only, warm-started.
+ * The edits change the pipeline's copy of the scene (so pipe_scene shows
+ * them) and take effect at the next pipe_solve. On error the pipeline keeps
+ * its last good state (mesh, solution, exports untouched). */
+
+/* Bring the pipeline to scene desc (taken over, freed whatever happens),
+ * knowing that the files in changed[0..nchanged-1] (patterns, OBJs) may have
+ * new content; then solve (not the steps). desc NULL: the current scene,
+ * only the files changed. */
+int pipe_update(pipeline *p, scene_desc *desc, const char *const *changed, size_t nchanged,
+                const pipe_options *o, kiri_error *err);
+
+/* Iterate the current solver from its current positions (warm start) with
+ * the current settings: what the live edits below need to take effect. */
+int pipe_solve(pipeline *p, const pipe_options *o, kiri_error *err);
+/* Back to the start shape, then pipe_solve (the front end's `r`). */
+int pipe_restart(pipeline *p, const pipe_options *o, kiri_error *err);
+
+int pipe_set_weight(pipeline *p, size_t set, double weight, kiri_error *err);
+int pipe_set_range(pipeline *p, size_t set, double lo, double hi, kiri_error *err);
+/* Off: the set's terms get weight 0 (kept, so on again costs no rebuild). */
+int pipe_set_enabled(pipeline *p, size_t set, int on, kiri_error *err);
+int pipe_set_is_enabled(const pipeline *p, size_t set);
+/* A handle set's target moved by d (added to its move, or its to). */
+int pipe_move_handle(pipeline *p, size_t set, const double d[3], kiri_error *err);
+/* PD_PRESET_* for the following solves; accel 0 / 1. */
+void pipe_set_preset(pipeline *p, int preset);
+void pipe_set_accel(pipeline *p, int on);
+int pipe_preset(const pipeline *p);
+int pipe_accel(const pipeline *p);
+
+/* The files the scene reads: the scene file first, then every pattern and
+ * OBJ (each once; valid until the next call that changes the scene). */
+size_t pipe_nfiles(const pipeline *p);
+const char *pipe_file_at(const pipeline *p, size_t i);
+
+/* Inside a progress callback only: the solver's positions at that
+ * iteration (3 per vertex of pipe_sheet), for a live preview. */
+const double *pipe_live_positions(pipeline *p);
 
 /* Shape figures of the solved sheet for reports (pipe_measure has the
  * strains): the bounding box's extents, the extent normal to the best-fit
