@@ -35,7 +35,8 @@ static void scene_help(FILE *f)
             "  --threads T         at most T threads (default: all cores)\n"
             "  --max-seconds S     stop each solve after S seconds (stop: max_seconds)\n\n"
             "On a terminal a progress line on stderr rewrites itself: step, iteration,\n"
-            "energy, ms per iteration. Then key: value lines: scene, material,\n"
+            "energy, the largest violation when the last step ended, ms per iteration.\n"
+            "Then key: value lines: scene, material,\n"
             "mesh.NAME (vertices, faces, components of each mesh after its cuts),\n"
             "vertices, faces, components (of the glued sheet), set.NAME (type, elements,\n"
             "weight, range), constraints, fixed, handles, creases, mode, stages (what\n"
@@ -165,8 +166,11 @@ static int scene_progress(void *data, const pipe_progress *pp)
     if (pp->seconds - pr->last < 0.1 && pp->iteration > 1)
         return 0;
     pr->last = pp->seconds;
-    fprintf(stderr, "\r\033[Kstep %ld  iteration %d  energy %.6g  %.3g ms/iter", pp->step,
-            pp->iteration, pp->energy, pp->iteration > 0 ? 1e3 * pp->seconds / pp->iteration : 0.0);
+    fprintf(stderr, "\r\033[Kstep %ld  iteration %d  energy %.6g", pp->step, pp->iteration,
+            pp->energy);
+    if (isfinite(pp->violation))
+        fprintf(stderr, "  violation %.3g (last step)", pp->violation);
+    fprintf(stderr, "  %.3g ms/iter", pp->iteration > 0 ? 1e3 * pp->seconds / pp->iteration : 0.0);
     fflush(stderr);
     return 0;
 }

@@ -229,7 +229,8 @@ static int progress_cb(void *data, int iteration, double energy, double seconds)
     pipeline *p = data;
     if (!p->opt || !p->opt->progress)
         return 0;
-    pipe_progress pr = {p->step_now, iteration, energy, seconds, p};
+    pipe_progress pr = {p->step_now, iteration, energy, seconds,
+                        p->nsolves ? p->solves[p->nsolves - 1].max_violation : NAN, p};
     return p->opt->progress(p->opt->progress_data, &pr);
 }
 

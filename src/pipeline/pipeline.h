@@ -127,6 +127,9 @@ typedef struct pipe_progress {
     long step;        /* step run (0: the initial solve) */
     int iteration;
     double energy, seconds;
+    double violation; /* the largest violation at the end of the last solve
+                         before this one (NAN before the first): the solver
+                         measures it once a solve ends, not every iteration */
     pipeline *live;   /* the pipeline being solved: pipe_live_positions(live)
                          gives this iteration's positions */
 } pipe_progress;
