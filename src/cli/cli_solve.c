@@ -21,7 +21,9 @@ static void solve_usage_line(FILE *f)
                "                  [--pull DX DY DZ] [--gravity G]\n"
                "                  [--preset draft|normal|exact] [--iters N] [--accel on|off]\n"
                "                  [--max-seconds S] [--threads N]\n"
-               "                  [--dynamic STEPS] [--dt H] [--damping D] [--perturb A]\n");
+               "                  [--dynamic STEPS] [--dt H] [--damping D] [--perturb A]\n"
+               "       kiri solve SCENE.yaml [-o OUT.obj] [--preset P] [--json] ...\n"
+               "                  (a whole scene file: kiri solve SCENE.yaml --help)\n");
 }
 
 static void solve_help(FILE *f)
