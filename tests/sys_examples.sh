@@ -174,4 +174,18 @@ assert_same "$(key vertices lantern.txt)" "$(($(meshes_vertices lantern.txt) - 2
 assert_awk 'z > 5' -v z="$(bbox 3 lantern.txt)"
 assert_awk 'e < 0.02' -v e="$(key max_edge_error lantern.txt)"
 
+# ---- the layout SVG read back -------------------------------------------------
+try "square-garland's layout SVG, cut into a fresh sheet, gives back the cut length"
+sed 's|export: {obj: square-garland.obj}|export: {obj: square-garland.obj, layout: layout.svg}|' \
+    examples/square-garland.yaml > examples/laid-out.yaml
+scene laid-out --preset draft
+assert_eq "$(key layout laid-out.txt)" examples/layout.svg
+run gen quad 40 40 --size 20 20 -o fresh.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+run cut fresh.obj examples/layout.svg -o recut.obj
+assert_eq "$rc" 0 "$(cat err.txt)"
+assert_awk 'b > 0 && b > a * 0.995 && b < a * 1.005' \
+    -v a="$(key mesh.sheet laid-out.txt | awk '$9 == "cut_length" { print $10 }')" \
+    -v b="$(key cut_length out.txt)"
+
 sys_finish
