@@ -52,9 +52,15 @@ LDLIBS   += $(PKG_LIBS) $(CHOLMOD_LIBS) -llapack -lblas -lm
 # (src/cli/); the benchmark (bench/) links into the binary only.
 CLI_SRC  := $(wildcard src/cli/*.c)
 BENCH_SRC := bench/bench.c
+# The terminal front end (tui/) links into the binary too, with curses.
+TUI_SRC  := $(wildcard tui/*.c)
 LIB_SRC  := $(filter-out $(CLI_SRC),$(shell find src -name '*.c' | LC_ALL=C sort))
 LIB_OBJ  := $(LIB_SRC:%.c=$(BUILD)/obj/%.o)
-CLI_OBJ  := $(CLI_SRC:%.c=$(BUILD)/obj/%.o) $(BENCH_SRC:%.c=$(BUILD)/obj/%.o)
+CLI_OBJ  := $(CLI_SRC:%.c=$(BUILD)/obj/%.o) $(BENCH_SRC:%.c=$(BUILD)/obj/%.o) \
+            $(TUI_SRC:%.c=$(BUILD)/obj/%.o)
+NCURSES_CFLAGS := $(shell $(PKG_CONFIG) --cflags $(NCURSES_PC) 2>/dev/null)
+NCURSES_LIBS   := $(shell $(PKG_CONFIG) --libs $(NCURSES_PC) 2>/dev/null || echo -lncursesw)
+$(TUI_SRC:%.c=$(BUILD)/obj/%.o): CPPFLAGS += $(NCURSES_CFLAGS)
 LIB      := $(BUILD)/libkiri.a
 BIN      := $(BUILD)/kiri
 
@@ -73,7 +79,7 @@ $(LIB): $(LIB_OBJ)
 	$(AR) rcs $@ $^
 
 $(BIN): $(CLI_OBJ) $(LIB)
-	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(LIB) $(LDLIBS)
+	$(CC) $(LDFLAGS) -o $@ $(CLI_OBJ) $(LIB) $(LDLIBS) $(NCURSES_LIBS)
 
 $(BUILD)/obj/%.o: %.c
 	@mkdir -p $(@D)
@@ -124,7 +130,7 @@ build/fuzz/%: tests/%.c $(LIB_SRC)
 fuzz: $(FUZZ_BIN)
 	sh tests/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_BIN)
 
-DEB_PKGS := libsuitesparse-dev liblapack-dev libblas-dev libopenblas0-pthread libyaml-dev libncurses-dev libxml2-dev libcmocka-dev pkg-config
+DEB_PKGS := libsuitesparse-dev liblapack-dev libblas-dev libopenblas0-pthread libyaml-dev libncurses-dev libxml2-dev libcmocka-dev pkg-config tmux
 deps:
 	@missing=""; for p in $(DEB_PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \

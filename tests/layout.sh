@@ -12,7 +12,10 @@
 #   physics                               base, mesh, solver
 #   scene                                 base, mesh, svg, map, physics, solver
 #   pipeline                              everything above
-#   cli, tui                              pipeline and below (cli also bench)
+#   cli, tui                              pipeline and below (cli also bench, and
+#                                         tui's public tui.h: main.c hands the
+#                                         front end its commands; curses stays
+#                                         in tui/)
 #   bench                                 anything
 # A header named *_int.h or *_internal.h is its folder's own.
 cd "$(dirname "$0")/.." || exit 2
@@ -40,7 +43,7 @@ allowed() { # module -> the modules it may include
     physics) echo "base mesh solver physics" ;;
     scene) echo "base mesh svg map solver physics scene" ;;
     pipeline) echo "base mesh svg map solver physics scene pipeline" ;;
-    cli) echo "base mesh svg map solver physics scene pipeline cli bench" ;;
+    cli) echo "base mesh svg map solver physics scene pipeline cli bench tui.h" ;;
     tui) echo "base mesh svg map solver physics scene pipeline tui" ;;
     bench) echo "any" ;;
     esac
@@ -94,6 +97,7 @@ for f in $files; do
             for a in $ok; do
                 [ "$a" = "$tm" ] && hit=1
                 [ "$a" = solver.h ] && [ "$target" = src/solver/solver.h ] && hit=1
+                [ "$a" = tui.h ] && [ "$target" = tui/tui.h ] && hit=1
             done
             [ $hit = 1 ] || echo "$f:$n: $m may not include $tm (\"$inc\")"
             ;;
