@@ -115,7 +115,7 @@ assert_eq "$(key mesh.a out.txt | awk '{ print $1, $2 }')" "vertices 25"
 assert_eq "$(key obj out.txt)" none
 assert_awk 'e < 0.02' -v e="$(key max_edge_error out.txt)"
 
-# (on the small glued pair: exact on the slit sheet takes a minute)
+# (on the small glued pair: exact on the paper slit sheet converges too slowly for make test)
 try "scene: --preset draft takes no more iterations than exact"
 run solve glue.yaml --preset draft
 assert_eq "$rc" 0 "$(cat err.txt)"
