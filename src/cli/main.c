@@ -2,11 +2,13 @@
  * Every subcommand lives in its own cli_<name>.c; what they share is in
  * cli_args.c. */
 #include "cli/cli.h"
+#include "tui/tui.h"
 
 #include <stdio.h>
 #include <stdlib.h>
 #include <malloc.h>
 #include <string.h>
+#include <unistd.h>
 
 #define KIRI_VERSION "0.1.0"
 
@@ -24,6 +26,7 @@ static const struct command commands[] = {
     {"solve", cli_solve, "solve IN.obj -o OUT.obj [--material M] ...",
      "give a sheet a material, hold and pull it, solve"},
     {"bench", cli_bench, "bench --n N [--bending] ...", "one case of the solver benchmark"},
+    {"tui", tui_main, "tui SCENE.yaml", "the live front end (also kiri SCENE.yaml)"},
 };
 
 static void usage(FILE *f)
@@ -53,6 +56,12 @@ int main(int argc, char **argv)
     mallopt(M_MMAP_THRESHOLD, 2 << 20);
     mallopt(M_TRIM_THRESHOLD, 512 << 20);
     if (argc < 2) {
+        /* on a terminal, kiri alone opens the bundled example */
+        char scene[4096];
+        if (isatty(STDIN_FILENO) && isatty(STDOUT_FILENO) && !tui_default_scene(scene, sizeof scene)) {
+            char *targv[] = {argv[0], scene, NULL};
+            return tui_main(2, targv);
+        }
         usage(stderr);
         return CLI_USAGE;
     }
@@ -70,6 +79,8 @@ int main(int argc, char **argv)
     for (size_t i = 0; i < sizeof commands / sizeof commands[0]; i++)
         if (!strcmp(argv[1], commands[i].name))
             return commands[i].run(argc - 1, argv + 1);
+    if (tui_is_scene_name(argv[1]))
+        return tui_main(argc, argv);
     fprintf(stderr, "kiri: unknown command '%s' (try kiri --help)\n", argv[1]);
     return CLI_USAGE;
 }
