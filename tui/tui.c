@@ -23,10 +23,7 @@
 
 static volatile sig_atomic_t stop_signal;
 
-static void on_stop(int sig)
-{
-    stop_signal = sig;
-}
+static void on_stop(int sig) { stop_signal = sig; }
 
 int tui_is_scene_name(const char *w)
 {
@@ -54,10 +51,7 @@ int tui_default_scene(char *buf, size_t size)
     return -1;
 }
 
-static void usage_line(FILE *f)
-{
-    fprintf(f, "usage: kiri tui SCENE.yaml   (also: kiri SCENE.yaml)\n");
-}
+static void usage_line(FILE *f) { fprintf(f, "usage: kiri tui SCENE.yaml   (also: kiri SCENE.yaml)\n"); }
 
 static void help_text(FILE *f)
 {
@@ -150,8 +144,7 @@ static void files_changed(struct ui *u)
             len += (size_t)k;
     }
     if (ng) {
-        snprintf(u->a->snap.note, sizeof u->a->snap.note, "%s is gone (the last state kept)",
-                 gone[0]);
+        snprintf(u->a->snap.note, sizeof u->a->snap.note, "%s is gone (the last state kept)", gone[0]);
         u->a->snap.gen++;
     }
     pthread_mutex_unlock(&u->a->snap_mu);
@@ -260,7 +253,8 @@ static int loop(struct ui *u)
             redraw(u);
             dirty = 0;
         }
-        struct pollfd fds[3] = {{STDIN_FILENO, POLLIN, 0}, {u->a->wake_fd[0], POLLIN, 0},
+        struct pollfd fds[3] = {{STDIN_FILENO, POLLIN, 0},
+                                {u->a->wake_fd[0], POLLIN, 0},
                                 {u->w ? watch_fd(u->w) : -1, POLLIN, 0}};
         int due = u->w ? watch_due_ms(u->w, WATCH_DEBOUNCE_MS) : -1;
         int timeout = due >= 0 && due < 1000 ? due : 1000;
@@ -272,8 +266,8 @@ static int loop(struct ui *u)
             while (read(u->a->wake_fd[0], buf, sizeof buf) > 0)
                 ;
         }
-        if (u->w && (r == 0 || (r > 0 && (fds[2].revents & POLLIN)) ||
-                     watch_due_ms(u->w, WATCH_DEBOUNCE_MS) == 0))
+        if (u->w &&
+            (r == 0 || (r > 0 && (fds[2].revents & POLLIN)) || watch_due_ms(u->w, WATCH_DEBOUNCE_MS) == 0))
             files_changed(u);
         /* keys (and KEY_RESIZE, which ncurses makes of SIGWINCH) */
         int ch;

@@ -36,10 +36,7 @@ static void row(int y, int x, int w, attr_t attr, const char *s)
     put(y, x, w, attr, buf);
 }
 
-static attr_t pair(const tui_view *v, int p)
-{
-    return v->colors ? COLOR_PAIR(p) : A_NORMAL;
-}
+static attr_t pair(const tui_view *v, int p) { return v->colors ? COLOR_PAIR(p) : A_NORMAL; }
 
 static const char *base_name(const char *path)
 {
@@ -56,8 +53,8 @@ static const char *preset_name(int p)
  * when the pane has the focus. */
 typedef void (*row_fn)(const tui_snap *s, size_t i, char *buf, size_t size);
 
-static void pane(const tui_snap *s, tui_view *v, int id, const char *title, size_t n, row_fn fn,
-                 int y, int x, int h, int w)
+static void pane(const tui_snap *s, tui_view *v, int id, const char *title, size_t n, row_fn fn, int y, int x,
+                 int h, int w)
 {
     char buf[512];
     if (h <= 0 || w <= 0)
@@ -81,16 +78,14 @@ static void pane(const tui_snap *s, tui_view *v, int id, const char *title, size
         }
         buf[0] = ' ';
         fn(s, i, buf + 1, sizeof buf - 1);
-        row(y + 1 + r, x, w, i == v->sel[id] ? (v->focus == id ? A_REVERSE : A_BOLD) : A_NORMAL,
-            buf);
+        row(y + 1 + r, x, w, i == v->sel[id] ? (v->focus == id ? A_REVERSE : A_BOLD) : A_NORMAL, buf);
     }
 }
 
 static void mesh_row(const tui_snap *s, size_t i, char *buf, size_t size)
 {
     const tui_mesh_row *m = &s->meshes[i];
-    snprintf(buf, size, "%-12.12s %6zu v %6zu f %3zu comp", m->name, m->vertices, m->faces,
-             m->components);
+    snprintf(buf, size, "%-12.12s %6zu v %6zu f %3zu comp", m->name, m->vertices, m->faces, m->components);
 }
 
 static void pattern_row(const tui_snap *s, size_t i, char *buf, size_t size)
@@ -109,11 +104,10 @@ static void set_row(const tui_snap *s, size_t i, char *buf, size_t size)
     if (physics_set_type_has_range(r->type))
         snprintf(range, sizeof range, " %.4g..%.4g", r->lo, r->hi);
     else if (r->type == PHYSICS_SET_HANDLE)
-        snprintf(range, sizeof range, " %s %.3g %.3g %.3g", r->has_to ? "to" : "move", r->move[0],
-                 r->move[1], r->move[2]);
-    snprintf(buf, size, "%-11.11s %-11.11s %-3s w %-8.4g %6zu%s", r->name,
-             physics_set_type_name(r->type), r->enabled ? "on" : "off", r->weight, r->elements,
-             range);
+        snprintf(range, sizeof range, " %s %.3g %.3g %.3g", r->has_to ? "to" : "move", r->move[0], r->move[1],
+                 r->move[2]);
+    snprintf(buf, size, "%-11.11s %-11.11s %-3s w %-8.4g %6zu%s", r->name, physics_set_type_name(r->type),
+             r->enabled ? "on" : "off", r->weight, r->elements, range);
 }
 
 /* ---- the preview -------------------------------------------------------------- */
@@ -121,8 +115,7 @@ static void set_row(const tui_snap *s, size_t i, char *buf, size_t size)
 static void preview(const tui_snap *s, tui_view *v, int y, int x, int h, int w)
 {
     char head[128];
-    snprintf(head, sizeof head, " preview  yaw %.0f pitch %.0f zoom %.2g", v->yaw, v->pitch,
-             v->zoom);
+    snprintf(head, sizeof head, " preview  yaw %.0f pitch %.0f zoom %.2g", v->yaw, v->pitch, v->zoom);
     row(y, x, w, pair(v, C_HEAD), head);
     int ch = h - 1, cw = w;
     if (ch <= 0 || cw <= 0 || !s->nv)
@@ -162,8 +155,7 @@ static void preview(const tui_snap *s, tui_view *v, int y, int x, int h, int w)
         uint32_t a = s->edges[2 * e], b = s->edges[2 * e + 1];
         if (a >= s->nv || b >= s->nv)
             continue;
-        tui_canvas_line(&c, q[2 * a], q[2 * a + 1], q[2 * b], q[2 * b + 1],
-                        s->eboundary[e] ? C_BOUNDARY : 0);
+        tui_canvas_line(&c, q[2 * a], q[2 * a + 1], q[2 * b], q[2 * b + 1], s->eboundary[e] ? C_BOUNDARY : 0);
     }
     for (size_t i = 0; i < s->nv; i++)
         if (s->vmark[i])
@@ -250,13 +242,13 @@ void tui_draw(const tui_snap *s, tui_view *v, const char *scene_path)
     if (H >= 2) {
         char last[240];
         snprintf(last, sizeof last, "last change ran %s in %.3g ms", s->last_stages, s->last_ms);
-        snprintf(buf, sizeof buf,
-                 " %s %s accel %s | solve %ld | it %d E %.4g viol %.3g %.3g ms/it | %s%s%s",
-                 s->dynamic ? "dynamic" : "static", preset_name(s->preset), s->accel ? "on" : "off",
-                 s->solves, s->iteration, s->energy, s->max_violation, s->ms_per_iter,
-                 s->busy ? "solving" : s->stop == PD_STOP_CONVERGED ? "converged"
-                                                                    : pd_stop_name(s->stop),
-                 two ? "" : " | ", two ? "" : last);
+        snprintf(
+            buf, sizeof buf, " %s %s accel %s | solve %ld %s | it %d E %.4g viol %.3g %.3g ms/it%s%s",
+            s->dynamic ? "dynamic" : "static", preset_name(s->preset), s->accel ? "on" : "off", s->solves,
+            s->busy                        ? "solving"
+            : s->stop == PD_STOP_CONVERGED ? "converged"
+                                           : pd_stop_name(s->stop),
+            s->iteration, s->energy, s->max_violation, s->ms_per_iter, two ? "" : " | ", two ? "" : last);
         int y = H - (H >= 4 ? 3 + two : 1);
         row(y, 0, W, A_REVERSE, buf);
         if (two) {

@@ -29,7 +29,7 @@ typedef struct tui_mesh_row {
 } tui_mesh_row;
 
 typedef struct tui_pattern_row {
-    char file[TUI_PATH];  /* resolved path */
+    char file[TUI_PATH]; /* resolved path */
     char mesh[TUI_NAME];
     svg_mode mode;
 } tui_pattern_row;
@@ -54,7 +54,7 @@ typedef struct tui_snap {
     char (*files)[TUI_PATH]; /* what the scene reads, the scene file first */
     /* status */
     int dynamic, preset, accel;
-    long solves;       /* solves finished since start */
+    long solves; /* solves finished since start */
     int iteration;
     double energy, max_violation, ms_per_iter;
     pd_stop stop;
@@ -63,7 +63,7 @@ typedef struct tui_snap {
     /* newest error ("" none) and the file it names */
     char error[1200];
     char error_file[TUI_PATH];
-    char note[256];    /* what the last e / w did */
+    char note[256]; /* what the last e / w did */
     /* the scene file as the last w left it (its own write is no outside change) */
     unsigned long written_ino;
     long long written_mtime_ns;
@@ -86,8 +86,8 @@ typedef enum tui_cmd_kind {
     TUI_CMD_ACCEL,   /* acceleration on <-> off */
     TUI_CMD_RESTART, /* from the rest shape */
     TUI_CMD_EXPORT,
-    TUI_CMD_WRITE,   /* tuned values back into the scene file */
-    TUI_CMD_FILES    /* files (path) changed on disk */
+    TUI_CMD_WRITE, /* tuned values back into the scene file */
+    TUI_CMD_FILES  /* files (path) changed on disk */
 } tui_cmd_kind;
 
 typedef struct tui_cmd {
@@ -138,12 +138,12 @@ int tui_yaml_set(char **text, long line, long column, const char *key, const cha
 /* Write the tuned values of the sets in want (names, what bits) of p back
  * into the scene file at path, keeping every other byte; n written into
  * *changed. Returns KIRI_OK or an error (the file untouched). */
-int tui_write_back(const char *path, const pipeline *p, char (*names)[TUI_NAME],
-                   const unsigned *what, size_t n, size_t *changed, kiri_error *err);
+int tui_write_back(const char *path, const pipeline *p, char (*names)[TUI_NAME], const unsigned *what,
+                   size_t n, size_t *changed, kiri_error *err);
 
 /* tui_draw.c */
 typedef struct tui_view {
-    int focus;          /* 0 meshes, 1 patterns, 2 sets */
+    int focus; /* 0 meshes, 1 patterns, 2 sets */
     size_t sel[3];
     size_t top[3];
     double yaw, pitch, zoom;
@@ -155,9 +155,9 @@ void tui_draw(const tui_snap *s, tui_view *v, const char *scene_path);
 /* tui_braille.c: a braille canvas, 2 x 4 dots a cell, each cell with the
  * strongest class drawn into it. */
 typedef struct tui_canvas {
-    int w, h;         /* cells */
-    uint8_t *bits;    /* w * h dot masks */
-    uint8_t *cls;     /* w * h */
+    int w, h;      /* cells */
+    uint8_t *bits; /* w * h dot masks */
+    uint8_t *cls;  /* w * h */
 } tui_canvas;
 int tui_canvas_init(tui_canvas *c, int w, int h);
 void tui_canvas_free(tui_canvas *c);

@@ -59,10 +59,7 @@ void tui_push(tui_app *a, const tui_cmd *c)
 
 /* ---- the snapshot ----------------------------------------------------------- */
 
-static void copy_str(char *dst, size_t size, const char *src)
-{
-    snprintf(dst, size, "%s", src ? src : "");
-}
+static void copy_str(char *dst, size_t size, const char *src) { snprintf(dst, size, "%s", src ? src : ""); }
 
 /* Copy what the pipeline holds into a fresh snapshot, then swap it in. */
 static void snap_publish(tui_app *a, const kiri_error *err, const char *note)
@@ -91,8 +88,7 @@ static void snap_publish(tui_app *a, const kiri_error *err, const char *note)
         n.edges = malloc((2 * ne + 1) * sizeof *n.edges);
         n.eboundary = malloc(ne + 1);
         n.vmark = calloc(n.nv + 1, 1);
-        ok = n.meshes && n.patterns && n.sets && n.files && n.x && n.edges && n.eboundary &&
-             n.vmark;
+        ok = n.meshes && n.patterns && n.sets && n.files && n.x && n.edges && n.eboundary && n.vmark;
     }
     if (n.loaded && ok) {
         for (size_t i = 0; i < n.nmeshes; i++) {
@@ -358,10 +354,7 @@ static void apply(tui_app *a, const tui_cmd *c, struct batch *b, kiri_error *err
     b->solve = 1;
 }
 
-static int is_scene_file(const tui_app *a, const char *path)
-{
-    return !strcmp(path, a->scene_path);
-}
+static int is_scene_file(const tui_app *a, const char *path) { return !strcmp(path, a->scene_path); }
 
 /* Run a batch: load, or the update for changed files, or a restart, or a
  * solve; then export and write as asked. */
@@ -416,13 +409,11 @@ static void run_batch(tui_app *a, struct batch *b)
     if (b->write && pipe_scene(a->p)) {
         size_t n = 0;
         kiri_error_clear(&e2);
-        if (tui_write_back(a->scene_path, a->p, a->touched, a->touched_what, a->ntouched, &n,
-                           &e2)) {
+        if (tui_write_back(a->scene_path, a->p, a->touched, a->touched_what, a->ntouched, &n, &e2)) {
             if (err.status == KIRI_OK)
                 err = e2;
         } else {
-            snprintf(note, sizeof note, "wrote %zu value%s to %s", n, n == 1 ? "" : "s",
-                     a->scene_path);
+            snprintf(note, sizeof note, "wrote %zu value%s to %s", n, n == 1 ? "" : "s", a->scene_path);
             struct stat sb;
             if (n && !stat(a->scene_path, &sb)) {
                 pthread_mutex_lock(&a->snap_mu);
@@ -434,11 +425,10 @@ static void run_batch(tui_app *a, struct batch *b)
     }
     if (solved)
         snap_busy(a, 1, 1);
-    int any = b->load || b->nchanged || b->restart || b->solve || b->export || b->write ||
-              solved || err.status != KIRI_OK;
+    int any = b->load || b->nchanged || b->restart || b->solve || b->export || b->write || solved ||
+              err.status != KIRI_OK;
     if (any)
-        snap_publish(a, (b->load || b->nchanged || err.status) ? &err : NULL,
-                     note[0] ? note : NULL);
+        snap_publish(a, (b->load || b->nchanged || err.status) ? &err : NULL, note[0] ? note : NULL);
 }
 
 static void *worker_main(void *data)

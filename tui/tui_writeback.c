@@ -290,8 +290,8 @@ static int differ(double a, double b)
     return strcmp(x, y) != 0;
 }
 
-int tui_write_back(const char *path, const pipeline *p, char (*names)[TUI_NAME],
-                   const unsigned *what, size_t n, size_t *changed, kiri_error *err)
+int tui_write_back(const char *path, const pipeline *p, char (*names)[TUI_NAME], const unsigned *what,
+                   size_t n, size_t *changed, kiri_error *err)
 {
     size_t len = 0;
     scene_desc *d0 = NULL, *d1 = NULL;
@@ -326,8 +326,7 @@ int tui_write_back(const char *path, const pipeline *p, char (*names)[TUI_NAME],
                 ci = (int)k;
         if (ci < 0)
             continue;
-        ed[ne++] = (struct edit){d0->constraints[ci].loc.line, d0->constraints[ci].loc.column, i,
-                                 w, ci};
+        ed[ne++] = (struct edit){d0->constraints[ci].loc.line, d0->constraints[ci].loc.column, i, w, ci};
     }
     qsort(ed, ne, sizeof *ed, by_line_desc);
     for (size_t k = 0; k < ne; k++) {
@@ -346,11 +345,10 @@ int tui_write_back(const char *path, const pipeline *p, char (*names)[TUI_NAME],
         }
         if ((ed[k].what & 4) && c->type == SCENE_C_HANDLE) {
             const double *old = c->has_to ? c->to : c->move;
-            if (differ(si->move[0], old[0]) || differ(si->move[1], old[1]) ||
-                differ(si->move[2], old[2])) {
+            if (differ(si->move[0], old[0]) || differ(si->move[1], old[1]) || differ(si->move[2], old[2])) {
                 keys[2] = c->has_to ? "to" : "move";
-                snprintf(vals[2], sizeof vals[2], "[%.6g, %.6g, %.6g]", si->move[0] + 0.0,
-                         si->move[1] + 0.0, si->move[2] + 0.0);
+                snprintf(vals[2], sizeof vals[2], "[%.6g, %.6g, %.6g]", si->move[0] + 0.0, si->move[1] + 0.0,
+                         si->move[2] + 0.0);
             }
         }
         for (int j = 0; j < 3; j++) {
@@ -363,8 +361,7 @@ int tui_write_back(const char *path, const pipeline *p, char (*names)[TUI_NAME],
             }
             if (rc < 0) {
                 st = kiri_error_set(err, KIRI_ERR_PARSE, path, ed[k].line, ed[k].column,
-                                    "constraints[%d]: cannot rewrite its %s in place", ed[k].ci,
-                                    keys[j]);
+                                    "constraints[%d]: cannot rewrite its %s in place", ed[k].ci, keys[j]);
                 goto out;
             }
             (*changed)++;
