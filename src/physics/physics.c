@@ -1,8 +1,10 @@
-/* physics.c - materials and the mesh-to-constraints bridge: the one file that
- * knows both the halfedge mesh and the solver's plain-array interface. */
+/* physics.c - materials, the command line's scene (selectors, settings) and
+ * physics_build, which turns it into one solver through physics_sets.c. */
 #include "physics/physics.h"
 
 #include "base/alloc.h"
+#include "physics/physics_int.h"
+#include "physics/physics_sets.h"
 
 #include <math.h>
 #include <stdio.h>
@@ -159,73 +161,6 @@ void physics_scene_settings(const physics_scene *sc, pd_settings *set)
     set->accel = sc->accel;
 }
 
-/* Add one constraint and count it; a negative id is the solver's error
- * status (err holds its message), which the adding function returns. */
-#define ADD(call, counter)                                                                         \
-    do {                                                                                           \
-        pd_id id_ = (call);                                                                        \
-        if (id_ < 0)                                                                               \
-            return id_;                                                                            \
-        counter++;                                                                                 \
-    } while (0)
-
-/* A new solver for m's rest plane (z = 0), started at x. */
-static pd_solver *build_solver(const mesh *m, const double *x, kiri_error *err)
-{
-    double *rest = kiri_malloc(3 * m->nv * sizeof *rest);
-    if (!rest) {
-        kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
-        return NULL;
-    }
-    for (size_t v = 0; v < m->nv; v++) {
-        rest[3 * v] = m->rest[2 * v];
-        rest[3 * v + 1] = m->rest[2 * v + 1];
-        rest[3 * v + 2] = 0;
-    }
-    pd_solver *pd = pd_new((int)m->nv, rest, err);
-    kiri_free(rest);
-    if (pd && pd_set_positions(pd, x, err))
-        pd_free(&pd);
-    return pd;
-}
-
-/* The rest measures the weights stand for (physics.h, "Weights"): the
- * sheet's size D, each vertex's lumped rest area and each edge's share of
- * rest area (a face's area split evenly among its corners, and among its
- * edges). */
-typedef struct rest_measures {
-    double size;    /* D: the rest bounding box's diagonal (1 for a point) */
-    double *vertex; /* nv lumped areas */
-    double *edge;   /* nh / 2 areas */
-} rest_measures;
-
-static void measures_free(rest_measures *rm)
-{
-    kiri_free(rm->vertex);
-    kiri_free(rm->edge);
-    rm->vertex = rm->edge = NULL;
-}
-
-static int measures_init(rest_measures *rm, const mesh *m, kiri_error *err)
-{
-    rm->size = physics_sheet_size(m);
-    rm->vertex = kiri_calloc(m->nv, sizeof *rm->vertex);
-    rm->edge = kiri_calloc(m->nh / 2 ? m->nh / 2 : 1, sizeof *rm->edge);
-    if (!rm->vertex || !rm->edge) {
-        measures_free(rm);
-        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
-    }
-    for (uint32_t f = 0; f < m->nf; f++) {
-        double a = fabs(mesh_face_rest_area(m, f)) / (double)mesh_face_degree(m, f);
-        MESH_FOR_FACE_HE(m, f, h)
-        {
-            rm->vertex[m->he_to[h]] += a;
-            rm->edge[h >> 1] += a;
-        }
-    }
-    return KIRI_OK;
-}
-
 double physics_sheet_size(const mesh *m)
 {
     double lo[2], hi[2];
@@ -234,105 +169,55 @@ double physics_sheet_size(const mesh *m)
     return d > 0 && isfinite(d) ? d : 1;
 }
 
-/* The material's constraints on every edge: strain, and bending (or the
- * crease weight) across each interior edge. An edge's strain weight is
- * k A_e / (D^2 L): the solver's row is sqrt(w / L), so its energy is
- * k (A_e / D^2) (l / L - 1)^2 (physics.h). */
-static int add_edges(pd_solver *pd, const mesh *m, const physics_material *mat,
-                     const rest_measures *rm, physics_counts *c, kiri_error *err)
+/* The material's sets (physics_material_sets) over the elements their
+ * where names, counted into c. A set that finds nothing to act on (no quad
+ * for the rectangle, no interior edge to bend) adds nothing. (A material
+ * with a crease weight gets its crease hinges after the other hinges.) */
+static int add_material(pd_solver *pd, const mesh *m, const physics_material *mat,
+                        const physics_measures *rm, physics_counts *c, kiri_error *err)
 {
-    double d2 = rm->size * rm->size;
-    for (uint32_t e = 0; e < m->nh / 2; e++) {
-        int i = (int)m->he_to[2 * e + 1], j = (int)m->he_to[2 * e];
-        if (mat->edge_w > 0) {
-            const double *a = &m->rest[2 * (size_t)i], *b = &m->rest[2 * (size_t)j];
-            double len = fmax(hypot(a[0] - b[0], a[1] - b[1]), 1e-300);
-            double w = mat->edge_w * rm->edge[e] / (d2 * len);
-            ADD(pd_add_edge_strain(pd, i, j, isfinite(w) ? w : 0, mat->edge_min, mat->edge_max, err),
-                c->edges);
+    physics_material_set sets[PHYSICS_MAX_MATERIAL_SETS];
+    size_t n;
+    physics_material_sets(mat, sets, &n);
+    unsigned char *emask = NULL;
+    int rc = KIRI_OK;
+    for (size_t k = 0; k < n && !rc; k++) {
+        physics_selection sel = {NULL, NULL, NULL};
+        if (sets[k].where != PHYSICS_ON_ALL) {
+            if (!emask && !(emask = kiri_malloc(m->nh / 2 ? m->nh / 2 : 1))) {
+                rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
+                break;
+            }
+            physics_where_edges(m, sets[k].where, emask);
+            sel.e = emask;
         }
-        /* Bending across an interior edge between two faces. For polygons the
-         * opposite corners are those next to the edge, as ShapeOp takes them
-         * for triangles. The solver's bending rows already carry
-         * 3 / (A0 + A1), which makes their energy k (A / D^2) (kappa D)^2:
-         * the weight is the material's as it stands. */
-        uint32_t h = 2 * e, o = h ^ 1u;
-        int crease = (m->eflags[e] & MESH_EF_CREASE) != 0;
-        double bw = crease ? mat->crease_w : mat->bend_w;
-        if (bw > 0 && m->he_face[h] != MESH_NONE && m->he_face[o] != MESH_NONE) {
-            int k = (int)m->he_to[m->he_next[h]], l = (int)m->he_to[m->he_next[o]];
-            if (k != l) {
-                ADD(pd_add_bending(pd, i, j, k, l, bw, mat->bend_min, mat->bend_max, err), c->bends);
-                if (crease)
-                    c->creases++;
+        physics_set_built b;
+        rc = physics_set_add_terms(pd, m, rm, &sets[k].set, &sel, 1, &b, err);
+        if (!rc) {
+            switch (b.type) {
+            case PHYSICS_SET_EDGE_STRAIN: c->edges += b.n; break;
+            case PHYSICS_SET_TRIANGLE_STRAIN: c->triangles += b.n; break;
+            case PHYSICS_SET_AREA: c->areas += b.n; break;
+            case PHYSICS_SET_BENDING:
+                c->bends += b.n;
+                if (sets[k].where == PHYSICS_ON_CREASES)
+                    c->creases += b.n;
+                break;
+            case PHYSICS_SET_RECTANGLE: c->rects += b.n; break;
+            default: break;
             }
         }
+        physics_set_built_free(&b);
     }
-    return KIRI_OK;
-}
-
-/* The material's constraints on every face: strain and area on each fan
- * triangle, the rectangle on each quad. The solver's strain and area rows
- * carry the triangle's rest area, so their weight is k / D^2. */
-static int add_faces(pd_solver *pd, const mesh *m, const physics_material *mat,
-                     const rest_measures *rm, physics_counts *c, kiri_error *err)
-{
-    double d2 = rm->size * rm->size;
-    for (uint32_t f = 0; f < m->nf; f++) {
-        int corner[64];
-        size_t deg = 0;
-        MESH_FOR_FACE_HE(m, f, h)
-        {
-            if (deg < 64)
-                corner[deg] = (int)m->he_to[m->he_prev[h]];
-            deg++;
-        }
-        /* Degenerate rest triangles are the solver's to disable (relative to
-         * the sheet's size); only faces too large to fan here are skipped. */
-        if (deg > 64) {
-            c->skipped++;
-            continue;
-        }
-        /* Fan triangles from the first corner. */
-        for (size_t t = 1; t + 1 < deg; t++) {
-            int a = corner[0], b = corner[t], d = corner[t + 1];
-            if (mat->tri_w > 0)
-                ADD(pd_add_triangle_strain(pd, a, b, d, mat->tri_w / d2, mat->tri_min, mat->tri_max,
-                                           err),
-                    c->triangles);
-            if (mat->area_w > 0)
-                ADD(pd_add_area(pd, a, b, d, mat->area_w / d2, mat->area_min, mat->area_max, err),
-                    c->areas);
-        }
-        /* The rectangle's rows are plain positions (length^2 per unit
-         * weight): k A_f / (D^2 A_f) = k / D^2 makes it an area term too. */
-        if (deg == 4 && mat->rect_w > 0)
-            ADD(pd_add_rectangle(pd, corner, mat->rect_w / d2, err), c->rects);
-    }
-    return KIRI_OK;
-}
-
-/* The closeness weights of one vertex set held with total stiffness k: each
- * vertex's share of the set's lumped area, over D^2 (physics.h); equal
- * shares when the set has no area (lone vertices). */
-static double set_area(const uint32_t *set, size_t n, const rest_measures *rm)
-{
-    double a = 0;
-    for (size_t k = 0; k < n; k++)
-        a += rm->vertex[set[k]];
-    return a;
-}
-
-static double closeness_weight(double k, uint32_t v, size_t n, double area, const rest_measures *rm)
-{
-    double share = area > 0 ? rm->vertex[v] / area : 1.0 / (double)n;
-    return k * share / (rm->size * rm->size);
+    kiri_free(emask);
+    return rc;
 }
 
 /* Closeness constraints: the fixed vertices to where they start, the
- * handles to there plus the pull (x: the start positions, unrippled). */
+ * handles to there plus the pull (x: the start positions, unrippled), each
+ * set held as a region (physics_set_add_list), in the scene's order. */
 static int add_anchors(pd_solver *pd, const physics_scene *sc, const double *x,
-                       const rest_measures *rm, pd_id *handle_ids, physics_counts *c,
+                       const physics_measures *rm, pd_id *handle_ids, physics_counts *c,
                        kiri_error *err)
 {
     size_t nv = sc->mesh->nv;
@@ -342,77 +227,21 @@ static int add_anchors(pd_solver *pd, const physics_scene *sc, const double *x,
     for (size_t k = 0; k < sc->n_handles; k++)
         if (sc->handles[k] >= nv)
             return kiri_fail(err, KIRI_ERR_INVALID, "handle vertex %u out of range", sc->handles[k]);
-    double fa = set_area(sc->fixed, sc->n_fixed, rm), ha = set_area(sc->handles, sc->n_handles, rm);
-    for (size_t k = 0; k < sc->n_fixed; k++) {
-        uint32_t v = sc->fixed[k];
-        double w = closeness_weight(sc->anchor.fix_w, v, sc->n_fixed, fa, rm);
-        ADD(pd_add_closeness(pd, (int)v, w, &x[3 * (size_t)v], err), c->fixed);
-    }
-    for (size_t k = 0; k < sc->n_handles; k++) {
-        uint32_t v = sc->handles[k];
-        double t[3];
-        for (int a = 0; a < 3; a++)
-            t[a] = x[3 * (size_t)v + a] + sc->pull[a];
-        double w = closeness_weight(sc->anchor.handle_w, v, sc->n_handles, ha, rm);
-        pd_id id = pd_add_closeness(pd, (int)v, w, t, err);
-        if (id < 0)
-            return id;
-        if (handle_ids)
-            handle_ids[k] = id;
-        c->handles++;
-    }
-    return KIRI_OK;
-}
-
-#undef ADD
-
-/* Gravity and masses: area density over D^4, gravity times D (physics.h),
- * on the fan triangles of the faces. */
-static int add_masses(pd_solver *pd, const mesh *m, const physics_scene *sc, const rest_measures *rm,
-                      kiri_error *err)
-{
-    size_t ntri = 0;
-    for (uint32_t f = 0; f < m->nf; f++) {
-        size_t deg = mesh_face_degree(m, f);
-        ntri += deg > 2 ? deg - 2 : 0;
-    }
-    if (ntri > (size_t)INT32_MAX)
-        return kiri_fail(err, KIRI_ERR_RANGE, "too many triangles for masses");
-    int *tri = kiri_malloc((ntri ? ntri : 1) * 3 * sizeof *tri);
-    if (!tri)
-        return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building masses");
-    size_t t = 0;
-    for (uint32_t f = 0; f < m->nf; f++) {
-        int first = -1, prev = -1;
-        MESH_FOR_FACE_HE(m, f, h)
-        {
-            int v = (int)m->he_to[m->he_prev[h]];
-            if (first < 0)
-                first = v;
-            else if (prev >= 0 && prev != first) {
-                tri[3 * t] = first, tri[3 * t + 1] = prev, tri[3 * t + 2] = v;
-                t++;
-            }
-            prev = v;
-        }
-    }
-    double d = rm->size, d4 = d * d * d * d;
-    int rc = pd_masses_from_triangles(pd, tri, (int)t, 1 / d4, err);
-    kiri_free(tri);
-    if (!rc && sc->gravity != 0) {
-        const double g[3] = {0, 0, -sc->gravity * d};
-        rc = pd_set_gravity(pd, g, err);
-    }
+    physics_set fix = {PHYSICS_SET_FIXED, sc->anchor.fix_w, 1, 1, {0, 0, 0}, 0, {0, 0, 0}};
+    physics_set handle = {PHYSICS_SET_HANDLE, sc->anchor.handle_w, 1, 1,
+                          {sc->pull[0], sc->pull[1], sc->pull[2]}, 0, {0, 0, 0}};
+    physics_set_built b;
+    int rc = physics_set_add_list(pd, sc->mesh, rm, x, &fix, sc->fixed, sc->n_fixed, &b, err);
+    c->fixed += b.n;
+    physics_set_built_free(&b);
+    if (rc)
+        return rc;
+    rc = physics_set_add_list(pd, sc->mesh, rm, x, &handle, sc->handles, sc->n_handles, &b, err);
+    if (!rc && handle_ids && b.n)
+        memcpy(handle_ids, b.ids, b.n * sizeof *handle_ids);
+    c->handles += b.n;
+    physics_set_built_free(&b);
     return rc;
-}
-
-/* Is the start shape flat (one z for every vertex)? */
-static int start_is_flat(const mesh *m)
-{
-    for (size_t v = 1; v < m->nv; v++)
-        if (m->x[3 * v + 2] != m->x[2])
-            return 0;
-    return 1;
 }
 
 pd_solver *physics_build(const physics_scene *sc, pd_id *handle_ids, physics_counts *counts,
@@ -423,46 +252,29 @@ pd_solver *physics_build(const physics_scene *sc, pd_id *handle_ids, physics_cou
     physics_counts c;
     memset(&c, 0, sizeof c);
     pd_solver *pd = NULL;
-    double *lifted = NULL;
-    rest_measures rm = {0, NULL, NULL};
-    if (!mesh_is_compact(m)) {
-        kiri_fail(err, KIRI_ERR_INVALID, "physics needs a compact mesh (call mesh_compact first)");
+    double *start = NULL;
+    physics_measures rm = {0, NULL, NULL};
+    if (physics_check_mesh(m, err) || physics_measures_init(&rm, m, err))
         return NULL;
+    start = kiri_malloc(3 * m->nv * sizeof *start);
+    if (!start) {
+        kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
+        goto out;
     }
-    if (m->nv == 0 || m->nv > (size_t)INT32_MAX) {
-        kiri_fail(err, KIRI_ERR_INVALID, "physics needs 1 to %d vertices, got %zu", INT32_MAX, m->nv);
-        return NULL;
-    }
-    if (measures_init(&rm, m, err))
-        return NULL;
-    const double *x = m->x;
-    /* A flat sheet pulled in its plane stays in it by symmetry; a small
-     * smooth ripple of the start shape lets it find the out-of-plane shape
-     * real paper takes. The ripple is relative to the sheet (amplitude
-     * perturb D, a few waves across it), only in the start positions (the
-     * anchors hold to the unrippled ones), never in the caller's mesh. */
-    if (sc->perturb != 0 && start_is_flat(m)) {
-        lifted = kiri_malloc(3 * m->nv * sizeof *lifted);
-        if (!lifted) {
-            kiri_fail(err, KIRI_ERR_NOMEM, "out of memory building constraints");
-            goto out;
-        }
-        double lo[2], hi[2];
-        mesh_rest_bbox(m, lo, hi);
-        memcpy(lifted, m->x, 3 * m->nv * sizeof *lifted);
-        for (size_t v = 0; v < m->nv; v++) {
-            double u = (m->rest[2 * v] - lo[0]) / rm.size, w = (m->rest[2 * v + 1] - lo[1]) / rm.size;
-            lifted[3 * v + 2] += sc->perturb * rm.size * sin(13.0 * u + 0.5) * cos(17.0 * w + 0.3);
-        }
-    }
-    pd = build_solver(m, lifted ? lifted : x, err);
+    physics_start_shape(m, sc->perturb, start);
+    pd = physics_solver_new(m, start, err);
     if (!pd)
         goto out;
-    if (add_edges(pd, m, sc->material, &rm, &c, err) || add_faces(pd, m, sc->material, &rm, &c, err) ||
-        add_anchors(pd, sc, x, &rm, handle_ids, &c, err))
+    for (uint32_t f = 0; f < m->nf; f++)
+        c.skipped += mesh_face_degree(m, f) > PHYSICS_MAX_CORNERS;
+    if (add_material(pd, m, sc->material, &rm, &c, err) ||
+        add_anchors(pd, sc, m->x, &rm, handle_ids, &c, err))
         goto fail;
-    if ((sc->gravity != 0 || sc->dynamic_steps > 0) && add_masses(pd, m, sc, &rm, err))
-        goto fail;
+    if (sc->gravity != 0 || sc->dynamic_steps > 0) {
+        const double g[3] = {0, 0, -sc->gravity};
+        if (physics_add_masses(pd, m, &rm, g, err))
+            goto fail;
+    }
     if (sc->dynamic_steps > 0 && pd_set_mode(pd, PD_DYNAMIC, sc->dt, sc->damping, err))
         goto fail;
     if (counts)
@@ -471,8 +283,8 @@ pd_solver *physics_build(const physics_scene *sc, pd_id *handle_ids, physics_cou
 fail:
     pd_free(&pd);
 out:
-    kiri_free(lifted);
-    measures_free(&rm);
+    kiri_free(start);
+    physics_measures_free(&rm);
     return pd;
 }
 
