@@ -58,7 +58,18 @@
 /* What a sheet is made of: which constraints each face and edge gets, with
  * what weight and range (multiples of the rest measure). A weight of 0 leaves
  * that constraint type out entirely (it then costs nothing). Weights are the
- * k of the rule above. */
+ * k of the rule above.
+ *
+ * A material is a handful of named constraint sets (physics_material_sets in
+ * physics_sets.h), the names a scene file overrides one of them by:
+ *   stretch    edge-strain on every edge          (edge_w, edge_min..edge_max)
+ *   strain     triangle-strain on every fan triangle (tri_w, tri_min..tri_max)
+ *   area       area on every fan triangle         (area_w, area_min..area_max)
+ *   bend       bending on every interior edge but the creases
+ *                                                 (bend_w, bend_min..bend_max)
+ *   crease     bending on the crease (fold) edges (crease_w, bend_min..bend_max)
+ *   rectangle  rectangle on every quad face       (rect_w)
+ * A set whose weight is 0 is not part of the material. */
 typedef struct physics_material {
     const char *name;
     const char *summary;
