@@ -392,6 +392,16 @@ int watch_due_ms(const watch *w, int debounce_ms)
         return -1;
     if (debounce_ms < 0)
         debounce_ms = WATCH_DEBOUNCE_MS;
+    /* a file missing now is most often between an editor's rename away and
+     * its write anew: give it WATCH_GONE_MS to come back */
+    if (debounce_ms < WATCH_GONE_MS)
+        for (size_t f = 0; f < w->nfiles; f++) {
+            struct stat sb;
+            if (w->files[f].dirty && stat(w->files[f].resolved, &sb) != 0) {
+                debounce_ms = WATCH_GONE_MS;
+                break;
+            }
+        }
     int64_t left = w->last_ns + (int64_t)debounce_ms * 1000000 - now_ns();
     return left <= 0 ? 0 : (int)((left + 999999) / 1000000);
 }

@@ -15,11 +15,13 @@
  * file itself may be missing; its directory must exist).
  *
  * Debouncing: after the first event on a watched name, watch_wait waits
- * until debounce_ms pass without another, then reports once every watched
- * file with an event since the last report: a file that exists then is
- * "changed", one that does not is "gone" (so vim's rename-away and write
- * anew reads as one change, and a deleted file that came back in the same
- * burst as a change). A gone file that comes back is reported changed.
+ * until debounce_ms pass without another (WATCH_GONE_MS, when longer, while
+ * one of those files is missing: an editor between renaming it away and
+ * writing it anew, slowed down), then reports once every watched file with
+ * an event since the last report: a file that exists then is "changed",
+ * one that does not is "gone" (so vim's rename-away and write anew reads as
+ * one change, and a deleted file that came back in the same burst as a
+ * change). A gone file that comes back is reported changed.
  *
  * Waking: watch_wake may be called from a signal handler or another thread;
  * the watch_wait in progress (or the next one) returns WATCH_WOKEN at once.
@@ -34,6 +36,7 @@
 #include <stddef.h>
 
 #define WATCH_DEBOUNCE_MS 50 /* the default collation window */
+#define WATCH_GONE_MS 250    /* the window while a changed file is missing */
 
 typedef struct watch watch;
 
@@ -62,9 +65,9 @@ size_t watch_nfiles(const watch *w);
 const char *watch_file_at(const watch *w, size_t i);
 
 /* Wait for a batch: block until a burst of events on watched names has been
- * quiet for debounce_ms (< 0: WATCH_DEBOUNCE_MS; 0: report at once), or
- * until timeout_ms passed (< 0: no timeout; 0: only look, never block), or
- * until woken. On WATCH_CHANGED, *changed (*nchanged of them) and *gone
+ * quiet for debounce_ms (< 0: WATCH_DEBOUNCE_MS; 0: report at once; see
+ * WATCH_GONE_MS), or until timeout_ms passed (< 0: no timeout; 0: only
+ * look, never block), or until woken. On WATCH_CHANGED, *changed (*nchanged of them) and *gone
  * (*ngone) list the files as watch_set_files spelt them, in its order, one
  * of the two lists not empty; the arrays belong to the watcher and stay
  * valid until the next watch_wait, watch_set_files or watch_free. Otherwise
