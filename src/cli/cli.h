@@ -20,6 +20,8 @@ int cli_bench(int argc, char **argv);
 int cli_solve(int argc, char **argv);
 /* kiri solve SCENE.yaml (cli_scene.c); cli_solve hands a scene over. */
 int cli_solve_scene(int argc, char **argv);
+/* kiri watch SCENE.yaml (cli_watch.c): re-solve as the scene's files are saved. */
+int cli_watch(int argc, char **argv);
 
 /* A command's argv read with getopt_long, in the order typed (options and
  * operands interleaved, nothing reordered, so the first mistake is the one

@@ -25,6 +25,8 @@ static const struct command commands[] = {
     {"cut", cli_cut, "cut IN.obj PATTERN.svg... -o OUT.obj", "cut a sheet along SVG patterns"},
     {"solve", cli_solve, "solve IN.obj -o OUT.obj [--material M] ...",
      "give a sheet a material, hold and pull it, solve"},
+    {"watch", cli_watch, "watch SCENE.yaml [--debounce MS] ...",
+     "re-solve and export each time the scene's files are saved"},
     {"bench", cli_bench, "bench --n N [--bending] ...", "one case of the solver benchmark"},
     {"tui", tui_main, "tui SCENE.yaml", "the live front end (also kiri SCENE.yaml)"},
 };
