@@ -130,7 +130,7 @@ build/fuzz/%: tests/%.c $(LIB_SRC)
 fuzz: $(FUZZ_BIN)
 	sh tests/fuzz.sh $(FUZZ_SECONDS) $(FUZZ_BIN)
 
-DEB_PKGS := libsuitesparse-dev liblapack-dev libblas-dev libopenblas0-pthread libyaml-dev libncurses-dev libxml2-dev libcmocka-dev pkg-config tmux
+DEB_PKGS := libsuitesparse-dev liblapack-dev libblas-dev libopenblas0-pthread libyaml-dev libncurses-dev libxml2-dev libcmocka-dev pkg-config tmux vim
 deps:
 	@missing=""; for p in $(DEB_PKGS); do \
 	  dpkg-query -W -f='$${Status}' $$p 2>/dev/null | grep -q "install ok installed" || missing="$$missing $$p"; \
