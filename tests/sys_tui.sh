@@ -12,7 +12,12 @@ sock=kiri_tui_$$
 tm() { tmux -L "$sock" -f /dev/null "$@"; }
 trap 'tmux -L "$sock" kill-server >/dev/null 2>&1; rm -rf "$tmp"' EXIT INT TERM
 
-cp "$pat/central-slit.svg" slit.svg
+# one slit across the middle (the second save adds a crossing one)
+cat >slit.svg <<'EOF'
+<svg xmlns="http://www.w3.org/2000/svg" viewBox="0 0 100 100" width="100mm" height="100mm">
+  <path d="M30 50 H70" fill="none" stroke="#ff0000" stroke-width="0.5"/>
+</svg>
+EOF
 cat >scene.yaml <<'EOF'
 # a 12 x 12 sheet with one slit, held at the bottom, pulled at the top
 mesh:
