@@ -82,6 +82,30 @@ run solve ms.obj -o ms2.obj
 assert_eq "$rc" 0 "$(cat err.txt)"
 assert_eq "$(key fixed_from_file out.txt)" 21
 
+try "cut marks: the scene that names the marks gives the same result as cut + solve"
+cat >marks.yaml <<'EOF'
+mesh: {generate: [quad, 20, 20], patterns: [{file: marks.svg}]}
+material: rubber
+constraints:
+  - {name: held, type: fixed, on: {pattern: fix}}
+  - {name: pulled, type: handle, on: {pattern: handle}, move: [0, 4, 0]}
+export: {obj: mscene.obj}
+EOF
+run solve m.obj -o ms.obj --pull 0 4 0 --material rubber --threads 1
+assert_eq "$rc" 0 "$(cat err.txt)"
+cp out.txt mflags.txt
+run solve marks.yaml --threads 1
+assert_eq "$rc" 0 "$(cat err.txt)"
+for k in vertices faces fixed handles creases iterations; do
+    assert_same "$(key $k out.txt)" "$(key $k mflags.txt)" "$k"
+done
+assert_awk 'a > 0 && (a - b < 0 ? b - a : a - b) <= 1e-9 * a' -v a="$(key energy mflags.txt)" \
+    -v b="$(key energy out.txt)"
+# the two OBJs' positions, vertex by vertex
+assert_awk 'd <= 1e-9' -v d="$(awk '$1 == "v" { if (FNR == NR) { n++; x[n] = $2; y[n] = $3; z[n] = $4 }
+    else { m++; e = (x[m] - $2) ^ 2 + (y[m] - $3) ^ 2 + (z[m] - $4) ^ 2; if (e > w) w = e } }
+    END { if (!n || n != m) print 1; else print sqrt(w) }' ms.obj mscene.obj)"
+
 # ---- honest reports -------------------------------------------------------------
 # max |l/L - 1| over the faces' edges of an OBJ written by kiri (f a/a b/b ...)
 edge_error() {
