@@ -223,27 +223,33 @@ assert_same "$(obj_vertices)" 125
 assert_eq "$(ls -a | grep -c 'out\.obj\.tmp')" 0 "no temporary left"
 assert_eq "$(cat watch.err)" ""
 
-try "watch: SIGINT while it solves ends it with exit 0, nothing half-written"
-# a larger sheet solved exactly, so the signal comes while it works
+try "watch: a save while it solves cancels that solve; SIGINT then ends it with exit 0"
+# a larger sheet solved exactly (many seconds), so the save and the signal
+# both come while it works
 sed -e 's/quad, 10, 10/quad, 60, 60/' -e 's/preset: draft/preset: exact/' \
     -e 's|obj: out.obj|obj: big.obj|' scene.yaml >big.yaml
 "$KIRI" watch big.yaml >big.txt 2>big.err &
 wpid=$!
 sleep 0.3
 kill -0 "$wpid" 2>/dev/null || fail "kiri watch exited by itself ($(cat big.err))"
+slit 2 8 >pat/q.svg
+j=0
+while ! grep -q '^cancelled' big.txt && [ $j -lt 60 ] && kill -0 "$wpid" 2>/dev/null; do
+    sleep 0.05
+    j=$((j + 1))
+done
+assert_eq "$(sed -n 1p big.txt)" "cancelled big.yaml: a newer save came"
+sleep 0.2 # into the solve of the new content
 t0=$(date +%s%N)
 kill -INT "$wpid"
 wait_exit
 ms=$((($(date +%s%N) - t0) / 1000000))
 assert_eq "$rc" 0
 assert_awk 'ms < 2000' -v ms=$ms
-if [ -s big.txt ]; then
-    # it had finished: then the export is whole
-    assert_eq "$(grep -c '^v ' big.obj)" "$(sed -n '1s/.* vertices \([0-9]*\) .*/\1/p' big.txt)"
-else
-    assert_absent big.obj
-fi
+assert_eq "$(wc -l <big.txt | tr -d ' ')" 1 "no solve finished: $(cat big.txt)"
+assert_absent big.obj
 assert_eq "$(ls -a | grep -c 'big\.obj\.tmp')" 0 "no temporary left"
+assert_eq "$(cat big.err)" ""
 echo "sys_watch.sh: SIGINT during a solve took $ms ms to end it"
 
 try "watch: usage errors exit 2, a missing scene 1"
