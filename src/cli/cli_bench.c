@@ -2,12 +2,14 @@
  * its figures (optionally as CSV), or the speed-versus-accuracy table. */
 #include "bench/bench.h"
 #include "cli/cli.h"
+#include "pipeline/pipeline.h"
 
 #include <errno.h>
 #include <math.h>
 #include <stdio.h>
 #include <stdlib.h>
 #include <string.h>
+#include <time.h>
 
 static void bench_usage(FILE *f)
 {
@@ -16,14 +18,20 @@ static void bench_usage(FILE *f)
             "                  [--ordering auto|amd|metis|nesdis|geometric] [--backend kiri|cholmod-super|cholmod-simplicial]\n"
             "                  [--precision auto|double|float] [--no-header]\n"
             "       kiri bench --n N [--bending] --accuracy [--seconds S] [--threads T]\n"
-            "       kiri bench --n N [--bending] --budgets S1,S2,... [--threads T]\n\n"
+            "       kiri bench --n N [--bending] --budgets S1,S2,... [--threads T]\n"
+            "       kiri bench --live SCENE.yaml [--runs K] [--threads T]\n\n"
             "Runs issue 4's comparison sheet: N x N points, edge strain on every edge, row j = N-1\n"
             "fixed, corner (N-1, 0) pulled by (0.3N, -0.1N, 0.2N); --bending adds bending on every\n"
             "interior edge. Prints counts, analyse/factorize times, ms per iteration (local, global),\n"
             "energies after 1/10/100/1000 iterations, factor size, the bandwidth bound and peak memory.\n"
             "--accuracy prints energy gap to a converged reference against time for the draft, normal\n"
             "and exact presets, plain and accelerated; --budgets the energies reached within each\n"
-            "wall-clock budget, plain and accelerated.\n");
+            "wall-clock budget, plain and accelerated.\n"
+            "--live times a weight change of a scene's first handle set (else its first set) and\n"
+            "the warm re-solve after it (pipe_set_weight, pipe_solve), K times (default 20)\n"
+            "alternating between twice the weight and the weight, after one untimed change;\n"
+            "prints key: value lines: medians, the stages the changes ran, and the solve split\n"
+            "into the solver's own parts (bench/live.sh).\n");
 }
 
 static int parse_int(const char *s, int lo, int hi, int *out)
@@ -102,6 +110,174 @@ static int run_budgets(int N, int bending, int threads, const char *list)
     return CLI_OK;
 }
 
+/* ---- --live: the live changes of a scene, timed in one process --------- */
+
+static double live_now_ms(void)
+{
+    struct timespec ts;
+    clock_gettime(CLOCK_MONOTONIC, &ts);
+    return 1e3 * (double)ts.tv_sec + 1e-6 * (double)ts.tv_nsec;
+}
+
+static int cmp_double(const void *a, const void *b)
+{
+    double x = *(const double *)a, y = *(const double *)b;
+    return x < y ? -1 : x > y;
+}
+
+/* The median of v[0..n-1] (sorts v). */
+static double median(double *v, int n)
+{
+    if (n <= 0)
+        return NAN;
+    qsort(v, (size_t)n, sizeof *v, cmp_double);
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+/* One timed change: its wall milliseconds, the stages it ran and theirs. */
+struct live_run {
+    double ms; /* the whole change */
+    unsigned stages;
+    double stage_ms[PIPE_NSTAGES];
+    int iterations;
+    double local_ms, global_ms, accel_ms; /* the solver's report */
+};
+
+/* Print "PREFIX_ms_median" and friends over runs[0..n-1]. */
+static void live_print(const char *prefix, struct live_run *r, int n, double *tmp)
+{
+    unsigned all = 0, every = ~0u;
+    long its = 0;
+    for (int k = 0; k < n; k++)
+        all |= r[k].stages, every &= r[k].stages, its += r[k].iterations;
+    for (int k = 0; k < n; k++)
+        tmp[k] = r[k].ms;
+    double lo = tmp[0], hi = tmp[0];
+    for (int k = 1; k < n; k++)
+        lo = fmin(lo, tmp[k]), hi = fmax(hi, tmp[k]);
+    printf("%s_runs: %d\n", prefix, n);
+    printf("%s_ms_median: %.3f\n", prefix, median(tmp, n));
+    printf("%s_ms_min: %.3f\n%s_ms_max: %.3f\n", prefix, lo, prefix, hi);
+    char buf[256];
+    pipe_stages_text(all, buf, sizeof buf);
+    printf("%s_stages: %s\n", prefix, buf);
+    pipe_stages_text(all & ~every, buf, sizeof buf);
+    printf("%s_stages_sometimes: %s\n", prefix, buf);
+    printf("%s_iterations_mean: %.2f\n", prefix, (double)its / n);
+    printf("%s_stage_ms_median:", prefix);
+    for (int s = 0; s < PIPE_NSTAGES; s++) {
+        if (!(all >> s & 1))
+            continue;
+        for (int k = 0; k < n; k++)
+            tmp[k] = r[k].stage_ms[s];
+        printf(" %s=%.3f", pipe_stage_name((pipe_stage)s), median(tmp, n));
+    }
+    printf("\n");
+    /* the solve stage holds analyse and factorize (pd_solve runs them);
+     * other: what is left (the end-of-solve measures, scratch) */
+    printf("%s_solve_ms_median:", prefix);
+    const char *part[] = {"local", "global", "accel", "other"};
+    for (int j = 0; j < 4; j++) {
+        for (int k = 0; k < n; k++) {
+            const struct live_run *q = &r[k];
+            tmp[k] = j == 0   ? q->local_ms
+                     : j == 1 ? q->global_ms
+                     : j == 2 ? q->accel_ms
+                              : q->stage_ms[PIPE_SOLVE] - q->stage_ms[PIPE_ANALYSE] -
+                                    q->stage_ms[PIPE_FACTORIZE] - q->local_ms - q->global_ms -
+                                    q->accel_ms;
+        }
+        printf(" %s=%.3f", part[j], median(tmp, n));
+    }
+    printf("\n");
+}
+
+static void live_record(const pipeline *p, struct live_run *r, double ms)
+{
+    const pipe_stats *st = pipe_get_stats(p);
+    r->ms = ms;
+    r->stages = st->last;
+    memcpy(r->stage_ms, st->last_ms, sizeof r->stage_ms);
+    const pd_report *rep = pipe_report(p);
+    r->iterations = rep->iterations;
+    r->local_ms = 1e3 * rep->t_local;
+    r->global_ms = 1e3 * rep->t_global;
+    r->accel_ms = 1e3 * rep->t_accel;
+}
+
+static int live_fail(pipeline **p, const kiri_error *err)
+{
+    cli_print_error(err);
+    pipe_free(p);
+    return CLI_BAD_INPUT;
+}
+
+/* The live figures: the first run, then weight changes. */
+static int run_live(const char *scene, int runs, int threads)
+{
+    kiri_error err = {0};
+    scene_desc *d = NULL;
+    pipeline *p = NULL;
+    pipe_options o;
+    pipe_options_default(&o);
+    o.threads = threads;
+    double t0 = live_now_ms();
+    if (scene_load(scene, &d, &err) || !(p = pipe_new(&err))) {
+        scene_free(&d);
+        return live_fail(&p, &err);
+    }
+    if (pipe_run_scene(p, d, &o, &err))
+        return live_fail(&p, &err);
+    double t1 = live_now_ms();
+    if (pipe_export(p, NULL, &err))
+        return live_fail(&p, &err);
+    double t2 = live_now_ms();
+    printf("live_scene: %s\n", scene);
+    printf("vertices: %zu\n", mesh_n_vertices(pipe_sheet(p)));
+    printf("faces: %zu\n", mesh_n_faces(pipe_sheet(p)));
+    printf("first_run_ms: %.3f\n", t1 - t0);
+    printf("first_export_ms: %.3f\n", t2 - t1);
+
+    struct live_run *r = calloc((size_t)runs, sizeof *r);
+    double *tmp = calloc((size_t)runs, sizeof *tmp);
+    if (!r || !tmp) {
+        free(r), free(tmp);
+        kiri_fail(&err, KIRI_ERR_NOMEM, "out of memory");
+        return live_fail(&p, &err);
+    }
+    /* The weight: the first handle set's, else the first set's, and twice it. */
+    size_t set = 0;
+    for (size_t i = pipe_nsets(p); i-- > 0;)
+        if (pipe_set_at(p, i)->type == PHYSICS_SET_HANDLE)
+            set = i;
+    int rc = CLI_OK;
+    if (pipe_nsets(p)) {
+        double w0 = pipe_set_at(p, set)->weight, w[2] = {w0 > 0 ? 2 * w0 : 1, w0};
+        printf("weight_set: %s\n", pipe_set_at(p, set)->name);
+        printf("weight_values: %.9g %.9g\n", w0, w[0]);
+        /* warm: one change untimed, then the timed ones; each a change */
+        for (int k = -1; k < runs && !rc; k++) {
+            double a = live_now_ms();
+            rc = pipe_set_weight(p, set, w[(k + 1) % 2], &err) || pipe_solve(p, &o, &err);
+            if (!rc && k >= 0)
+                live_record(p, &r[k], live_now_ms() - a);
+        }
+        if (rc)
+            goto out;
+        live_print("weight", r, runs, tmp);
+        long an = 0;
+        for (int k = 0; k < runs; k++)
+            an += r[k].stages >> PIPE_ANALYSE & 1;
+        printf("weight_analyse_in_runs: %ld\n", an);
+    }
+out:
+    free(r), free(tmp);
+    if (rc)
+        return live_fail(&p, &err);
+    pipe_free(&p);
+    return CLI_OK;
+}
+
 /* The case's figures, for people (the CSV row is for scripts). */
 static void print_case(const bench_result *r)
 {
@@ -149,7 +325,9 @@ enum {
     OPT_PRECISION,
     OPT_ACCURACY,
     OPT_SECONDS,
-    OPT_BUDGETS
+    OPT_BUDGETS,
+    OPT_LIVE,
+    OPT_RUNS
 };
 
 static const struct option bench_options[] = {
@@ -167,6 +345,8 @@ static const struct option bench_options[] = {
     {"accuracy", no_argument, NULL, OPT_ACCURACY},
     {"seconds", required_argument, NULL, OPT_SECONDS},
     {"budgets", required_argument, NULL, OPT_BUDGETS},
+    {"live", required_argument, NULL, OPT_LIVE},
+    {"runs", required_argument, NULL, OPT_RUNS},
     {NULL, 0, NULL, 0},
 };
 
@@ -174,6 +354,8 @@ static const struct option bench_options[] = {
 struct bench_args {
     bench_case c;
     const char *csv, *budgets;
+    const char *live;       /* --live SCENE */
+    int runs;               /* --runs K (--live) */
     int have_n, accuracy, header;
     double seconds;
 };
@@ -260,6 +442,13 @@ static int bench_option(int opt, const char *v, struct bench_args *b)
     case OPT_BUDGETS:
         b->budgets = v;
         return CLI_OK;
+    case OPT_LIVE:
+        b->live = v;
+        return CLI_OK;
+    case OPT_RUNS:
+        if (parse_int(v, 1, 100000, &b->runs))
+            return bench_bad("kiri: --runs must be in 1..100000, got '%s'\n", v);
+        return CLI_OK;
     default:
         return bench_solver_option(opt, v, &b->c);
     }
@@ -272,7 +461,8 @@ static int bench_parse(int argc, char **argv, struct bench_args *b)
     cli_args a;
     int opt, rc = CLI_OK;
     bench_case_default(&b->c);
-    b->csv = b->budgets = NULL;
+    b->csv = b->budgets = b->live = NULL;
+    b->runs = 20;
     b->have_n = b->accuracy = 0;
     b->header = 1;
     b->seconds = 60;
@@ -300,7 +490,7 @@ static int bench_parse(int argc, char **argv, struct bench_args *b)
     }
     if (rc != CLI_OK)
         return rc;
-    if (!b->have_n) {
+    if (!b->have_n && !b->live) {
         fprintf(stderr, "kiri: bench needs --n N\n");
         bench_usage(stderr);
         return CLI_USAGE;
@@ -339,6 +529,8 @@ int cli_bench(int argc, char **argv)
     int prc = bench_parse(argc, argv, &b);
     if (prc >= 0)
         return prc;
+    if (b.live)
+        return run_live(b.live, b.runs, b.c.threads);
     if (b.accuracy)
         return run_accuracy(b.c.n, b.c.bending, b.c.threads, b.seconds);
     if (b.budgets)
