@@ -120,6 +120,7 @@ $(EIGEN_REF): bench/eigen_ref.cpp
 bench: $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
 	sh bench/bench.sh $(BIN) $(if $(EIGEN_CFLAGS),$(EIGEN_REF))
 	sh bench/examples.sh $(BIN)
+	sh bench/live.sh $(BIN)
 
 FUZZ_SECONDS ?= 60
 FUZZ_SRC := $(wildcard tests/fuzz_*.c)
