@@ -15,7 +15,10 @@
  * Writing
  * ====================================================================== */
 
-/* Shortest of %.15g/%.16g/%.17g that reads back to the same double. */
+/* %.15g when that reads back to the same double (short numbers stay
+ * short: 0.1, 2.5), else %.17g, which always does. Trying %.16g in between
+ * would save a digit now and then for another snprintf and strtod on most
+ * numbers of a solved sheet: formatting is most of a live export's time. */
 static void obj_fmt_double(char *buf, size_t size, double v)
 {
     /* Whole numbers (most of a generated grid) the quick way. */
@@ -27,11 +30,9 @@ static void obj_fmt_double(char *buf, size_t size, double v)
         snprintf(buf, size, "%lld", (long long)v);
         return;
     }
-    for (int prec = 15; prec <= 17; prec++) {
-        snprintf(buf, size, "%.*g", prec, v);
-        if (prec == 17 || strtod(buf, NULL) == v)
-            break;
-    }
+    snprintf(buf, size, "%.15g", v);
+    if (strtod(buf, NULL) != v)
+        snprintf(buf, size, "%.17g", v);
 }
 
 #define OBJ_CHECK(call)                                                                            \
