@@ -271,23 +271,28 @@ int pipe_solve_once(pipeline *p, long step, unsigned extra, kiri_error *err)
     info.step = step;
     p->step_now = step;
     int n = p->dynamic_steps > 0 ? p->dynamic_steps : 1;
-    double t0 = pipe_now_ms();
+    double t0 = pipe_now_ms(), prep_ms = 0;
     for (int k = 0; k < n; k++) {
         int rc = pd_solve(p->pd, &p->set, &p->rep, err);
         if (rc)
             return rc;
         info.iterations += p->rep.iterations;
         info.seconds += p->rep.t_total;
-        if (p->rep.analysed)
-            pipe_count_ms(&p->stats, PIPE_ANALYSE, 1e3 * p->rep.t_analyse),
-                info.stages |= 1u << PIPE_ANALYSE;
-        if (p->rep.factorized)
-            pipe_count_ms(&p->stats, PIPE_FACTORIZE, 1e3 * p->rep.t_factorize),
-                info.stages |= 1u << PIPE_FACTORIZE;
+        if (p->rep.analysed) {
+            pipe_count_ms(&p->stats, PIPE_ANALYSE, 1e3 * p->rep.t_analyse);
+            info.stages |= 1u << PIPE_ANALYSE;
+            prep_ms += 1e3 * p->rep.t_analyse;
+        }
+        if (p->rep.factorized) {
+            pipe_count_ms(&p->stats, PIPE_FACTORIZE, 1e3 * p->rep.t_factorize);
+            info.stages |= 1u << PIPE_FACTORIZE;
+            prep_ms += 1e3 * p->rep.t_factorize;
+        }
         if (p->rep.stop == PD_STOP_CANCELLED || p->rep.stop == PD_STOP_TIME)
             break;
     }
-    pipe_count(&p->stats, PIPE_SOLVE, t0);
+    /* the iterations' time: the analysis and factorization are counted apart */
+    pipe_count_ms(&p->stats, PIPE_SOLVE, fmax(0, pipe_now_ms() - t0 - prep_ms));
     info.stages |= extra | 1u << PIPE_SOLVE;
     info.stop = p->rep.stop;
     info.energy = p->rep.energy;
@@ -543,6 +548,7 @@ int pipe_export(pipeline *p, const char *obj_path, kiri_error *err)
         return kiri_fail(err, KIRI_ERR_INVALID, "nothing to export: no scene has run");
     double t0 = pipe_now_ms();
     p->stats.last &= ~(1u << PIPE_EXPORT);
+    p->stats.last_ms[PIPE_EXPORT] = 0;
     const char *obj = obj_path ? obj_path : p->desc->export_obj;
     int rc = KIRI_OK;
     if (obj) {
