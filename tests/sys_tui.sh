@@ -52,11 +52,11 @@ exec sleep 60
 EOF
 
 screen() { tm capture-pane -p -t kiri >screen.txt 2>/dev/null || : >screen.txt; }
-# wait_for TEXT: poll the screen (about 3 s) until it shows TEXT; 1 if it
+# wait_for TEXT: poll the screen (up to 10 s: sanitizer builds on a loaded machine are slow) until it shows TEXT; 1 if it
 # never does or the front end has ended
 wait_for() {
     _i=0
-    while [ $_i -lt 30 ]; do
+    while [ $_i -lt 100 ]; do
         screen
         grep -qF -- "$1" screen.txt && return 0
         [ -s exit.txt ] && [ "$2" != after ] && return 1
@@ -72,10 +72,10 @@ solves() { screen; sed -n 's/.*| solve \([0-9][0-9]*\) .*/\1/p' screen.txt | hea
 set_row() { screen; grep -m1 "^ *$1 " screen.txt; }
 # weight_of SET: the weight its row shows (name type on|off w WEIGHT elements ...)
 weight_of() { set_row "$1" | awk '$4 == "w" { print $5 }'; }
-# wait_change CMD OLD: poll (about 3 s) until CMD prints something other than OLD
+# wait_change CMD OLD: poll (up to 10 s) until CMD prints something other than OLD
 wait_change() {
     _i=0
-    while [ $_i -lt 30 ]; do
+    while [ $_i -lt 100 ]; do
         _now=$($1)
         [ -n "$_now" ] && [ "$_now" != "$2" ] && { echo "$_now"; return 0; }
         [ -s exit.txt ] && break

@@ -3,7 +3,7 @@
 # saved in place, renamed over, by vim itself, 50 times within a second,
 # deleted and recreated, saved broken and fixed again, a scene save that
 # names another pattern, and SIGTERM / SIGINT ending it with exit 0. Every
-# wait polls for the line it expects (at most 3 s); "nothing more" is looked
+# wait polls for the line it expects (at most 10 s); "nothing more" is looked
 # for during 0.3 s, six debounce windows.
 . "$(dirname "$0")/syslib.sh"
 
@@ -35,12 +35,12 @@ EOF
 
 # the number of lines kiri watch wrote
 lines() { if [ -f watch.txt ]; then wc -l <watch.txt | tr -d ' '; else echo 0; fi; }
-# wait_lines N: until watch.txt has N lines (0: it has, 1: not within 3 s or
+# wait_lines N: until watch.txt has N lines (0: it has, 1: not within 10 s or
 # kiri exited first)
 wait_lines() {
     _i=0
     while [ "$(lines)" -lt "$1" ]; do
-        if ! kill -0 "$wpid" 2>/dev/null || [ $_i -ge 60 ]; then
+        if ! kill -0 "$wpid" 2>/dev/null || [ $_i -ge 200 ]; then
             [ "$(lines)" -ge "$1" ]
             return
         fi
@@ -53,22 +53,22 @@ line() { sed -n "${1}p" watch.txt; }
 field() { line "${2:-$(lines)}" | awk -v k="$1" '{ for (i = 1; i < NF; i++) if ($i == k) { print $(i + 1); exit } }'; }
 # expect_one WHAT: exactly one new line after $n0 lines, beginning WHAT
 expect_one() {
-    wait_lines $((n0 + 1)) || fail "no line within 3 s after $n0 (watch.txt: $(cat watch.txt))"
+    wait_lines $((n0 + 1)) || fail "no line within 10 s after $n0 (watch.txt: $(cat watch.txt))"
     sleep 0.3
     assert_eq "$(lines)" $((n0 + 1)) "one line per save: $(sed -n "$((n0 + 1)),\$p" watch.txt)"
     assert_has "$(line $((n0 + 1)))" "$1"
 }
 obj_vertices() { grep -c '^v ' out.obj; }
-# wait_exit: wait for kiri watch ($wpid) to end, at most 3 s (then it is
+# wait_exit: wait for kiri watch ($wpid) to end, at most 10 s (then it is
 # killed and that is a failure); its status in $rc
 wait_exit() {
     _i=0
-    while kill -0 "$wpid" 2>/dev/null && [ $_i -lt 60 ]; do
+    while kill -0 "$wpid" 2>/dev/null && [ $_i -lt 200 ]; do
         sleep 0.05
         _i=$((_i + 1))
     done
     if kill -0 "$wpid" 2>/dev/null; then
-        fail "still running 3 s later"
+        fail "still running 10 s later"
         kill -KILL "$wpid"
     fi
     wait "$wpid"
@@ -80,7 +80,7 @@ wait_exit() {
 try "watch: solves, exports and says so in one line"
 "$KIRI" watch scene.yaml --debounce 50 >watch.txt 2>watch.err &
 wpid=$!
-wait_lines 1 || fail "no first line within 3 s ($(cat watch.err))"
+wait_lines 1 || fail "no first line within 10 s ($(cat watch.err))"
 assert_eq "$(line 1 | cut -d' ' -f1-2)" "solved scene.yaml"
 assert_eq "$(field stages 1 | cut -d= -f1)" mesh
 assert_has "$(field stages 1)" ",solve="
@@ -140,7 +140,7 @@ slit 4 7 >p.svg # the 50th: length 3, 2 inner vertices doubled
 took=$((($(date +%s%N) - start) / 1000000))
 # wait until the last line says the last content, then that nothing more comes
 j=0
-while [ "$(field cut_length)" != 3 ] && [ $j -lt 60 ] && kill -0 "$wpid" 2>/dev/null; do
+while [ "$(field cut_length)" != 3 ] && [ $j -lt 200 ] && kill -0 "$wpid" 2>/dev/null; do
     sleep 0.05
     j=$((j + 1))
 done
@@ -234,7 +234,7 @@ sleep 0.3
 kill -0 "$wpid" 2>/dev/null || fail "kiri watch exited by itself ($(cat big.err))"
 slit 2 8 >pat/q.svg
 j=0
-while ! grep -q '^cancelled' big.txt && [ $j -lt 60 ] && kill -0 "$wpid" 2>/dev/null; do
+while ! grep -q '^cancelled' big.txt && [ $j -lt 200 ] && kill -0 "$wpid" 2>/dev/null; do
     sleep 0.05
     j=$((j + 1))
 done
@@ -271,7 +271,7 @@ try "watch: --once-after N exits 0 after N lines following the first"
 "$KIRI" watch scene.yaml --once-after 1 --debounce 0 >once.txt 2>once.err &
 wpid=$!
 j=0
-while [ "$(grep -c '^solved' once.txt)" -lt 1 ] && [ $j -lt 60 ] && kill -0 "$wpid" 2>/dev/null; do
+while [ "$(grep -c '^solved' once.txt)" -lt 1 ] && [ $j -lt 200 ] && kill -0 "$wpid" 2>/dev/null; do
     sleep 0.05
     j=$((j + 1))
 done
