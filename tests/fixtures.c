@@ -4,6 +4,12 @@
 
 #include "base/alloc.h"
 
+#include <dirent.h>
+#include <stdio.h>
+#include <stdlib.h>
+#include <string.h>
+#include <unistd.h>
+
 int fixture_quad_grid(mesh *m, int nx, int ny)
 {
     int rc = KIRI_ERR_NOMEM;
@@ -57,4 +63,39 @@ double fixture_urand(uint64_t *state)
     x ^= x << 17;
     *state = x;
     return (double)(x >> 11) / 9007199254740992.0;
+}
+
+int fixture_tmpdir(char *buf, size_t size, const char *tag)
+{
+    int n = snprintf(buf, size, "/tmp/kiri_test_%s_XXXXXX", tag);
+    return n > 0 && (size_t)n < size && mkdtemp(buf) ? 0 : -1;
+}
+
+void fixture_rmdir(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (d) {
+        struct dirent *e;
+        char p[1024];
+        while ((e = readdir(d)))
+            if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
+                snprintf(p, sizeof p, "%s/%s", dir, e->d_name);
+                unlink(p);
+            }
+        closedir(d);
+    }
+    rmdir(dir);
+}
+
+long fixture_count_files(const char *dir)
+{
+    DIR *d = opendir(dir);
+    if (!d)
+        return -1;
+    long n = 0;
+    struct dirent *e;
+    while ((e = readdir(d)))
+        n += strcmp(e->d_name, ".") && strcmp(e->d_name, "..");
+    closedir(d);
+    return n;
 }

@@ -52,6 +52,15 @@ int fixture_quad_grid(mesh *m, int nx, int ny);
  * 9 vertices, 16 edges, 8 faces, 1 boundary loop, 1 component. */
 int fixture_hinged_fans(mesh *m);
 
+/* Scratch directories for tests that write files: fixture_tmpdir makes a
+ * fresh /tmp/kiri_test_TAG_XXXXXX into buf (at least 64 bytes; 0, or -1
+ * when it cannot), fixture_rmdir removes the files in it and then it (not
+ * recursive), fixture_count_files counts its entries besides . and .. (-1
+ * when it cannot be read). */
+int fixture_tmpdir(char *buf, size_t size, const char *tag);
+void fixture_rmdir(const char *dir);
+long fixture_count_files(const char *dir);
+
 /* The next number in [0, 1) of the xorshift64 sequence (Marsaglia 2003,
  * "Xorshift RNGs") kept in *state: each test file seeds its own, so its
  * random cases replay the same. */

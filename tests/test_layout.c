@@ -29,25 +29,13 @@ static char tmpdir[64];
 static int setup_dir(void **state)
 {
     (void)state;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/kiri_test_layout_XXXXXX");
-    return mkdtemp(tmpdir) ? 0 : -1;
+    return fixture_tmpdir(tmpdir, sizeof tmpdir, "layout");
 }
 
 static int teardown_dir(void **state)
 {
     (void)state;
-    DIR *d = opendir(tmpdir);
-    if (d) {
-        struct dirent *e;
-        char p[512];
-        while ((e = readdir(d)))
-            if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
-                snprintf(p, sizeof p, "%s/%s", tmpdir, e->d_name);
-                unlink(p);
-            }
-        closedir(d);
-    }
-    rmdir(tmpdir);
+    fixture_rmdir(tmpdir);
     return 0;
 }
 
@@ -58,14 +46,9 @@ static void path_in_dir(char *buf, size_t size, const char *name)
 
 static size_t files_in_dir(void)
 {
-    size_t n = 0;
-    DIR *d = opendir(tmpdir);
-    struct dirent *e;
-    assert_non_null(d);
-    while ((e = readdir(d)))
-        n += strcmp(e->d_name, ".") && strcmp(e->d_name, "..");
-    closedir(d);
-    return n;
+    long n = fixture_count_files(tmpdir);
+    assert_true(n >= 0);
+    return (size_t)n;
 }
 
 static char *slurp(const char *path, size_t *len)

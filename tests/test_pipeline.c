@@ -38,8 +38,7 @@ static void write_file(const char *name, const char *text)
 static int setup_dir(void **state)
 {
     (void)state;
-    snprintf(tmpdir, sizeof tmpdir, "/tmp/kiri_test_pipeline_XXXXXX");
-    if (!mkdtemp(tmpdir))
+    if (fixture_tmpdir(tmpdir, sizeof tmpdir, "pipeline"))
         return -1;
     snprintf(scene_name, sizeof scene_name, "%s/t.yaml", tmpdir);
     /* two fix columns with ids (u = 0 and u = 4), a handle square round (2, 2) */
@@ -62,18 +61,7 @@ static int setup_dir(void **state)
 static int teardown_dir(void **state)
 {
     (void)state;
-    DIR *d = opendir(tmpdir);
-    if (d) {
-        struct dirent *e;
-        char p[512];
-        while ((e = readdir(d)))
-            if (strcmp(e->d_name, ".") && strcmp(e->d_name, "..")) {
-                snprintf(p, sizeof p, "%s/%s", tmpdir, e->d_name);
-                unlink(p);
-            }
-        closedir(d);
-    }
-    rmdir(tmpdir);
+    fixture_rmdir(tmpdir);
     return 0;
 }
 
