@@ -80,6 +80,15 @@ void *kiri_realloc_array(void *p, size_t n, size_t size)
 
 void kiri_free(void *p) { free(p); }
 
+char *kiri_strdup(const char *s)
+{
+    size_t n = strlen(s) + 1;
+    char *d = kiri_malloc(n);
+    if (d)
+        memcpy(d, s, n);
+    return d;
+}
+
 int kiri_grow(void **p, size_t *cap, size_t need, size_t elem)
 {
     if (need <= *cap)

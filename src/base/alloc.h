@@ -30,6 +30,8 @@ void *kiri_realloc_array(void *p, size_t n, size_t size);
 /* Frees a block of kiri_malloc, kiri_calloc or kiri_realloc_array; NULL is
  * fine. */
 void kiri_free(void *p);
+/* A kiri_malloc'd copy of the string s; NULL when memory runs out. */
+char *kiri_strdup(const char *s);
 
 /* Make sure *p has room for `need` elements of `elem` bytes, growing the
  * capacity *cap geometrically. Returns 0, or -1 (nothing changed) when the

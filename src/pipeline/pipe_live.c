@@ -21,10 +21,9 @@ static int add_file(pipeline *p, const char *path, kiri_error *err)
     if (!grown)
         return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
     p->files = grown;
-    size_t n = strlen(path) + 1;
-    if (!(p->files[p->nfiles] = kiri_malloc(n)))
+    if (!(p->files[p->nfiles] = kiri_strdup(path)))
         return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
-    memcpy(p->files[p->nfiles++], path, n);
+    p->nfiles++;
     return KIRI_OK;
 }
 

@@ -532,15 +532,6 @@ int pipe_run_scene(pipeline *p, scene_desc *desc, const pipe_options *o, kiri_er
 
 /* ---- exports ------------------------------------------------------------- */
 
-static char *dup_str(const char *s)
-{
-    size_t n = strlen(s) + 1;
-    char *c = kiri_malloc(n);
-    if (c)
-        memcpy(c, s, n);
-    return c;
-}
-
 int pipe_export(pipeline *p, const char *obj_path, kiri_error *err)
 {
     kiri_error_clear(err);
@@ -556,7 +547,7 @@ int pipe_export(pipeline *p, const char *obj_path, kiri_error *err)
                                : mesh_obj_write(&p->sheet.m, obj, err);
         if (!rc) {
             kiri_free(p->obj_written);
-            p->obj_written = dup_str(obj);
+            p->obj_written = kiri_strdup(obj);
         }
     }
     const char *layout = p->desc->export_layout;
@@ -581,7 +572,7 @@ int pipe_export(pipeline *p, const char *obj_path, kiri_error *err)
         rc = mesh_layout_write(&p->sheet.m, layout, &lo, &p->layout_stats, err);
         if (!rc) {
             kiri_free(p->layout_written);
-            p->layout_written = dup_str(layout);
+            p->layout_written = kiri_strdup(layout);
         }
     }
     pipe_count(&p->stats, PIPE_EXPORT, t0);

@@ -53,15 +53,6 @@ static int64_t now_ns(void)
     return (int64_t)ts.tv_sec * 1000000000 + ts.tv_nsec;
 }
 
-static char *dup_str(const char *s)
-{
-    size_t n = strlen(s) + 1;
-    char *d = kiri_malloc(n);
-    if (d)
-        memcpy(d, s, n);
-    return d;
-}
-
 static int ends_with(const char *s, const char *suffix)
 {
     size_t n = strlen(s), k = strlen(suffix);
@@ -214,7 +205,7 @@ int watch_set_files(watch *w, const char *const *paths, size_t n, kiri_error *er
         wfile *f = &files[nf++];
         f->resolved = res;
         f->name = res + (dl == 1 ? 1 : dl + 1); /* after "realdir/", or "/" */
-        if (!(f->given = dup_str(paths[i]))) {
+        if (!(f->given = kiri_strdup(paths[i]))) {
             st = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory for the file watcher");
             goto fail;
         }

@@ -327,13 +327,9 @@ int scene_word(scene_ctx *c, yaml_node_t *n, const char *const *words, size_t co
 
 char *scene_strdup(scene_ctx *c, const char *s)
 {
-    size_t len = strlen(s);
-    char *p = kiri_malloc(len + 1);
-    if (!p) {
+    char *p = kiri_strdup(s);
+    if (!p)
         kiri_fail(c->err, KIRI_ERR_NOMEM, "out of memory");
-        return NULL;
-    }
-    memcpy(p, s, len + 1);
     return p;
 }
 

@@ -272,15 +272,6 @@ typedef struct ctx {
     long visits;   /* elements drawn, counted against SVG_MAX_VISITS */
 } ctx;
 
-static char *dup_str(const char *s)
-{
-    size_t n = strlen(s) + 1;
-    char *d = kiri_malloc(n);
-    if (d)
-        memcpy(d, s, n);
-    return d;
-}
-
 static char *get_attr(xmlNode *n, const char *name)
 {
     return (char *)xmlGetNoNsProp(n, (const xmlChar *)name);
@@ -428,7 +419,7 @@ static int add_shapes(ctx *c, xmlNode *n, const char *tag, svg_mode mode, int ex
     for (; i < np; i++) {
         svg_shape *s = &c->shapes[c->nshapes];
         memset(s, 0, sizeof *s);
-        if (id && !(s->id = dup_str(id))) {
+        if (id && !(s->id = kiri_strdup(id))) {
             st = KIRI_ERR_NOMEM;
             goto out;
         }
