@@ -28,13 +28,14 @@ fail() {
     printf 'mutation.sh: FAILED: %s\n' "$1"
 }
 # suite cmd rc: run tests/suite through the wrapper with cmd mutated ("" for
-# none); its output in $tmp/out.txt, the calls it made in $tmp/calls.txt
+# none); its output in $dir/out.txt, the calls it made in $dir/calls.txt
+# ($dir: the lane's own scratch directory, so two lanes never share a file)
 suite() {
-    rm -rf "$tmp/log" && mkdir "$tmp/log" || exit 1
-    MUT_LOG=$tmp/log MUT_CMD=$2 MUT_RC=$3 MUT_KIRI=$KIRI KIRI=$tmp/kiri \
-        sh "tests/$1" >"$tmp/out.txt" 2>&1
+    rm -rf "$dir/log" && mkdir "$dir/log" || exit 1
+    MUT_LOG=$dir/log MUT_CMD=$2 MUT_RC=$3 MUT_KIRI=$KIRI KIRI=$tmp/kiri \
+        sh "tests/$1" >"$dir/out.txt" 2>&1
     src=$?
-    cat "$tmp"/log/call.* 2>/dev/null | sort -u >"$tmp/calls.txt"
+    cat "$dir"/log/call.* 2>/dev/null | sort -u >"$dir/calls.txt"
     return $src
 }
 
@@ -80,40 +81,87 @@ sh "$tmp/helpers_pass.sh" >"$tmp/out.txt" 2>&1 ||
     { fail "an assertion helper refuses a good value:"; sed 's/^/    /' "$tmp/out.txt"; }
 
 # ---- each command doing nothing turns its suites red ---------------------------
-for s in tests/sys_*.sh; do
-    s=${s#tests/}
-    # unmutated, through the wrapper: green, or a red below proves nothing
-    checks=$((checks + 1))
-    if ! suite "$s" "" 0; then
-        fail "$s fails through the wrapper before any mutation:"
-        sed 's/^/    /' "$tmp/out.txt"
-        continue
-    fi
-    cmds=$(cut -d'|' -f1 "$tmp/calls.txt" | sort -u)
-    [ -n "$cmds" ] || { checks=$((checks + 1)); fail "$s never runs kiri"; continue; }
-    for c in $cmds; do
-        for r in 1 0; do
-            checks=$((checks + 1))
-            if suite "$s" "$c" "$r"; then
-                fail "$s passes when '$c' exits $r without output"
-                continue
+# mutate_suites LANE: suites taken one at a time from the queue ($tmp/queue,
+# a file per suite, taken by renaming it away: one lane gets each), counts
+# and messages into the lane's directory. Two lanes run at once (a machine
+# has two cores; each suite is mostly one process at a time), the slowest
+# suites queued first.
+mutate_suites() {
+    dir=$tmp/lane$1
+    mkdir -p "$dir/taken"
+    checks=0
+    failed=0
+    while :; do
+        s=""
+        for q in "$tmp"/queue/*; do
+            [ -e "$q" ] || break
+            if mv "$q" "$dir/taken/" 2>/dev/null; then
+                s=${q##*/}
+                s=${s#*-}
+                break
             fi
-            # every block that ran the mutated command reports a failure
-            blocks=$(sed -n "s/^$c|//p" "$tmp/calls.txt")
-            n=0
-            f0=$failed
-            while IFS= read -r b; do
-                n=$((n + 1))
+        done
+        [ -n "$s" ] || break
+        # unmutated, through the wrapper: green, or a red below proves nothing
+        checks=$((checks + 1))
+        if ! suite "$s" "" 0; then
+            fail "$s fails through the wrapper before any mutation:"
+            sed 's/^/    /' "$dir/out.txt"
+            continue
+        fi
+        cmds=$(cut -d'|' -f1 "$dir/calls.txt" | sort -u)
+        [ -n "$cmds" ] || { checks=$((checks + 1)); fail "$s never runs kiri"; continue; }
+        for c in $cmds; do
+            for r in 1 0; do
                 checks=$((checks + 1))
-                grep -qF "$s: FAILED: $b: " "$tmp/out.txt" ||
-                    fail "$s: block '$b' passes when '$c' exits $r without output"
-            done <<EOF
+                if suite "$s" "$c" "$r"; then
+                    fail "$s passes when '$c' exits $r without output"
+                    continue
+                fi
+                # every block that ran the mutated command reports a failure
+                blocks=$(sed -n "s/^$c|//p" "$dir/calls.txt")
+                n=0
+                f0=$failed
+                while IFS= read -r b; do
+                    n=$((n + 1))
+                    checks=$((checks + 1))
+                    grep -qF "$s: FAILED: $b: " "$dir/out.txt" ||
+                        fail "$s: block '$b' passes when '$c' exits $r without output"
+                done <<EOF
 $blocks
 EOF
-            [ "$failed" -eq "$f0" ] &&
-                echo "mutation.sh: $s fails when '$c' exits $r without output, in all $n blocks that run it"
+                [ "$failed" -eq "$f0" ] &&
+                    echo "mutation.sh: $s fails when '$c' exits $r without output, in all $n blocks that run it"
+            done
         done
     done
+    echo "$checks $failed" >"$dir/counts"
+}
+
+mkdir "$tmp/queue" || exit 1
+for s in tests/sys_*.sh; do
+    s=${s#tests/}
+    case $s in # the slowest first, so the lanes end together
+    sys_examples.sh | sys_watch.sh | sys_refine.sh | sys_solve.sh) k=1 ;;
+    *) k=2 ;;
+    esac
+    : >"$tmp/queue/$k-$s"
+done
+mutate_suites 1 >"$tmp/lane1.txt" 2>&1 &
+pid1=$!
+mutate_suites 2 >"$tmp/lane2.txt" 2>&1 &
+pid2=$!
+wait $pid1
+wait $pid2
+cat "$tmp/lane1.txt" "$tmp/lane2.txt"
+for l in 1 2; do
+    if [ -f "$tmp/lane$l/counts" ]; then
+        read -r c f <"$tmp/lane$l/counts"
+        checks=$((checks + c))
+        failed=$((failed + f))
+    else
+        fail "lane $l did not finish"
+    fi
 done
 
 if [ "$failed" -ne 0 ]; then
