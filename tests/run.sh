@@ -16,12 +16,57 @@ for t in "$@"; do
     passed=$((passed + ${p:-0})); failed=$((failed + ${f:-0}))
     if [ $rc -ne 0 ] && [ -z "$f" ]; then failed=$((failed + 1)); broken="$broken $t"; fi
 done
-for s in tests/sys_*.sh; do
-    [ "$what" = unit ] && break
-    [ -f "$s" ] || continue
-    if KIRI="${KIRI:-build/kiri}" sh "$s"; then passed=$((passed + 1)); echo "[       OK ] $s"
-    else failed=$((failed + 1)); echo "[  FAILED  ] $s"; fi
-done
+# The system tests in two lanes at once (two cores; each is mostly one
+# process at a time), taken from one queue, the slowest first; each lane's
+# output kept apart and printed in order once both are done.
+if [ "$what" != unit ]; then
+    q=$(mktemp -d "${TMPDIR:-/tmp}/kiri_run.XXXXXX") || exit 1
+    mkdir "$q/queue"
+    for s in tests/sys_*.sh; do
+        [ -f "$s" ] || continue
+        case $s in
+        */sys_examples.sh | */sys_watch.sh | */sys_refine.sh | */sys_solve.sh | */sys_extremes.sh) k=1 ;;
+        *) k=2 ;;
+        esac
+        : >"$q/queue/$k-${s#tests/}"
+    done
+    lane() {
+        : >"$q/results$1"
+        while :; do
+            s=""
+            for f in "$q"/queue/*; do
+                [ -e "$f" ] || break
+                if mv "$f" "$q/taken$1-${f##*/}" 2>/dev/null; then
+                    s=tests/${f##*/}
+                    s=tests/${s#tests/*-}
+                    break
+                fi
+            done
+            [ -n "$s" ] || break
+            if KIRI="${KIRI:-build/kiri}" sh "$s" >"$q/out-${s#tests/}" 2>&1; then
+                echo "ok $s" >>"$q/results$1"
+            else
+                echo "failed $s" >>"$q/results$1"
+            fi
+        done
+    }
+    lane 1 &
+    l1=$!
+    lane 2 &
+    l2=$!
+    wait $l1
+    wait $l2
+    for s in tests/sys_*.sh; do
+        [ -f "$q/out-${s#tests/}" ] || continue
+        cat "$q/out-${s#tests/}"
+        if cat "$q/results1" "$q/results2" | grep -qx "ok $s"; then
+            passed=$((passed + 1)); echo "[       OK ] $s"
+        else
+            failed=$((failed + 1)); echo "[  FAILED  ] $s"
+        fi
+    done
+    rm -rf "$q"
+fi
 # the system tests must fail when a command does nothing (tests/mutation.sh)
 if [ "$what" = all ] && [ -f tests/mutation.sh ]; then
     if KIRI="${KIRI:-build/kiri}" sh tests/mutation.sh; then passed=$((passed + 1)); echo "[       OK ] tests/mutation.sh"
