@@ -249,6 +249,40 @@ static void test_cancel_and_files(void **state)
     pipe_free(&p);
 }
 
+/* forces.perturb: 0 keeps a sheet pulled in its plane flat; a ripple lets it leave. */
+static void test_perturb(void **state)
+{
+    (void)state;
+    double zmax[2];
+    for (int k = 0; k < 2; k++) {
+        char text[600];
+        snprintf(text, sizeof text,
+                 "mesh: {generate: [quad, 8, 8], size: [10, 10]}\n"
+                 "material: paper\n"
+                 "constraints:\n"
+                 "  - {name: base, type: fixed, on: {side: left}}\n"
+                 "  - {name: pull, type: handle, on: {side: right}, move: [-2, 0, 0]}\n"
+                 "forces: {perturb: %g}\n",
+                 k ? 0.01 : 0.0);
+        pipeline *p = pipe_new(NULL);
+        kiri_error err;
+        if (pipe_run_scene(p, load(text), NULL, &err))
+            fail_msg("run: %s", err.message);
+        const mesh *m = pipe_sheet(p);
+        zmax[k] = 0;
+        for (size_t v = 0; v < m->nv; v++)
+            zmax[k] = fmax(zmax[k], fabs(m->x[3 * v + 2]));
+        pipe_free(&p);
+    }
+    assert_true(zmax[0] == 0);
+    assert_true(zmax[1] > 1e-3);
+    write_text(scene_path, "mesh: {generate: [quad, 2, 2]}\nforces: {perturb: -1}\n");
+    scene_desc *d = NULL;
+    kiri_error err;
+    assert_int_not_equal(scene_load(scene_path, &d, &err), 0);
+    assert_non_null(strstr(err.message, "perturb"));
+}
+
 int main(void)
 {
     const struct CMUnitTest tests[] = {
@@ -259,6 +293,7 @@ int main(void)
         cmocka_unit_test(test_bad_pattern_keeps_last_state),
         cmocka_unit_test(test_switch_off_and_on),
         cmocka_unit_test(test_cancel_and_files),
+        cmocka_unit_test(test_perturb),
     };
     return cmocka_run_group_tests(tests, setup, teardown);
 }

@@ -136,7 +136,8 @@ static int changed_has(const char *const *changed, size_t n, const scene_mesh *m
 static int sets_shape_eq(const scene_desc *a, const scene_desc *b)
 {
     if (!str_eq(a->material, b->material) || a->nconstraints != b->nconstraints ||
-        memcmp(a->gravity, b->gravity, sizeof a->gravity) || a->solve.mode != b->solve.mode ||
+        memcmp(a->gravity, b->gravity, sizeof a->gravity) || a->perturb != b->perturb ||
+        a->solve.mode != b->solve.mode ||
         a->solve.has_dt != b->solve.has_dt || a->solve.dt != b->solve.dt ||
         a->solve.has_damping != b->solve.has_damping || a->solve.damping != b->solve.damping ||
         a->solve.has_steps != b->solve.has_steps || a->solve.steps != b->solve.steps)
@@ -362,7 +363,7 @@ int pipe_restart(pipeline *p, const pipe_options *o, kiri_error *err)
         return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
     mesh tmp = *m;
     tmp.x = p->x0; /* the ripple is taken from the placed start, as at the first solve */
-    physics_start_shape(&tmp, PHYSICS_PERTURB, start);
+    physics_start_shape(&tmp, p->desc->perturb, start);
     int rc = pd_set_positions(p->pd, start, err);
     kiri_free(start);
     return rc ? rc : pipe_solve(p, o, err);

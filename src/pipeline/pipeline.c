@@ -451,7 +451,7 @@ int pipe_run_built(pipeline *p, const pipe_options *o, const double *warm, int w
         return kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
     }
     memcpy(p->x0, m->x, 3 * m->nv * sizeof *p->x0);
-    physics_start_shape(m, PHYSICS_PERTURB, start);
+    physics_start_shape(m, d->perturb, start);
     if ((rc = physics_measures_init(&p->rm, m, err))) {
         kiri_free(start);
         return rc;

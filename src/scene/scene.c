@@ -23,7 +23,7 @@ static const char *const mode_words[] = {"static", "dynamic"};
 static const char *const preset_words[] = {"draft", "normal", "exact"};
 static const char *const switch_words[] = {"on", "off", "true", "false", "yes", "no"};
 
-static const char *const force_keys[] = {"gravity"};
+static const char *const force_keys[] = {"gravity", "perturb"};
 static const char *const export_keys[] = {"obj", "layout"};
 
 #define SCENE_MAX_COUNT 1000000000L
@@ -120,22 +120,31 @@ static int read_glue(scene_ctx *c, yaml_node_t *n)
 
 static int read_forces(scene_ctx *c, yaml_node_t *n)
 {
-    yaml_node_t *keys[1], *vals[1];
-    int st = scene_map(c, n, force_keys, 1, keys, vals);
-    if (st || !vals[0])
+    yaml_node_t *keys[2], *vals[2];
+    int st = scene_map(c, n, force_keys, 2, keys, vals);
+    if (st)
         return st;
-    size_t mark = scene_path_key(c, "gravity");
-    double *g = c->desc->gravity;
-    if (vals[0]->type == YAML_SEQUENCE_NODE) {
-        st = scene_numbers(c, vals[0], 3, g);
-    } else {
-        double v = 0;
-        st = scene_number(c, vals[0], &v);
-        g[2] = -v;
-    }
-    if (!st)
+    if (vals[0]) {
+        size_t mark = scene_path_key(c, "gravity");
+        double *g = c->desc->gravity;
+        if (vals[0]->type == YAML_SEQUENCE_NODE) {
+            st = scene_numbers(c, vals[0], 3, g);
+        } else {
+            double v = 0;
+            st = scene_number(c, vals[0], &v);
+            g[2] = -v;
+        }
+        if (st)
+            return st;
         scene_path_pop(c, mark);
-    return st;
+    }
+    if (vals[1]) {
+        size_t mark = scene_path_key(c, "perturb");
+        if ((st = scene_weight(c, vals[1], &c->desc->perturb)))
+            return st;
+        scene_path_pop(c, mark);
+    }
+    return KIRI_OK;
 }
 
 static int read_solve(scene_ctx *c, yaml_node_t *n)
@@ -228,6 +237,7 @@ static int read_root(scene_ctx *c, yaml_node_t *root)
     c->desc->solve.mode = SCENE_STATIC;
     c->desc->solve.preset = SCENE_NORMAL;
     c->desc->solve.accel = 1;
+    c->desc->perturb = PHYSICS_PERTURB;
     for (int k = 0; k < T_COUNT; k++) {
         yaml_node_t *v = vals[k];
         if (!v)

@@ -15,7 +15,7 @@
  *   material: paper|cloth|rubber|shrink          (physics_materials())
  *   constraints: [{name, type, weight, range: [lo, hi], on: SELECTOR,
  *                  move: [dx,dy,dz] | to: [x,y,z]}]
- *   forces: {gravity: g | [gx, gy, gz]}
+ *   forces: {gravity: g | [gx, gy, gz], perturb: a}
  *   solve: {mode: static|dynamic, preset: draft|normal|exact, accel: on|off,
  *           steps, dt, damping, max_iters, tolerance}
  *   steps: [{repeat: n, move: {SET: [dx,dy,dz]}, set: {SET: {weight, range}}}]
@@ -229,6 +229,8 @@ typedef struct scene_desc {
     size_t nconstraints;
     scene_constraint *constraints;
     double gravity[3]; /* gravity: g means (0, 0, -g); default 0 0 0 */
+    double perturb;    /* >= 0: a flat start lifted by a ripple a * D high (physics.h);
+                          default PHYSICS_PERTURB */
     scene_solve solve;
     size_t nsteps;
     scene_step *steps;
