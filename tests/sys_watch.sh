@@ -277,7 +277,7 @@ while [ "$(grep -c '^solved' once.txt)" -lt 1 ] && [ $j -lt 200 ] && kill -0 "$w
 done
 slit 2 8 >pat/q.svg
 wait_exit
-assert_eq "$rc" 0
-assert_eq "$(grep -c '^solved' once.txt)" 2
+assert_eq "$rc" 0 "stdout: $(cat once.txt) stderr: $(cat once.err)"
+assert_eq "$(grep -c '^solved' once.txt)" 2 "stdout: $(cat once.txt)"
 assert_has "$(sed -n 2p once.txt)" "solved pat/q.svg "
 sys_finish
