@@ -60,6 +60,9 @@ int fixture_hinged_fans(mesh *m);
 int fixture_tmpdir(char *buf, size_t size, const char *tag);
 void fixture_rmdir(const char *dir);
 long fixture_count_files(const char *dir);
+/* The whole of the file at path, NUL-terminated (free), its length in *len;
+ * NULL when it cannot be read. */
+char *fixture_read_file(const char *path, size_t *len);
 
 /* The next number in [0, 1) of the xorshift64 sequence (Marsaglia 2003,
  * "Xorshift RNGs") kept in *state: each test file seeds its own, so its

@@ -53,14 +53,9 @@ static size_t files_in_dir(void)
 
 static char *slurp(const char *path, size_t *len)
 {
-    FILE *f = fopen(path, "rb");
-    assert_non_null(f);
-    char *buf = malloc(1 << 20);
-    assert_non_null(buf);
-    *len = fread(buf, 1, (1 << 20) - 1, f);
-    buf[*len] = '\0';
-    fclose(f);
-    return buf;
+    char *text = fixture_read_file(path, len);
+    assert_non_null(text);
+    return text;
 }
 
 static void put_file(const char *path, const char *text)
