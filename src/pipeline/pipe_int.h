@@ -112,6 +112,15 @@ int pipe_solve_once(pipeline *p, long step, unsigned extra, kiri_error *err);
 void pipe_settings(pipeline *p, const pipe_options *o);
 /* After solves: positions into the sheet, flags, measures. */
 int pipe_finish(pipeline *p, kiri_error *err);
+/* Run desc apart from p and swap it in only when everything worked: on a
+ * rebuilt sheet (reuse: per mesh, an old base mesh to start from, or NULL),
+ * or on p's own sheet (same_sheet) with new sets, warm-started from its
+ * solution. fresh: a new scene (the live preset and accel choices and the
+ * record of exports start over); else the same scene changed. On error p
+ * is as it was (its counters grown by what the attempt ran) and desc is
+ * still the caller's. */
+int pipe_rebuild(pipeline *p, scene_desc *desc, int same_sheet, const mesh *const *reuse, int fresh,
+                 const pipe_options *o, kiri_error *err);
 /* Fill p->files from p->desc. */
 int pipe_list_files(pipeline *p, kiri_error *err);
 

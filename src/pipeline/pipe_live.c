@@ -193,65 +193,6 @@ static int apply_values(pipeline *p, const scene_desc *d, kiri_error *err)
     return KIRI_OK;
 }
 
-/* A new pipeline for desc on a rebuilt sheet (reuse: per mesh, the old base
- * mesh to start from, or NULL), or on the old sheet (same_sheet) with new
- * sets, warm-started from the old positions. On success it replaces p. */
-static int rebuild(pipeline *p, scene_desc *desc, int same_sheet, const mesh *const *reuse,
-                   const pipe_options *o, kiri_error *err)
-{
-    pipeline next;
-    memset(&next, 0, sizeof next);
-    next.desc = desc;
-    next.stats = p->stats;
-    next.preset_live = p->preset_live, next.accel_live = p->accel_live;
-    int rc = KIRI_OK;
-    double *warm = NULL;
-    if (same_sheet) {
-        /* the same sheet, back at its placed start, the old solution as the warm start */
-        const mesh *m = &p->sheet.m;
-        warm = kiri_malloc((m->nv ? 3 * m->nv : 1) * sizeof *warm);
-        if (!warm)
-            rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
-        else
-            memcpy(warm, m->x, 3 * m->nv * sizeof *warm);
-        next.sheet = p->sheet;
-        memset(&p->sheet, 0, sizeof p->sheet);
-        mesh_init(&p->sheet.m);
-        if (!rc)
-            memcpy(next.sheet.m.x, p->x0, 3 * next.sheet.m.nv * sizeof *p->x0);
-    } else {
-        rc = pipe_build_sheet(desc, &next.sheet, reuse, &next.stats, err);
-    }
-    if (!rc)
-        rc = pipe_run_built(&next, o, warm, !same_sheet, err);
-    if (!rc)
-        rc = pipe_list_files(&next, err);
-    next.opt = NULL;
-    if (rc) {
-        if (same_sheet) { /* hand the sheet back as it was, its solution too */
-            p->sheet = next.sheet;
-            memset(&next.sheet, 0, sizeof next.sheet);
-            mesh_init(&next.sheet.m);
-            if (warm)
-                memcpy(p->sheet.m.x, warm, 3 * p->sheet.m.nv * sizeof *warm);
-        }
-        kiri_free(warm);
-        p->stats = next.stats;
-        next.desc = NULL; /* the caller's to free */
-        pipe_release(&next);
-        return rc;
-    }
-    kiri_free(warm);
-    if (p->desc == desc)
-        p->desc = NULL; /* the same scene goes on in next */
-    next.obj_written = p->obj_written, p->obj_written = NULL;
-    next.layout_written = p->layout_written, p->layout_written = NULL;
-    next.layout_stats = p->layout_stats;
-    pipe_release(p);
-    *p = next;
-    return KIRI_OK;
-}
-
 int pipe_update(pipeline *p, scene_desc *desc, const char *const *changed, size_t nchanged,
                 const pipe_options *o, kiri_error *err)
 {
@@ -292,9 +233,9 @@ int pipe_update(pipeline *p, scene_desc *desc, const char *const *changed, size_
     }
     int rc;
     if (sheet) {
-        rc = rebuild(p, d, 0, reuse_any ? reuse : NULL, o, err);
+        rc = pipe_rebuild(p, d, 0, reuse_any ? reuse : NULL, 0, o, err);
     } else if (!sets_shape_eq(old, d)) {
-        rc = rebuild(p, d, 1, NULL, o, err);
+        rc = pipe_rebuild(p, d, 1, NULL, 0, o, err);
     } else {
         /* the same sheet and sets: the new values, warm-started */
         rc = apply_values(p, d, err);

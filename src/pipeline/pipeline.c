@@ -496,6 +496,65 @@ int pipe_finish(pipeline *p, kiri_error *err)
     return measure(p, err);
 }
 
+int pipe_rebuild(pipeline *p, scene_desc *desc, int same_sheet, const mesh *const *reuse, int fresh,
+                 const pipe_options *o, kiri_error *err)
+{
+    pipeline next;
+    memset(&next, 0, sizeof next);
+    next.desc = desc;
+    next.stats = p->stats;
+    next.preset_live = fresh ? -1 : p->preset_live;
+    next.accel_live = fresh ? -1 : p->accel_live;
+    int rc = KIRI_OK;
+    double *warm = NULL;
+    if (same_sheet) {
+        /* the same sheet, back at its placed start, the old solution as the warm start */
+        const mesh *m = &p->sheet.m;
+        warm = kiri_malloc((m->nv ? 3 * m->nv : 1) * sizeof *warm);
+        if (!warm)
+            rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory");
+        else
+            memcpy(warm, m->x, 3 * m->nv * sizeof *warm);
+        next.sheet = p->sheet;
+        memset(&p->sheet, 0, sizeof p->sheet);
+        mesh_init(&p->sheet.m);
+        if (!rc)
+            memcpy(next.sheet.m.x, p->x0, 3 * next.sheet.m.nv * sizeof *p->x0);
+    } else {
+        rc = pipe_build_sheet(desc, &next.sheet, reuse, &next.stats, err);
+    }
+    if (!rc)
+        rc = pipe_run_built(&next, o, warm, !same_sheet, err);
+    if (!rc)
+        rc = pipe_list_files(&next, err);
+    next.opt = NULL;
+    if (rc) {
+        if (same_sheet) { /* hand the sheet back as it was, its solution too */
+            p->sheet = next.sheet;
+            memset(&next.sheet, 0, sizeof next.sheet);
+            mesh_init(&next.sheet.m);
+            if (warm)
+                memcpy(p->sheet.m.x, warm, 3 * p->sheet.m.nv * sizeof *warm);
+        }
+        kiri_free(warm);
+        p->stats = next.stats;
+        next.desc = NULL; /* the caller's to free */
+        pipe_release(&next);
+        return rc;
+    }
+    kiri_free(warm);
+    if (p->desc == desc)
+        p->desc = NULL; /* the same scene goes on in next */
+    if (!fresh) { /* the same scene's exports are still the last written */
+        next.obj_written = p->obj_written, p->obj_written = NULL;
+        next.layout_written = p->layout_written, p->layout_written = NULL;
+        next.layout_stats = p->layout_stats;
+    }
+    pipe_release(p);
+    *p = next;
+    return KIRI_OK;
+}
+
 int pipe_run_scene(pipeline *p, scene_desc *desc, const pipe_options *o, kiri_error *err)
 {
     kiri_error_clear(err);
@@ -504,30 +563,12 @@ int pipe_run_scene(pipeline *p, scene_desc *desc, const pipe_options *o, kiri_er
         pipe_options_default(&def);
         o = &def;
     }
-    /* Built apart, swapped in only when everything worked. */
-    pipeline next;
-    memset(&next, 0, sizeof next);
-    next.desc = desc;
-    next.stats = p->stats;
-    next.stats.last = 0;
-    memset(next.stats.last_ms, 0, sizeof next.stats.last_ms);
-    next.opt = o;
-    next.preset_live = next.accel_live = -1;
-    int rc = pipe_build_sheet(desc, &next.sheet, NULL, &next.stats, err);
-    if (!rc)
-        rc = pipe_run_built(&next, o, NULL, 1, err);
-    if (!rc)
-        rc = pipe_list_files(&next, err);
-    next.opt = NULL;
-    if (rc) {
-        pipe_stats st = next.stats;
-        pipe_release(&next);
-        p->stats = st; /* what the failed run cost is still counted */
-        return rc;
-    }
-    pipe_release(p);
-    *p = next;
-    return KIRI_OK;
+    p->stats.last = 0;
+    memset(p->stats.last_ms, 0, sizeof p->stats.last_ms);
+    int rc = pipe_rebuild(p, desc, 0, NULL, 1, o, err);
+    if (rc)
+        scene_free(&desc);
+    return rc;
 }
 
 /* ---- exports ------------------------------------------------------------- */
