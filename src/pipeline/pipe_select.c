@@ -60,21 +60,14 @@ static void derive(const mesh *m, pipe_masks *mk)
     }
 }
 
-/* Even-odd: is p inside the closed polylines of shapes [a, b) of doc,
- * mapped to the rest plane by t? */
-static int inside_shapes(const svg_doc *doc, size_t a, size_t b, const double t[6], const double *p)
+/* Even-odd: is p inside the polygon of n points uv? */
+static int point_in_polygon(const double *uv, size_t n, const double *p)
 {
     int in = 0;
-    for (size_t k = a; k < b; k++) {
-        const svg_shape *sh = &doc->shapes[k];
-        for (size_t i = 0, j = sh->npts - 1; i < sh->npts; j = i++) {
-            double xi = t[0] * sh->pts[2 * i] + t[2] * sh->pts[2 * i + 1] + t[4];
-            double yi = t[1] * sh->pts[2 * i] + t[3] * sh->pts[2 * i + 1] + t[5];
-            double xj = t[0] * sh->pts[2 * j] + t[2] * sh->pts[2 * j + 1] + t[4];
-            double yj = t[1] * sh->pts[2 * j] + t[3] * sh->pts[2 * j + 1] + t[5];
-            if ((yi > p[1]) != (yj > p[1]) && p[0] < (xj - xi) * (p[1] - yi) / (yj - yi) + xi)
-                in = !in;
-        }
+    for (size_t i = 0, j = n - 1; i < n; j = i++) {
+        double xi = uv[2 * i], yi = uv[2 * i + 1], xj = uv[2 * j], yj = uv[2 * j + 1];
+        if ((yi > p[1]) != (yj > p[1]) && p[0] < (xj - xi) * (p[1] - yi) / (yj - yi) + xi)
+            in = !in;
     }
     return in;
 }
@@ -91,30 +84,25 @@ static int in_pattern(const sel_ctx *c, uint32_t v, svg_mode md, const char *id)
         const pipe_pattern *pp = &c->s->pats[k];
         if (!(c->s->vbits[v] >> pp->mesh & 1) || !pp->doc)
             continue;
+        /* the vertex in the drawing's user units (pp->t is invertible: map_fit) */
+        const double *t = pp->t, *r = &m->rest[2 * (size_t)v];
+        double det = t[0] * t[3] - t[1] * t[2], x = r[0] - t[4], y = r[1] - t[5];
+        const double q[2] = {(t[3] * x - t[2] * y) / det, (t[0] * y - t[1] * x) / det};
         const svg_doc *doc = pp->doc;
         for (size_t a = 0; a < doc->nshapes;) {
-            size_t b = a + 1;
-            while (b < doc->nshapes && doc->shapes[b].elem == doc->shapes[a].elem)
-                b++;
+            /* the shapes of one element together, even-odd (a hole is a subpath) */
             const svg_shape *sh = &doc->shapes[a];
-            if (sh->mode == md && sh->id && !strcmp(sh->id, id) &&
-                inside_shapes(doc, a, b, pp->t, &m->rest[2 * v]))
+            int want = sh->mode == md && sh->id && !strcmp(sh->id, id), in = 0;
+            size_t b = a;
+            for (; b < doc->nshapes && doc->shapes[b].elem == sh->elem; b++)
+                if (want)
+                    in ^= point_in_polygon(doc->shapes[b].pts, doc->shapes[b].npts, q);
+            if (in)
                 return 1;
             a = b;
         }
     }
     return 0;
-}
-
-static int point_in_polygon(const double *uv, size_t n, const double *p)
-{
-    int in = 0;
-    for (size_t i = 0, j = n - 1; i < n; j = i++) {
-        double xi = uv[2 * i], yi = uv[2 * i + 1], xj = uv[2 * j], yj = uv[2 * j + 1];
-        if ((yi > p[1]) != (yj > p[1]) && p[0] < (xj - xi) * (p[1] - yi) / (yj - yi) + xi)
-            in = !in;
-    }
-    return in;
 }
 
 static int component_of(sel_ctx *c, uint32_t v, long want, kiri_error *err, int *out)
