@@ -2,6 +2,7 @@
  * outline, creases into folds, chained into polylines, printed as SVG paths. */
 #include "mesh/mesh_layout.h"
 
+#include "base/affine2.h"
 #include "base/alloc.h"
 #include "base/atomic.h"
 
@@ -58,12 +59,6 @@ static void lay_chains_free(lay_chains *c)
     kiri_free(c->kind);
     kiri_free(c->pts);
     memset(c, 0, sizeof *c);
-}
-
-static void lay_map(const double t[6], const double *r, double out[2])
-{
-    out[0] = t[0] * r[0] + t[2] * r[1] + t[4];
-    out[1] = t[1] * r[0] + t[3] * r[1] + t[5];
 }
 
 static int rest_less(const double *p, const double *q)
@@ -424,7 +419,7 @@ static int lay_plan_build(const mesh *m, const mesh_layout_options *opt, lay_pla
             if (mesh_vertex_deleted(m, (uint32_t)v))
                 continue;
             double q[2];
-            lay_map(p->t, &m->rest[2 * v], q);
+            affine2_apply(p->t, &m->rest[2 * v], q);
             for (int k = 0; k < 2; k++) {
                 lo[k] = fmin(lo[k], q[k]);
                 hi[k] = fmax(hi[k], q[k]);
@@ -480,8 +475,8 @@ static int lay_plan_build(const mesh *m, const mesh_layout_options *opt, lay_pla
             const double *r0 = &m->rest[2 * p->ch.pts[i]];
             const double *r1 = &m->rest[2 * p->ch.pts[i + 1 < b ? i + 1 : a]];
             double q0[2], q1[2];
-            lay_map(p->t, r0, q0);
-            lay_map(p->t, r1, q1);
+            affine2_apply(p->t, r0, q0);
+            affine2_apply(p->t, r1, q1);
             p->st.segments[k]++;
             p->st.rest_length[k] += hypot(r1[0] - r0[0], r1[1] - r0[1]);
             p->st.length[k] += hypot(q1[0] - q0[0], q1[1] - q0[1]);
@@ -550,7 +545,7 @@ static int lay_print(FILE *f, const lay_plan *p)
             for (size_t i = p->ch.start[c]; i < p->ch.start[c + 1]; i++) {
                 double q[2];
                 char x[40], y[40];
-                lay_map(p->t, &m->rest[2 * p->ch.pts[i]], q);
+                affine2_apply(p->t, &m->rest[2 * p->ch.pts[i]], q);
                 lay_fmt(x, sizeof x, q[0], p->scale);
                 lay_fmt(y, sizeof y, q[1], p->scale);
                 const char *lead = i == p->ch.start[c] ? "M " : i == p->ch.start[c] + 1 ? " L " : " ";

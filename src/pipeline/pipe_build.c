@@ -3,6 +3,7 @@
  * one sheet, placed in 3D and glued (pipeline.h says the rules). */
 #include "pipeline/pipe_int.h"
 
+#include "base/affine2.h"
 #include "base/alloc.h"
 #include "map/map.h"
 #include "mesh/mesh_edit.h"
@@ -86,19 +87,6 @@ static void scale_mesh(mesh *m, double s)
         for (int a = 0; a < 3; a++)
             m->x[3 * v + a] *= s;
     }
-}
-
-/* t = g after t (2D affine maps in SVG order a b c d e f). */
-static void affine_then(double t[6], const double g[6])
-{
-    double r[6];
-    r[0] = g[0] * t[0] + g[2] * t[1];
-    r[1] = g[1] * t[0] + g[3] * t[1];
-    r[2] = g[0] * t[2] + g[2] * t[3];
-    r[3] = g[1] * t[2] + g[3] * t[3];
-    r[4] = g[0] * t[4] + g[2] * t[5] + g[4];
-    r[5] = g[1] * t[4] + g[3] * t[5] + g[5];
-    memcpy(t, r, sizeof r);
 }
 
 /* The options a pattern entry is read and placed with. */
@@ -263,7 +251,7 @@ static int build_cut(const scene_desc *d, size_t i, mesh *m, pipe_built *s, size
     scale_mesh(m, sm->scale);
     const double g[6] = {sm->scale, 0, 0, sm->scale, 0, 0};
     for (size_t k = 0; k < sm->npatterns; k++)
-        affine_then(s->pats[first + k].t, g);
+        affine2_mul(s->pats[first + k].t, g, s->pats[first + k].t);
     pipe_mesh_info *mi = &s->minfo[i];
     mi->name = sm->name;
     mi->vertices = mesh_n_vertices(m);
@@ -420,13 +408,6 @@ static void procrustes(const double *ra, const double *rb, size_t n, double g[6]
     g[5] = ca[1] - (m10 * cb[0] + m11 * cb[1]);
 }
 
-static void apply_affine(const double g[6], double *p)
-{
-    double x = p[0], y = p[1];
-    p[0] = g[0] * x + g[2] * y + g[4];
-    p[1] = g[1] * x + g[3] * y + g[5];
-}
-
 /* A glue entry's two runs, found before anything is merged. */
 typedef struct glue_run {
     uint32_t *pa, *pb; /* pb already against its boundary: pa[k] pairs pb[k] */
@@ -512,10 +493,10 @@ static int glue_align(pipe_built *s, const glue_run *runs, size_t nruns, int ia,
     kiri_free(rb);
     for (uint32_t v = 0; v < s->m.nv; v++)
         if (s->vbits[v] >> ib & 1)
-            apply_affine(g6, &s->m.rest[2 * v]);
+            affine2_apply(g6, &s->m.rest[2 * v], &s->m.rest[2 * v]);
     for (size_t j = 0; j < s->npats; j++)
         if (s->pats[j].mesh == (size_t)ib)
-            affine_then(s->pats[j].t, g6);
+            affine2_mul(s->pats[j].t, g6, s->pats[j].t);
     return KIRI_OK;
 }
 

@@ -2,6 +2,7 @@
  * vertices, edges and faces, combined element by element (pipeline.h). */
 #include "pipeline/pipe_int.h"
 
+#include "base/affine2.h"
 #include "base/alloc.h"
 
 #include <math.h>
@@ -84,10 +85,11 @@ static int in_pattern(const sel_ctx *c, uint32_t v, svg_mode md, const char *id)
         const pipe_pattern *pp = &c->s->pats[k];
         if (!(c->s->vbits[v] >> pp->mesh & 1) || !pp->doc)
             continue;
-        /* the vertex in the drawing's user units (pp->t is invertible: map_fit) */
-        const double *t = pp->t, *r = &m->rest[2 * (size_t)v];
-        double det = t[0] * t[3] - t[1] * t[2], x = r[0] - t[4], y = r[1] - t[5];
-        const double q[2] = {(t[3] * x - t[2] * y) / det, (t[0] * y - t[1] * x) / det};
+        /* the vertex in the drawing's user units */
+        double inv[6], q[2];
+        if (affine2_invert(pp->t, inv))
+            continue;
+        affine2_apply(inv, &m->rest[2 * (size_t)v], q);
         const svg_doc *doc = pp->doc;
         for (size_t a = 0; a < doc->nshapes;) {
             /* the shapes of one element together, even-odd (a hole is a subpath) */

@@ -2,6 +2,7 @@
  * constraint sets selected and built, solved, its steps run, exported. */
 #include "pipeline/pipe_int.h"
 
+#include "base/affine2.h"
 #include "base/alloc.h"
 #include "mesh/mesh_layout.h"
 #include "mesh/mesh_obj.h"
@@ -597,13 +598,7 @@ int pipe_export(pipeline *p, const char *obj_path, kiri_error *err)
         /* in the first pattern's units: the inverse of its fit */
         const pipe_pattern *pp = p->sheet.npats ? &p->sheet.pats[0] : NULL;
         if (pp && pp->doc && pp->doc->nshapes) {
-            const double *t = pp->t;
-            double det = t[0] * t[3] - t[1] * t[2];
-            if (det != 0 && isfinite(det)) {
-                double *a = lo.transform;
-                a[0] = t[3] / det, a[1] = -t[1] / det, a[2] = -t[2] / det, a[3] = t[0] / det;
-                a[4] = -(a[0] * t[4] + a[2] * t[5]);
-                a[5] = -(a[1] * t[4] + a[3] * t[5]);
+            if (!affine2_invert(pp->t, lo.transform)) {
                 lo.has_transform = 1;
                 const svg_doc *doc = pp->doc;
                 if (doc->width_mm > 0 && doc->vb_w > 0 && fabs(doc->width_mm - doc->vb_w) <= 1e-9 * doc->vb_w)

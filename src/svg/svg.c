@@ -2,6 +2,8 @@
  * shape elements to polylines through the flattening builder (svg_path.c). */
 #include "svg/svg.h"
 
+#include "base/affine2.h"
+
 #include <errno.h>
 #include <limits.h>
 #include <math.h>
@@ -533,7 +535,7 @@ static int element_style(ctx *c, xmlNode *n, inh *me, int *hidden)
             elem_error(c, n, st, "bad transform at offset %zu: %s", off, msg);
             goto out;
         }
-        svgp_mat_mul(me->m, me->m, m);
+        affine2_mul(me->m, me->m, m);
     }
     if ((dk = get_attr(n, "data-kiri"))) {
         char v[32];
@@ -938,7 +940,7 @@ static int do_use(ctx *c, xmlNode *n, const inh *me)
         goto out;
     inh sub = *me;
     const double t[6] = {1, 0, 0, 1, x, y};
-    svgp_mat_mul(sub.m, sub.m, t);
+    affine2_mul(sub.m, sub.m, t);
     c->use_depth++;
     st = visit(c, ref, &sub, 1);
     c->use_depth--;

@@ -2,6 +2,8 @@
  * transforms geometry and flattens curves and arcs to a tolerance. */
 #include "svg/svg_path.h"
 
+#include "base/affine2.h"
+
 #include <math.h>
 #include <stdarg.h>
 #include <stdint.h>
@@ -110,18 +112,6 @@ int svgp_number(const char *s, size_t *pos, double *v)
 }
 
 /* ---- matrices --------------------------------------------------------- */
-
-void svgp_mat_mul(double r[6], const double a[6], const double b[6])
-{
-    double t[6];
-    t[0] = a[0] * b[0] + a[2] * b[1];
-    t[1] = a[1] * b[0] + a[3] * b[1];
-    t[2] = a[0] * b[2] + a[2] * b[3];
-    t[3] = a[1] * b[2] + a[3] * b[3];
-    t[4] = a[0] * b[4] + a[2] * b[5] + a[4];
-    t[5] = a[1] * b[4] + a[3] * b[5] + a[5];
-    memcpy(r, t, sizeof t);
-}
 
 static void xf_apply(const double m[6], double x, double y, double *ox, double *oy)
 {
@@ -839,7 +829,7 @@ int svgp_parse_transform(const char *s, double m[6], size_t *off, char *msg, siz
             t[1] = tan(fmod(v[0], 360.0) * SVG_PI / 180.0);
             break;
         }
-        svgp_mat_mul(acc, acc, t);
+        affine2_mul(acc, acc, t);
         for (int k = 0; k < 6; k++)
             if (!isfinite(acc[k])) {
                 st = pfail(&p, at, "transform out of range");

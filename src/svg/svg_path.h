@@ -64,7 +64,5 @@ void svgp_skip_wsp(const char *s, size_t *pos);
 int svgp_parse_d(svgb *b, const char *d, size_t *off, char *msg, size_t msgsize);
 /* Parse a transform list into m. KIRI_ERR_PARSE with *off and msg on error. */
 int svgp_parse_transform(const char *s, double m[6], size_t *off, char *msg, size_t msgsize);
-/* r = a * b (apply b first). r may alias a or b. */
-void svgp_mat_mul(double r[6], const double a[6], const double b[6]);
 
 #endif
