@@ -5,6 +5,7 @@
 
 #include "base/affine2.h"
 #include "base/alloc.h"
+#include "base/threads.h"
 #include "map/map.h"
 #include "mesh/mesh_edit.h"
 #include "mesh/mesh_gen.h"
@@ -15,14 +16,8 @@
 #include <stdarg.h>
 #include <stdio.h>
 #include <string.h>
-#include <time.h>
 
-double pipe_now_ms(void)
-{
-    struct timespec ts;
-    clock_gettime(CLOCK_MONOTONIC, &ts);
-    return (double)ts.tv_sec * 1e3 + (double)ts.tv_nsec * 1e-6;
-}
+double pipe_now_ms(void) { return 1e3 * kiri_now(); }
 
 void pipe_count(pipe_stats *st, pipe_stage s, double t0) { pipe_count_ms(st, s, pipe_now_ms() - t0); }
 
