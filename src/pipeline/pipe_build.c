@@ -495,23 +495,13 @@ static int glue_align(pipe_built *s, const glue_run *runs, size_t nruns, int ia,
     return KIRI_OK;
 }
 
-/* Where vertex v went: the vertex it was merged into, and so on. */
-static uint32_t survivor(uint32_t *into, uint32_t v)
-{
-    while (into[v] != v)
-        v = into[v] = into[into[v]];
-    return v;
-}
-
-/* Stitch glue entry gi's runs (vertices mapped through earlier merges). */
-static int glue_merge(const scene_desc *d, size_t gi, pipe_built *s, glue_run *r, uint32_t *into,
+/* Stitch glue entry gi's runs (found on the sheet as the entries before left it). */
+static int glue_merge(const scene_desc *d, size_t gi, pipe_built *s, const glue_run *r,
                       kiri_error *err)
 {
     const scene_glue *gl = &d->glue[gi];
     char what[48];
     snprintf(what, sizeof what, "glue[%zu]", gi);
-    for (size_t k = 0; k < r->n; k++)
-        r->pa[k] = survivor(into, r->pa[k]), r->pb[k] = survivor(into, r->pb[k]);
     double lo[2], hi[2];
     mesh_rest_bbox(&s->m, lo, hi);
     double size = hypot(hi[0] - lo[0], hi[1] - lo[1]), gap = 0;
@@ -524,18 +514,12 @@ static int glue_merge(const scene_desc *d, size_t gi, pipe_built *s, glue_run *r
                                "%s: the runs differ at rest by up to %g (the sheet is %g across): "
                                "glued edges must have the same rest lengths",
                                what, gap, size);
-    s->glue_rest_gap = fmax(s->glue_rest_gap, gap);
     for (size_t k = 0; k < r->n; k++) {
         s->vbits[r->pa[k]] |= s->vbits[r->pb[k]];
         s->m.vflags[r->pa[k]] |= s->m.vflags[r->pb[k]] & (MESH_VF_FIXED | MESH_VF_HANDLE);
     }
     int rc = mesh_glue(&s->m, r->pa, r->pb, r->n, err);
-    if (rc)
-        return at_scene(err, d, gl->loc, rc, what);
-    for (size_t k = 0; k < r->n; k++)
-        if (r->pb[k] != r->pa[k])
-            into[r->pb[k]] = r->pa[k];
-    return KIRI_OK;
+    return rc ? at_scene(err, d, gl->loc, rc, what) : KIRI_OK;
 }
 
 /* Every glue entry in order, each on the sheet the ones before it left (its
@@ -551,14 +535,11 @@ static int glue_all(const scene_desc *d, pipe_built *s, kiri_error *err)
         return KIRI_OK;
     glue_run *runs = kiri_calloc(d->nglue, sizeof *runs);
     unsigned char *moved = kiri_calloc(s->nm, 1);
-    uint32_t *into = kiri_malloc((s->m.nv ? s->m.nv : 1) * sizeof *into);
     int rc = KIRI_OK;
-    if (!runs || !moved || !into) {
+    if (!runs || !moved) {
         rc = kiri_fail(err, KIRI_ERR_NOMEM, "out of memory gluing");
         goto out;
     }
-    for (uint32_t v = 0; v < s->m.nv; v++)
-        into[v] = v;
     for (size_t g = 0; g < d->nglue && !rc; g++) {
         if ((rc = glue_find(d, g, s, &runs[g], err)))
             break;
@@ -588,7 +569,7 @@ static int glue_all(const scene_desc *d, pipe_built *s, kiri_error *err)
         if (ib >= 0)
             moved[ib] = 1;
         if (!rc)
-            rc = glue_merge(d, g, s, &runs[g], into, err);
+            rc = glue_merge(d, g, s, &runs[g], err);
         if (!rc)
             mesh_boxes(s);
     }
@@ -599,7 +580,6 @@ out:
     }
     kiri_free(runs);
     kiri_free(moved);
-    kiri_free(into);
     return rc;
 }
 

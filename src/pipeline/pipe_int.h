@@ -36,7 +36,6 @@ typedef struct pipe_built {
     size_t components;
     kiri_error *warnings; /* the patterns' warnings (svg_doc.warnings), file = the pattern */
     size_t nwarnings;
-    double glue_rest_gap; /* largest rest distance of a glued pair before merging, after the move */
 } pipe_built;
 
 void pipe_sheet_free(pipe_built *s);
@@ -55,7 +54,6 @@ typedef struct pipe_masks {
 
 int pipe_masks_alloc(pipe_masks *mk, const mesh *m, kiri_error *err);
 void pipe_masks_free(pipe_masks *mk);
-size_t pipe_masks_count_v(const pipe_masks *mk);
 
 /* Evaluate selector sel on the sheet into mk (allocated here). */
 int pipe_select(const pipe_built *s, const scene_desc *desc, const scene_sel *sel, pipe_masks *mk,

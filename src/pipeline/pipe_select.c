@@ -31,14 +31,6 @@ void pipe_masks_free(pipe_masks *mk)
     memset(mk, 0, sizeof *mk);
 }
 
-size_t pipe_masks_count_v(const pipe_masks *mk)
-{
-    size_t n = 0;
-    for (size_t v = 0; v < mk->nv; v++)
-        n += mk->v[v] != 0;
-    return n;
-}
-
 typedef struct sel_ctx {
     const pipe_built *s;
     const mesh *m;
